@@ -1,0 +1,180 @@
+//! [`FrameSink`]: the firmware's `DrawTarget`. It checks the flush contract, streams each tile's
+//! pixels to a host file as little-endian `u16`, hashes the same bytes with FNV-1a 64 and
+//! measures the time spent in it (the "flush" stage).
+
+use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565};
+use embedded_graphics_core::prelude::*;
+use embedded_graphics_core::primitives::Rectangle;
+
+use crate::semihost::HostFile;
+use crate::{Clock, HEIGHT, WIDTH};
+
+/// FNV-1a 64 offset basis.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+/// FNV-1a 64 prime.
+pub const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// `h * FNV_PRIME` (mod 2^64) with 32x32->32 multiplies only.
+///
+/// FNV_PRIME = 2^40 + 0x1b3, so `h * p = h * 0x1b3 + (h << 40)`. The Cortex-M0 has no
+/// 32x32->64 multiply: a plain `u64` product is a call to `__aeabi_lmul` (about 40
+/// instructions); splitting the low word into 16-bit halves keeps every partial product below
+/// 2^26 and costs about a dozen (measured: flush 6.17 M -> 2.83 M instructions per frame). On
+/// the M4 (UMULL + MLA) the plain product is cheaper and is used. Checked by the host test: the
+/// frame hashes must equal the host's FNV-1a of the same bytes.
+#[cfg(no_umull)]
+#[inline(always)]
+pub fn fnv_mul(h: u64) -> u64 {
+    const P: u32 = 0x1b3;
+    let (lo, hi) = (h as u32, (h >> 32) as u32);
+    let lo_lo = (lo & 0xffff) * P; // < 2^25
+    let mid = (lo >> 16) * P + (lo_lo >> 16); // < 2^26; lo * P = mid * 2^16 + (lo_lo & 0xffff)
+    let new_lo = (mid << 16) | (lo_lo & 0xffff);
+    let new_hi = hi.wrapping_mul(P).wrapping_add(mid >> 16).wrapping_add(lo << 8);
+    ((new_hi as u64) << 32) | new_lo as u64
+}
+
+/// `h * FNV_PRIME` (mod 2^64).
+#[cfg(not(no_umull))]
+#[inline(always)]
+pub fn fnv_mul(h: u64) -> u64 {
+    h.wrapping_mul(FNV_PRIME)
+}
+
+/// A broken flush contract, or a failed host write.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum FlushError {
+    /// `fill_contiguous` with a rectangle that is not inside the 240x240 screen.
+    OutsideScreen(Rectangle),
+    /// `fill_contiguous` with an empty rectangle.
+    EmptyTile(Rectangle),
+    /// The colour iterator ended before the rectangle was full.
+    ShortIterator {
+        /// The rectangle.
+        area: Rectangle,
+        /// Colours delivered.
+        got: u32,
+    },
+    /// `draw_iter` was called: the renderer must flush whole tiles.
+    PerPixelDraw,
+    /// The semihosting write failed.
+    HostWrite,
+}
+
+/// See the module docs. `CHUNK` bytes of stack buffer per semihosting write.
+pub struct FrameSink<'c, const CHUNK: usize> {
+    clock: &'c Clock,
+    file: HostFile,
+    hash: u64,
+    flush_ticks: u64,
+    tiles: u32,
+    pixels: u32,
+    fault: Option<FlushError>,
+}
+
+impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
+    const CHUNK_OK: () = assert!(CHUNK >= 2 && CHUNK % 2 == 0, "CHUNK must be even and >= 2");
+
+    /// A sink writing to `file`.
+    pub fn new(clock: &'c Clock, file: HostFile) -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::CHUNK_OK;
+        FrameSink { clock, file, hash: FNV_OFFSET, flush_ticks: 0, tiles: 0, pixels: 0, fault: None }
+    }
+
+    /// Ticks spent inside `fill_contiguous` so far.
+    pub fn flush_ticks(&self) -> u64 {
+        self.flush_ticks
+    }
+
+    /// Closes the file; returns (hash, tiles, pixels, first contract violation).
+    pub fn finish(self) -> (u64, u32, u32, Option<FlushError>) {
+        (self.hash, self.tiles, self.pixels, self.fault)
+    }
+
+    fn fail(&mut self, e: FlushError) -> Result<(), FlushError> {
+        if self.fault.is_none() {
+            self.fault = Some(e);
+        }
+        Err(e)
+    }
+
+    fn stream<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), FlushError>
+    where
+        I: IntoIterator<Item = Rgb565>,
+    {
+        let Size { width, height } = area.size;
+        if width == 0 || height == 0 {
+            return self.fail(FlushError::EmptyTile(*area));
+        }
+        let (x0, y0) = (area.top_left.x as i64, area.top_left.y as i64);
+        if x0 < 0
+            || y0 < 0
+            || x0 + width as i64 > WIDTH as i64
+            || y0 + height as i64 > HEIGHT as i64
+        {
+            return self.fail(FlushError::OutsideScreen(*area));
+        }
+        // Inside a 240x240 screen: cannot overflow.
+        let n = width * height;
+
+        let mut buf = [0u8; CHUNK];
+        let mut fill = 0;
+        let mut got = 0u32;
+        let mut hash = self.hash;
+        let mut io_ok = true;
+        for c in colors.into_iter().take(n as usize) {
+            let [lo, hi] = c.into_storage().to_le_bytes();
+            hash = fnv_mul(fnv_mul(hash ^ lo as u64) ^ hi as u64);
+            buf[fill] = lo;
+            buf[fill + 1] = hi;
+            fill += 2;
+            if fill == CHUNK {
+                io_ok &= self.file.write_all(&buf).is_ok();
+                fill = 0;
+            }
+            got += 1;
+        }
+        if fill > 0 {
+            io_ok &= self.file.write_all(&buf[..fill]).is_ok();
+        }
+        self.hash = hash;
+        self.tiles += 1;
+        self.pixels += got;
+        if got != n {
+            return self.fail(FlushError::ShortIterator { area: *area, got });
+        }
+        if !io_ok {
+            return self.fail(FlushError::HostWrite);
+        }
+        Ok(())
+    }
+}
+
+impl<const CHUNK: usize> OriginDimensions for FrameSink<'_, CHUNK> {
+    fn size(&self) -> Size {
+        Size::new(WIDTH, HEIGHT)
+    }
+}
+
+impl<const CHUNK: usize> DrawTarget for FrameSink<'_, CHUNK> {
+    type Color = Rgb565;
+    type Error = FlushError;
+
+    fn draw_iter<I>(&mut self, _pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Pixel<Self::Color>>,
+    {
+        self.fail(FlushError::PerPixelDraw)
+    }
+
+    fn fill_contiguous<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Self::Color>,
+    {
+        let t0 = self.clock.now();
+        let result = self.stream(area, colors);
+        self.flush_ticks += self.clock.now() - t0;
+        result
+    }
+}

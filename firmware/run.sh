@@ -1,0 +1,116 @@
+#!/usr/bin/env bash
+# Builds both fixel firmware images, runs them under QEMU with a deterministic instruction
+# counter (-icount shift=0: 1 instruction = 1 ns of virtual time) and prints Markdown tables of
+# flash/RAM use and instructions per frame and per shaded pixel.
+#
+#   firmware/run.sh                      # opt-level 3 (profile `release`)
+#   PROFILE=release-s firmware/run.sh    # opt-level "s"
+#   TIMEOUT=900 firmware/run.sh          # seconds per QEMU run (default 600)
+#
+# Progress and the raw firmware output go to stderr (and target/fw-out/<image>.log); the tables
+# go to stdout. Bit-identity with the host renderer is checked by `cargo test --test
+# firmware_qemu` in the repository root, not here.
+set -euo pipefail
+cd "$(dirname "$0")"
+PROFILE=${PROFILE:-release}
+TIMEOUT=${TIMEOUT:-600}
+
+# image  target                 machine     RAM budget (bytes)
+IMAGES=(
+  "m4 thumbv7em-none-eabihf mps2-an386 65536"
+  "m0 thumbv6m-none-eabi   microbit   16384"
+)
+
+command -v qemu-system-arm >/dev/null || {
+  echo "qemu-system-arm not found: apt-get install -y qemu-system-arm" >&2; exit 1; }
+for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
+  [ -d "$(rustc --print sysroot)/lib/rustlib/$t" ] || {
+    echo "Rust target $t missing: rustup target add $t" >&2; exit 1; }
+done
+
+# Section sizes: first tool found of rust-size (cargo-binutils), llvm-size, arm-none-eabi-size
+# (all "-A -d": name, size, address), else readelf (binutils reads ARM ELF on any host).
+SIZE_TOOL=""
+for t in ${SIZE_TOOLS-rust-size llvm-size arm-none-eabi-size}; do
+  if command -v "$t" >/dev/null; then SIZE_TOOL=$t; break; fi
+done
+if [ -z "$SIZE_TOOL" ] && ! command -v readelf >/dev/null; then
+  echo "need one of rust-size, llvm-size, arm-none-eabi-size or readelf" >&2; exit 1
+fi
+# sections ELF -> "name size" lines (decimal)
+sections() {
+  if [ -n "$SIZE_TOOL" ]; then
+    "$SIZE_TOOL" -A -d "$1" | awk 'NF == 3 && $1 ~ /^\./ { print $1, $2 }'
+  else
+    readelf -SW "$1" | sed -n 's/^ *\[ *[0-9]*\] *//p' |
+      while read -r name _type _addr _off size _rest; do
+        case $name in .*) echo "$name $((16#$size))" ;; esac
+      done
+  fi
+}
+sec() { awk -v n="$2" '$1 == n { s += $2 } END { print s + 0 }' <<<"$1"; }
+
+mkdir -p target/fw-out
+MEM_ROWS=""
+INS_ROWS=""
+for spec in "${IMAGES[@]}"; do
+  read -r img target machine budget <<<"$spec"
+  pkg=fixel-fw-$img
+  echo "== $img: cargo build --profile $PROFILE -p $pkg --target $target" >&2
+  cargo build --quiet --profile "$PROFILE" -p "$pkg" --target "$target"
+  elf=target/$target/$PROFILE/$pkg
+  log=target/fw-out/$img.log
+  echo "== $img: qemu-system-arm -machine $machine (icount shift=0) $elf" >&2
+  set +e
+  timeout "$TIMEOUT" qemu-system-arm -machine "$machine" -nographic -monitor none \
+    -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
+    -kernel "$elf" >"$log" 2>&1
+  status=$?
+  set -e
+  cat "$log" >&2
+  if [ $status -ne 0 ] || ! grep -q '^done: ok' "$log"; then
+    echo "FAILED: $img exited with status $status (log: firmware/$log)" >&2
+    exit 1
+  fi
+
+  s=$(sections "$elf")
+  text=$(sec "$s" .text); rodata=$(sec "$s" .rodata); vt=$(sec "$s" .vector_table)
+  data=$(sec "$s" .data); bss=$(( $(sec "$s" .bss) + $(sec "$s" .uninit) ))
+  flash=$((vt + text + rodata + data))
+  stack=$(awk '/^stack high-water/ { print $3 }' "$log")
+  buffers=$(sed -n 's/.*(band buffers \([0-9]*\) bytes.*/\1/p' "$log")
+  ram=$((data + bss + stack))
+  MEM_ROWS+="| $img ($machine) | $text | $rodata | $flash | $data + $bss | $stack (bands $buffers) | **$ram** / $budget ($((ram * 100 / budget)) %) |"$'\n'
+
+  # frame N VARIANT hash H insns T flush F geometry G raster R shaded S tiles N raster/px X render/px Y
+  while read -r variant; do
+    row=$(awk -v v="$variant" '
+      $1 == "frame" && $3 == v {
+        for (i = 4; i < NF; i += 2) f[$i] = $(i + 1)
+        render = f["insns"] - f["flush"]
+        cells = cells " | " render
+        if ($2 == 0) {
+          first = sprintf("| %s | %s | %s | %s | %.1f | %.1f |", f["flush"], f["insns"], f["geometry"], f["shaded"], render / f["shaded"], f["raster"] / f["shaded"])
+        }
+      }
+      END { print cells " " first }' "$log")
+    INS_ROWS+="| $img | $variant$row"$'\n'
+  done < <(awk '$1 == "frame" { print $3 }' "$log" | awk '!seen[$0]++')
+done
+
+opt=$(awk -v p="$PROFILE" '
+  $0 ~ "^\\[profile\\." p "\\]" { inp = 1; next } /^\[/ { inp = 0 }
+  inp && $1 == "opt-level" { print $3 }' Cargo.toml)
+[ -n "$opt" ] || opt=3
+echo
+echo "Profile \`$PROFILE\` (opt-level $opt), QEMU $(qemu-system-arm --version | awk 'NR == 1 { print $4 }'), -icount shift=0; sizes by ${SIZE_TOOL:-readelf}."
+echo
+echo "| image | .text | .rodata | flash (vectors+.text+.rodata+.data) | RAM .data + .bss | stack high-water | RAM total / budget |"
+echo "|---|---:|---:|---:|---:|---:|---:|"
+printf '%s' "$MEM_ROWS"
+echo
+echo "Instructions per frame excluding the flush (the harness's sink: hashing and semihosting copy), then frame 0 in detail."
+echo
+echo "| image | variant | frame 0 | frame 50 | frame 100 | frame 150 | flush (f0) | total (f0) | geometry (f0) | shaded px (f0) | insns/shaded px (f0) | raster insns/shaded px (f0) |"
+echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+printf '%s' "$INS_ROWS"

@@ -1,0 +1,204 @@
+//! The integer z-buffer: depth formats, depth tests and the depth precision formula.
+//!
+//! **Input.** Every projected vertex carries its window depth `d = (z/w + 1) / 2` as an
+//! unsigned Q0.32 value `q` in `[0, 2^32]` (computed once per vertex with one `u64` division;
+//! `z` is clamped to `[-w, w]` first, which clipping guarantees up to one rounding unit).
+//!
+//! **Lanes.** Each format turns `q` into an interpolation lane (an affine function of the
+//! screen position, stepped per pixel with wrapping adds) and a stored value:
+//!
+//! | format | lane | lane range | stored | stored range |
+//! |---|---|---|---|---|
+//! | [`Depth16`] | `u32` Q16.16 | `[2^16, 2^32 - 2^17]` | `lane >> 16` (`u16`) | `[1, 65534]` |
+//! | [`Depth32`] | `u64` Q32.6 | `[2^15, 2^38 - 2^15]` | `lane >> 6` (`u32`) | `[512, 2^32 - 513]` |
+//!
+//! The clear value is the format's maximum, so the far plane still passes `Less`.
+//! The margin of at least `2^16` (`2^15`) lane units at both ends is larger than the worst-case
+//! interpolation error at a covered pixel, `(W + H) / 2 + 2^-32·Δ + 1 < 2^14` lane units
+//! for any triangle the guard band admits (see [`crate::raster`]), so a stored value never
+//! wraps and depth order between two surfaces is decided by their true depths to within that
+//! error.
+//!
+//! **Precision.** With a perspective projection (near `n`, far `f`), window depth as a
+//! function of eye distance `z_e` is `d = f/(f-n) · (1 - n/z_e)`, so `∂d/∂z_e = f·n / ((f-n)·z_e²)`.
+//! A `b`-bit buffer resolves two surfaces when they are further apart than
+//!
+//! ```text
+//!     Δz_e ≈ z_e² · (f - n) / (f · n · 2^b)
+//! ```
+//!
+//! For S1 (`n = 0.1`, `f = 100`), 16 bits: `1.5e-4` at `z_e = 1` and `1.52` at `z_e = 100`;
+//! 32 bits: `2.3e-5` at `z_e = 100`.
+
+/// A depth-buffer format: stored value, interpolation lane and their conversion.
+pub trait DepthFormat: Copy + 'static {
+    /// The value kept per pixel.
+    type Stored: Copy + Ord + 'static;
+    /// The interpolation lane (stepped with wrapping adds).
+    type Lane: Copy;
+    /// Value of a cleared pixel (farther than any surface).
+    const CLEAR: Self::Stored;
+    /// Bytes per pixel.
+    const BYTES: usize;
+    /// Turns a vertex's Q0.32 window depth `q` (`0..=2^32`) into a lane value.
+    fn lane_from_q32(q: u64) -> i64;
+    /// Truncates an exact plane value to the lane width (modular).
+    fn lane_from_i128(v: i128) -> Self::Lane;
+    /// `a + b`, wrapping.
+    fn add(a: Self::Lane, b: Self::Lane) -> Self::Lane;
+    /// `a + b·k`, wrapping.
+    fn mul_add(a: Self::Lane, b: Self::Lane, k: i32) -> Self::Lane;
+    /// The stored value for a lane value.
+    fn store(v: Self::Lane) -> Self::Stored;
+}
+
+/// 16-bit depth buffer (2 bytes per pixel).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Depth16;
+
+/// 32-bit depth buffer (4 bytes per pixel).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Depth32;
+
+impl DepthFormat for Depth16 {
+    type Stored = u16;
+    type Lane = u32;
+    const CLEAR: u16 = u16::MAX;
+    const BYTES: usize = 2;
+    #[inline]
+    fn lane_from_q32(q: u64) -> i64 {
+        // q <= 2^32 and the factor < 2^32, so the product < 2^64.
+        let q = q.min(1 << 32);
+        ((1u64 << 16) + ((q * ((1u64 << 32) - 3 * (1u64 << 16))) >> 32)) as i64
+    }
+    #[inline(always)]
+    fn lane_from_i128(v: i128) -> u32 {
+        v as u32
+    }
+    #[inline(always)]
+    fn add(a: u32, b: u32) -> u32 {
+        a.wrapping_add(b)
+    }
+    #[inline(always)]
+    fn mul_add(a: u32, b: u32, k: i32) -> u32 {
+        a.wrapping_add(b.wrapping_mul(k as u32))
+    }
+    #[inline(always)]
+    fn store(v: u32) -> u16 {
+        (v >> 16) as u16
+    }
+}
+
+impl DepthFormat for Depth32 {
+    type Stored = u32;
+    type Lane = u64;
+    const CLEAR: u32 = u32::MAX;
+    const BYTES: usize = 4;
+    #[inline]
+    fn lane_from_q32(q: u64) -> i64 {
+        let q = q.min(1 << 32) as u128;
+        ((1u128 << 15) + ((q * ((1u128 << 38) - (1u128 << 16))) >> 32)) as i64
+    }
+    #[inline(always)]
+    fn lane_from_i128(v: i128) -> u64 {
+        v as u64
+    }
+    #[inline(always)]
+    fn add(a: u64, b: u64) -> u64 {
+        a.wrapping_add(b)
+    }
+    #[inline(always)]
+    fn mul_add(a: u64, b: u64, k: i32) -> u64 {
+        a.wrapping_add(b.wrapping_mul(k as i64 as u64))
+    }
+    #[inline(always)]
+    fn store(v: u64) -> u32 {
+        (v >> 6) as u32
+    }
+}
+
+/// When a fragment passes the depth test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DepthTest {
+    /// Passes when nearer than the stored value (the default).
+    #[default]
+    Less,
+    /// Passes when nearer than or as near as the stored value.
+    LessEqual,
+    /// Always passes (depth is still written when writes are on).
+    Always,
+}
+
+/// Depth test and write mask for a draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DepthState {
+    /// The comparison.
+    pub test: DepthTest,
+    /// Whether passing fragments write their depth.
+    pub write: bool,
+}
+
+impl Default for DepthState {
+    fn default() -> Self {
+        DepthState {
+            test: DepthTest::Less,
+            write: true,
+        }
+    }
+}
+
+/// A depth comparison chosen at compile time (so the raster loop does not branch on it).
+pub(crate) trait DepthCompare {
+    fn pass<T: Ord>(new: T, old: T) -> bool;
+}
+pub(crate) struct CmpLess;
+pub(crate) struct CmpLessEqual;
+pub(crate) struct CmpAlways;
+impl DepthCompare for CmpLess {
+    #[inline(always)]
+    fn pass<T: Ord>(new: T, old: T) -> bool {
+        new < old
+    }
+}
+impl DepthCompare for CmpLessEqual {
+    #[inline(always)]
+    fn pass<T: Ord>(new: T, old: T) -> bool {
+        new <= old
+    }
+}
+impl DepthCompare for CmpAlways {
+    #[inline(always)]
+    fn pass<T: Ord>(_: T, _: T) -> bool {
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_ranges_at_the_limits() {
+        assert_eq!(Depth16::lane_from_q32(0), 1 << 16);
+        assert_eq!(Depth16::lane_from_q32(1 << 32), (1i64 << 32) - (1 << 17));
+        assert_eq!(Depth16::lane_from_q32(u64::MAX), (1i64 << 32) - (1 << 17));
+        assert_eq!(Depth16::store(Depth16::lane_from_q32(0) as u32), 1);
+        assert_eq!(Depth16::store(Depth16::lane_from_q32(1 << 32) as u32), 65534);
+        assert_eq!(Depth32::lane_from_q32(0), 1 << 15);
+        assert_eq!(Depth32::lane_from_q32(1 << 32), (1i64 << 38) - (1 << 15));
+        assert_eq!(Depth32::store(Depth32::lane_from_q32(0) as u64), 512);
+        assert_eq!(
+            Depth32::store(Depth32::lane_from_q32(1 << 32) as u64),
+            u32::MAX - 511
+        );
+    }
+
+    #[test]
+    fn depth_precision_formula_s1() {
+        // Δz = z² (f - n) / (f n 2^b)
+        let (n, f) = (0.1f64, 100.0f64);
+        let dz = |z: f64, b: i32| z * z * (f - n) / (f * n * 2f64.powi(b));
+        assert!((dz(100.0, 16) - 1.524).abs() < 1e-3);
+        assert!((dz(1.0, 16) - 1.524e-4).abs() < 1e-6);
+    }
+}

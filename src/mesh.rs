@@ -1,0 +1,194 @@
+//! Mesh input: positions, optional per-vertex colours and normals, and an index buffer,
+//! all borrowed so that a mesh can live in flash (`&'static` data).
+//!
+//! "Check once, then never panic": [`Mesh::new`] validates every index and every position
+//! once; after that, [`Mesh::triangle`] and [`Mesh::vertex`] cannot fail for indices below
+//! [`Mesh::triangle_count`] / [`Mesh::vertex_count`], and the pipeline indexes without checks
+//! that could panic (it still uses `get` so that a logic error can never become a panic).
+
+use crate::math::Vec3;
+use embedded_graphics_core::pixelcolor::Rgb888;
+
+/// A triangle index buffer: triples of `u16` or `u32` vertex indices.
+#[derive(Debug, Clone, Copy)]
+pub enum Indices<'a> {
+    /// 16-bit indices (meshes of up to 65,536 vertices; half the flash).
+    U16(&'a [[u16; 3]]),
+    /// 32-bit indices.
+    U32(&'a [[u32; 3]]),
+}
+
+impl Indices<'_> {
+    /// Number of triangles.
+    pub fn len(&self) -> usize {
+        match self {
+            Indices::U16(t) => t.len(),
+            Indices::U32(t) => t.len(),
+        }
+    }
+
+    /// True when there are no triangles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Triangle `i` as `u32` indices, `None` past the end.
+    #[inline]
+    pub fn get(&self, i: usize) -> Option<[u32; 3]> {
+        match self {
+            Indices::U16(t) => t.get(i).map(|t| [t[0] as u32, t[1] as u32, t[2] as u32]),
+            Indices::U32(t) => t.get(i).copied(),
+        }
+    }
+}
+
+/// Why a mesh was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshError {
+    /// Triangle `triangle` names vertex `index`, but the mesh has only `vertex_count`.
+    IndexOutOfRange {
+        /// The offending triangle.
+        triangle: usize,
+        /// The index it holds.
+        index: u32,
+        /// How many vertices there are.
+        vertex_count: usize,
+    },
+    /// An attribute array (colours or normals) has a different length than `positions`.
+    AttributeLength,
+    /// Position `vertex` has a component beyond [`crate::math::POSITION_LIMIT`].
+    PositionOutOfRange {
+        /// The offending vertex.
+        vertex: usize,
+    },
+    /// More vertices than a `u32` index can name.
+    TooManyVertices,
+}
+
+/// One vertex's attributes as the vertex shader sees them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VertexAttributes {
+    /// Model-space position.
+    pub position: Vec3,
+    /// Per-vertex colour, if the mesh has colours.
+    pub color: Option<Rgb888>,
+    /// Per-vertex normal, if the mesh has normals.
+    pub normal: Option<Vec3>,
+}
+
+/// A validated indexed triangle mesh over borrowed data.
+///
+/// ```
+/// use fixel::math::Vec3;
+/// use fixel::mesh::{Indices, Mesh, MeshError};
+/// static POS: [Vec3; 3] = [
+///     Vec3::from_bits(0, 0, 0),
+///     Vec3::from_bits(1 << 16, 0, 0),
+///     Vec3::from_bits(0, 1 << 16, 0),
+/// ];
+/// static TRI: [[u16; 3]; 1] = [[0, 1, 2]];
+/// let mesh = Mesh::new(&POS, Indices::U16(&TRI)).unwrap();
+/// assert_eq!(mesh.triangle_count(), 1);
+///
+/// static BAD: [[u16; 3]; 1] = [[0, 1, 3]];
+/// assert!(matches!(
+///     Mesh::new(&POS, Indices::U16(&BAD)),
+///     Err(MeshError::IndexOutOfRange { triangle: 0, index: 3, .. })
+/// ));
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Mesh<'a> {
+    positions: &'a [Vec3],
+    colors: Option<&'a [Rgb888]>,
+    normals: Option<&'a [Vec3]>,
+    indices: Indices<'a>,
+}
+
+impl<'a> Mesh<'a> {
+    /// Validates positions and indices (every index `< positions.len()`, every position within
+    /// [`crate::math::POSITION_LIMIT`]).
+    pub fn new(positions: &'a [Vec3], indices: Indices<'a>) -> Result<Self, MeshError> {
+        if positions.len() > u32::MAX as usize {
+            return Err(MeshError::TooManyVertices);
+        }
+        if let Some(vertex) = positions.iter().position(|p| !p.within_position_limit()) {
+            return Err(MeshError::PositionOutOfRange { vertex });
+        }
+        for t in 0..indices.len() {
+            let Some(tri) = indices.get(t) else { break };
+            for index in tri {
+                if index as usize >= positions.len() {
+                    return Err(MeshError::IndexOutOfRange {
+                        triangle: t,
+                        index,
+                        vertex_count: positions.len(),
+                    });
+                }
+            }
+        }
+        Ok(Mesh {
+            positions,
+            colors: None,
+            normals: None,
+            indices,
+        })
+    }
+
+    /// Adds per-vertex colours (one per position).
+    pub fn with_colors(mut self, colors: &'a [Rgb888]) -> Result<Self, MeshError> {
+        if colors.len() != self.positions.len() {
+            return Err(MeshError::AttributeLength);
+        }
+        self.colors = Some(colors);
+        Ok(self)
+    }
+
+    /// Adds per-vertex normals (one per position, each within the position limit).
+    pub fn with_normals(mut self, normals: &'a [Vec3]) -> Result<Self, MeshError> {
+        if normals.len() != self.positions.len() {
+            return Err(MeshError::AttributeLength);
+        }
+        if let Some(vertex) = normals.iter().position(|p| !p.within_position_limit()) {
+            return Err(MeshError::PositionOutOfRange { vertex });
+        }
+        self.normals = Some(normals);
+        Ok(self)
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// The index buffer.
+    pub fn indices(&self) -> Indices<'a> {
+        self.indices
+    }
+
+    /// Positions.
+    pub fn positions(&self) -> &'a [Vec3] {
+        self.positions
+    }
+
+    /// Triangle `i`'s vertex indices (validated to be `< vertex_count`).
+    #[inline]
+    pub fn triangle(&self, i: usize) -> Option<[u32; 3]> {
+        self.indices.get(i)
+    }
+
+    /// Vertex `i`'s attributes.
+    #[inline]
+    pub fn vertex(&self, i: u32) -> Option<VertexAttributes> {
+        let i = i as usize;
+        Some(VertexAttributes {
+            position: *self.positions.get(i)?,
+            color: self.colors.and_then(|c| c.get(i).copied()),
+            normal: self.normals.and_then(|n| n.get(i).copied()),
+        })
+    }
+}

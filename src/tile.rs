@@ -1,0 +1,250 @@
+//! Tiled rendering and the tile flush: the frame is drawn one tile at a time into small
+//! caller-provided buffers, and each finished tile goes to a `DrawTarget` in one bulk call.
+//!
+//! **Input:** tile buffers (colour and depth slices of at least `tile_w · tile_h` entries),
+//! the viewport, a draw closure. **Output:** for each tile, in row-major tile order, exactly
+//! one `fill_contiguous` over the tile's rectangle (or one `fill_solid` with the clear colour
+//! when no fragment was written), always inside the screen: tiles at the right and bottom
+//! edges are cut to the screen.
+//!
+//! **Tile invariance.** The draw closure runs once per tile and every pixel value is an exact
+//! integer function of its screen position (see [`crate::raster`]), so the output is
+//! bit-identical for every tile shape; a full-frame buffer is one tile the size of the screen.
+//!
+//! RAM: `tile_w · tile_h · (size_of::<C>() + D::BYTES)` bytes, e.g. 240x16 with Rgb565 and
+//! 16-bit depth is 15,360 bytes.
+
+use crate::depth::DepthFormat;
+use crate::pipeline::{draw, DrawError, RenderState, VertexSource};
+use crate::raster::TileView;
+use crate::shader::FragmentShader;
+use crate::viewport::Viewport;
+use crate::Stats;
+use embedded_graphics_core::draw_target::DrawTarget;
+use embedded_graphics_core::geometry::{Point, Size};
+use embedded_graphics_core::pixelcolor::PixelColor;
+use embedded_graphics_core::primitives::Rectangle;
+
+/// Why a renderer could not be configured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConfigError {
+    /// A tile side is zero or larger than the screen.
+    TileSize,
+    /// A buffer has fewer than `tile_w · tile_h` entries.
+    BufferTooSmall {
+        /// Entries needed.
+        needed: usize,
+        /// Entries given.
+        given: usize,
+    },
+}
+
+/// Why a frame could not be rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RenderError<E> {
+    /// The draw target failed; its error, passed through.
+    Target(E),
+    /// A draw call failed.
+    Draw(DrawError),
+    /// The renderer configuration was rejected (by helpers that build one).
+    Config(ConfigError),
+    /// A matrix could not be built (by helpers that build one).
+    Matrix(crate::math::MatrixError),
+    /// A mesh was rejected (by helpers that build one).
+    Mesh(crate::mesh::MeshError),
+}
+
+impl<E> From<DrawError> for RenderError<E> {
+    fn from(e: DrawError) -> Self {
+        RenderError::Draw(e)
+    }
+}
+
+/// Renders frames tile by tile with caller-provided tile buffers.
+///
+/// ```
+/// use embedded_graphics::mock_display::MockDisplay;
+/// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
+/// use fixel::prelude::*;
+///
+/// let mut color = [Rgb565::BLACK; 8 * 4];
+/// let mut depth = [0u16; 8 * 4];
+/// let vp = Viewport::new(8, 8, SubPixelBits::DEFAULT).unwrap();
+/// let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(8, 4), &mut color, &mut depth).unwrap();
+///
+/// static POS: [Vec3; 3] = [
+///     Vec3::from_bits(-1 << 16, -1 << 16, 0),
+///     Vec3::from_bits(1 << 16, -1 << 16, 0),
+///     Vec3::from_bits(-1 << 16, 1 << 16, 0),
+/// ];
+/// static TRI: [[u16; 3]; 1] = [[0, 1, 2]];
+/// let mesh = Mesh::new(&POS, Indices::U16(&TRI)).unwrap();
+/// let vs = TransformVs { mvp: Mat4::IDENTITY };
+/// let fs = ConstantColor(Rgb565::WHITE);
+///
+/// let mut display = MockDisplay::<Rgb565>::new();
+/// r.render(&mut display, |tile| tile.draw(&mesh, &vs, &fs, &RenderState::default())).unwrap();
+/// assert_eq!(r.stats().tiles_flushed, 2);
+/// // Pixel centres strictly below the diagonal: 0 + 1 + ... + 7. The diagonal is a right
+/// // edge, so the 8 centres exactly on it belong to the neighbouring triangle.
+/// assert_eq!(r.stats().fragments_passed, 28);
+/// ```
+pub struct Renderer<'b, C, D: DepthFormat> {
+    color: &'b mut [C],
+    depth: &'b mut [D::Stored],
+    viewport: Viewport,
+    tile: Size,
+    clear: C,
+    stats: Stats,
+}
+
+impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
+    /// A renderer for `viewport` drawing `tile`-sized tiles into `color` and `depth`.
+    ///
+    /// Checks once that the tile fits the screen and the buffers hold a tile.
+    pub fn new(
+        viewport: Viewport,
+        tile: Size,
+        color: &'b mut [C],
+        depth: &'b mut [D::Stored],
+    ) -> Result<Self, ConfigError> {
+        if tile.width == 0
+            || tile.height == 0
+            || tile.width > viewport.width()
+            || tile.height > viewport.height()
+        {
+            return Err(ConfigError::TileSize);
+        }
+        let needed = (tile.width * tile.height) as usize;
+        let given = color.len().min(depth.len());
+        if given < needed {
+            return Err(ConfigError::BufferTooSmall { needed, given });
+        }
+        Ok(Renderer {
+            color,
+            depth,
+            viewport,
+            tile,
+            clear: C::default(),
+            stats: Stats::default(),
+        })
+    }
+
+    /// Sets the colour every tile is cleared to.
+    pub fn set_clear_color(&mut self, c: C) {
+        self.clear = c;
+    }
+
+    /// The viewport.
+    pub fn viewport(&self) -> &Viewport {
+        &self.viewport
+    }
+
+    /// Counters of the last [`Renderer::render`].
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    /// Renders one frame: for every tile, clears it, runs `draw_calls` on it, flushes it to
+    /// `target` with one bulk call. Errors from `target` and from draw calls pass through.
+    pub fn render<T, F>(&mut self, target: &mut T, mut draw_calls: F) -> Result<(), RenderError<T::Error>>
+    where
+        T: DrawTarget<Color = C>,
+        F: FnMut(&mut Tile<'_, C, D>) -> Result<(), DrawError>,
+    {
+        self.stats = Stats {
+            buffer_bytes: (self.tile.width * self.tile.height) as usize
+                * (core::mem::size_of::<C>() + D::BYTES),
+            ..Stats::default()
+        };
+        let (sw, sh) = (self.viewport.width(), self.viewport.height());
+        let mut ty = 0;
+        while ty < sh {
+            let h = self.tile.height.min(sh - ty);
+            let mut tx = 0;
+            while tx < sw {
+                let w = self.tile.width.min(sw - tx);
+                let n = (w * h) as usize;
+                let (color, depth) = (&mut self.color[..n], &mut self.depth[..n]);
+                color.fill(self.clear);
+                depth.fill(D::CLEAR);
+                let mut tile = Tile {
+                    view: TileView {
+                        color,
+                        depth,
+                        x0: tx as i32,
+                        y0: ty as i32,
+                        x1: (tx + w) as i32,
+                        y1: (ty + h) as i32,
+                    },
+                    viewport: &self.viewport,
+                    stats: &mut self.stats,
+                    written: false,
+                };
+                draw_calls(&mut tile)?;
+                let written = tile.written;
+                let rect = Rectangle::new(Point::new(tx as i32, ty as i32), Size::new(w, h));
+                if written {
+                    target
+                        .fill_contiguous(&rect, self.color[..n].iter().copied())
+                        .map_err(RenderError::Target)?;
+                } else {
+                    self.stats.tiles_solid = self.stats.tiles_solid.saturating_add(1);
+                    target.fill_solid(&rect, self.clear).map_err(RenderError::Target)?;
+                }
+                self.stats.tiles_flushed = self.stats.tiles_flushed.saturating_add(1);
+                tx += w;
+            }
+            ty += h;
+        }
+        Ok(())
+    }
+}
+
+/// One tile being drawn: the target of draw calls.
+pub struct Tile<'t, C, D: DepthFormat> {
+    view: TileView<'t, C, D::Stored>,
+    viewport: &'t Viewport,
+    stats: &'t mut Stats,
+    written: bool,
+}
+
+impl<C, D: DepthFormat> Tile<'_, C, D> {
+    /// The screen rectangle this tile covers.
+    pub fn rect(&self) -> Rectangle {
+        Rectangle::new(
+            Point::new(self.view.x0, self.view.y0),
+            Size::new(
+                (self.view.x1 - self.view.x0) as u32,
+                (self.view.y1 - self.view.y0) as u32,
+            ),
+        )
+    }
+
+    /// Draws `mesh`, shading its vertices with `vs` as triangles need them.
+    pub fn draw<const N: usize, VS, FS>(
+        &mut self,
+        mesh: &crate::mesh::Mesh<'_>,
+        vs: &VS,
+        fs: &FS,
+        state: &RenderState,
+    ) -> Result<(), DrawError>
+    where
+        VS: crate::shader::VertexShader<N>,
+        FS: FragmentShader<N, C>,
+    {
+        let src = crate::pipeline::OnTheFly { mesh, shader: vs };
+        self.draw_source(&src, fs, state)
+    }
+
+    /// Draws from any vertex source, e.g. a [`crate::pipeline::ShadedMesh`] shaded once per frame.
+    pub fn draw_source<const N: usize, S, FS>(&mut self, src: &S, fs: &FS, state: &RenderState) -> Result<(), DrawError>
+    where
+        S: VertexSource<N>,
+        FS: FragmentShader<N, C>,
+    {
+        let passed = draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
+        self.written |= passed > 0;
+        Ok(())
+    }
+}

@@ -1,0 +1,283 @@
+//! Viewport transform, sub-pixel snapping, outcodes and the guard band.
+//!
+//! **Input:** clip-space vertices (Q16.16). **Output:** [`ScreenVertex`]es with snapped
+//! integer coordinates, a Q0.32 window depth and the varyings, for vertices inside the guard
+//! band with `w > 0`; an [`Outcode`] for every vertex, which tells primitive assembly whether a
+//! triangle is trivially rejected, needs clipping, or can be projected directly.
+//!
+//! # Coordinates
+//!
+//! Screen `x` grows right and `y` grows down; NDC `(-1, 1)` is the top-left corner of the
+//! screen and pixel `(i, j)` has its centre at `(i + 0.5, j + 0.5)`.
+//! A vertex is snapped to the sub-pixel grid of `2^-s` pixel (`s` = [`SubPixelBits`], 0..=8,
+//! default 8) by rounding half up, and stored in *half sub-pixel units* (`2^-(s+1)` pixel,
+//! always even), so that pixel centres `(2i + 1)·2^s` are integers for every `s`.
+//!
+//! # Guard band and the exact range
+//!
+//! The rasterizer evaluates edge functions and plane equations on these integers. Their
+//! proofs (in [`crate::raster`]) need `|X|, |Y| < 2^23` half sub-pixel units. The guard band
+//! is `|x| <= K_x·w`, `|y| <= K_y·w` with `K = floor(16384 / size)` (so `K >= 4` for screens up to
+//! 4096 pixels): inside it `|X_screen - W/2| <= 8192` pixels, so `|X| <= 12288 · 2^9 < 2^23`.
+//! Only triangles that cross the guard band are clipped in x and y; all others are clipped
+//! (if at all) against near, far and `w >= 2^-16` only.
+//!
+//! # Projection arithmetic
+//!
+//! `X = round((x + w)·W·2^s / (2w))`: `|x + w| < 2^32`, `W <= 2^12`, `2^s <= 2^8`, so the
+//! numerator is below `2^52` in `i64`; `w >= 1` (raw) is guaranteed before the division.
+//! The window depth is `q = ((z + w)·2^31) / w` with `0 <= z + w <= 2w < 2^32`, so the
+//! dividend is below `2^63`.
+
+use crate::shader::ClipVertex;
+
+/// Number of sub-pixel bits used for snapping (0..=8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SubPixelBits(u8);
+
+impl SubPixelBits {
+    /// 8 bits, like Direct3D and llvmpipe.
+    pub const DEFAULT: SubPixelBits = SubPixelBits(8);
+
+    /// `bits` sub-pixel bits; `None` above 8.
+    pub const fn new(bits: u8) -> Option<SubPixelBits> {
+        if bits <= 8 {
+            Some(SubPixelBits(bits))
+        } else {
+            None
+        }
+    }
+
+    /// The number of bits.
+    pub const fn get(self) -> u32 {
+        self.0 as u32
+    }
+}
+
+impl Default for SubPixelBits {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Largest admitted screen dimension in pixels.
+pub const MAX_SCREEN_SIZE: u32 = 4096;
+
+/// The window a frame is rendered to: its size and the snapping precision.
+///
+/// Guarantees (checked by [`Viewport::new`]): `1 <= width, height <= 4096`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Viewport {
+    width: u32,
+    height: u32,
+    subpixel: SubPixelBits,
+    guard_x: i64,
+    guard_y: i64,
+}
+
+impl Viewport {
+    /// A viewport of `width x height` pixels; `None` when a side is 0 or above 4096.
+    ///
+    /// ```
+    /// use fixel::viewport::{SubPixelBits, Viewport};
+    /// let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
+    /// assert_eq!(vp.width(), 320);
+    /// assert!(Viewport::new(0, 240, SubPixelBits::DEFAULT).is_none());
+    /// assert!(Viewport::new(5000, 240, SubPixelBits::DEFAULT).is_none());
+    /// ```
+    pub const fn new(width: u32, height: u32, subpixel: SubPixelBits) -> Option<Viewport> {
+        if width == 0 || height == 0 || width > MAX_SCREEN_SIZE || height > MAX_SCREEN_SIZE {
+            return None;
+        }
+        Some(Viewport {
+            width,
+            height,
+            subpixel,
+            guard_x: (16384 / width) as i64,
+            guard_y: (16384 / height) as i64,
+        })
+    }
+
+    /// Width in pixels.
+    pub const fn width(&self) -> u32 {
+        self.width
+    }
+    /// Height in pixels.
+    pub const fn height(&self) -> u32 {
+        self.height
+    }
+    /// Sub-pixel bits.
+    pub const fn subpixel(&self) -> SubPixelBits {
+        self.subpixel
+    }
+    /// Guard-band factors `(K_x, K_y)`: a vertex is inside when `|x| <= K_x·w`, `|y| <= K_y·w`.
+    pub const fn guard_band(&self) -> (i64, i64) {
+        (self.guard_x, self.guard_y)
+    }
+
+    /// Classifies a clip position against the view volume and the guard band.
+    #[inline]
+    pub fn outcode(&self, p: &[i32; 4]) -> Outcode {
+        let (x, y, z, w) = (p[0] as i64, p[1] as i64, p[2] as i64, p[3] as i64);
+        let mut c = 0u16;
+        c |= (x < -w) as u16 * Outcode::LEFT;
+        c |= (x > w) as u16 * Outcode::RIGHT;
+        c |= (y < -w) as u16 * Outcode::BOTTOM;
+        c |= (y > w) as u16 * Outcode::TOP;
+        c |= (z < -w) as u16 * Outcode::NEAR;
+        c |= (z > w) as u16 * Outcode::FAR;
+        c |= (w < W_MIN as i64) as u16 * Outcode::W_MIN;
+        c |= (x < -self.guard_x * w) as u16 * Outcode::GUARD_LEFT;
+        c |= (x > self.guard_x * w) as u16 * Outcode::GUARD_RIGHT;
+        c |= (y < -self.guard_y * w) as u16 * Outcode::GUARD_BOTTOM;
+        c |= (y > self.guard_y * w) as u16 * Outcode::GUARD_TOP;
+        Outcode(c)
+    }
+
+    /// Projects a vertex whose outcode has none of [`Outcode::MUST_CLIP`] set.
+    ///
+    /// The caller guarantees `w >= W_MIN`, `-w <= z <= w` (up to rounding: `z` is clamped)
+    /// and the guard band; under those the arithmetic below cannot overflow (module docs).
+    #[inline]
+    pub fn project<const N: usize>(&self, v: &ClipVertex<N>) -> ScreenVertex<N> {
+        let p = &v.position;
+        let (x, y, z, w) = (
+            p.x.to_bits() as i64,
+            p.y.to_bits() as i64,
+            p.z.to_bits() as i64,
+            (p.w.to_bits() as i64).max(W_MIN as i64),
+        );
+        let s = self.subpixel.get();
+        let den = 2 * w;
+        let sx = round_div((x + w) * self.width as i64 * (1 << s), den);
+        let sy = round_div((w - y) * self.height as i64 * (1 << s), den);
+        let zc = z.clamp(-w, w);
+        let q = (((zc + w) << 31) / w) as u64;
+        ScreenVertex {
+            x: (2 * sx) as i32,
+            y: (2 * sy) as i32,
+            depth_q32: q,
+            varyings: v.varyings.map(|l| l.to_bits()),
+        }
+    }
+}
+
+/// Smallest admitted `w` (one Q16.16 unit): clipping enforces `w >= W_MIN`.
+pub const W_MIN: i32 = 1;
+
+/// `round(num / den)` (half up) for `den > 0`, with floor semantics for negative `num`.
+#[inline(always)]
+fn round_div(num: i64, den: i64) -> i64 {
+    (2 * num + den).div_euclid(2 * den)
+}
+
+/// Which clip planes and guard-band planes a vertex is outside of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Outcode(pub u16);
+
+impl Outcode {
+    /// `x < -w`
+    pub const LEFT: u16 = 1;
+    /// `x > w`
+    pub const RIGHT: u16 = 2;
+    /// `y < -w`
+    pub const BOTTOM: u16 = 4;
+    /// `y > w`
+    pub const TOP: u16 = 8;
+    /// `z < -w` (in front of the near plane)
+    pub const NEAR: u16 = 16;
+    /// `z > w` (beyond the far plane)
+    pub const FAR: u16 = 32;
+    /// `w < 2^-16` (at or behind the eye)
+    pub const W_MIN: u16 = 64;
+    /// `x < -K_x·w`
+    pub const GUARD_LEFT: u16 = 128;
+    /// `x > K_x·w`
+    pub const GUARD_RIGHT: u16 = 256;
+    /// `y < -K_y·w`
+    pub const GUARD_BOTTOM: u16 = 512;
+    /// `y > K_y·w`
+    pub const GUARD_TOP: u16 = 1024;
+    /// The planes a triangle is clipped against when a vertex is outside them.
+    pub const MUST_CLIP: u16 = Self::NEAR
+        | Self::FAR
+        | Self::W_MIN
+        | Self::GUARD_LEFT
+        | Self::GUARD_RIGHT
+        | Self::GUARD_BOTTOM
+        | Self::GUARD_TOP;
+    /// The planes used for trivial rejection (all vertices outside one of them).
+    pub const REJECT: u16 =
+        Self::LEFT | Self::RIGHT | Self::BOTTOM | Self::TOP | Self::NEAR | Self::FAR | Self::W_MIN;
+}
+
+/// A projected vertex: snapped position in half sub-pixel units, window depth and varyings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ScreenVertex<const N: usize> {
+    /// x in half sub-pixel units (`2^-(s+1)` pixel), even, `|x| < 2^23`.
+    pub x: i32,
+    /// y in half sub-pixel units, even, `|y| < 2^23`.
+    pub y: i32,
+    /// Window depth, Q0.32 in `[0, 2^32]`.
+    pub depth_q32: u64,
+    /// Raw Q16.16 varyings.
+    pub varyings: [i32; N],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec4;
+
+    fn cv(x: f32, y: f32, z: f32, w: f32) -> ClipVertex<0> {
+        ClipVertex {
+            position: Vec4::from_f32(x, y, z, w).unwrap(),
+            varyings: [],
+        }
+    }
+
+    #[test]
+    fn corners_and_centre_snap_exactly() {
+        let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
+        let c = vp.project(&cv(-1.0, 1.0, -1.0, 1.0));
+        assert_eq!((c.x, c.y, c.depth_q32), (0, 0, 0));
+        let c = vp.project(&cv(1.0, -1.0, 1.0, 1.0));
+        assert_eq!((c.x, c.y, c.depth_q32), (320 * 512, 240 * 512, 1 << 32));
+        let c = vp.project(&cv(0.0, 0.0, 0.0, 2.0));
+        assert_eq!((c.x, c.y, c.depth_q32), (160 * 512, 120 * 512, 1 << 31));
+    }
+
+    #[test]
+    fn guard_band_extremes_stay_in_exact_range() {
+        for size in [1u32, 7, 240, 320, 4096] {
+            for s in 0..=8 {
+                let vp = Viewport::new(size, size, SubPixelBits::new(s).unwrap()).unwrap();
+                let (k, _) = vp.guard_band();
+                let w = i32::MAX as i64 / k.max(1);
+                for (x, w) in [(k * w, w), (-k * w, w), (k, 1), (-k, 1)] {
+                    let v = ClipVertex::<0> {
+                        position: Vec4::from_bits(x as i32, x as i32, 0, w as i32),
+                        varyings: [],
+                    };
+                    assert_eq!(vp.outcode(&v.position_bits()).0 & Outcode::MUST_CLIP, 0);
+                    let p = vp.project(&v);
+                    assert!(p.x.unsigned_abs() < 1 << 23 && p.y.unsigned_abs() < 1 << 23);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn outcodes() {
+        let vp = Viewport::new(100, 100, SubPixelBits::DEFAULT).unwrap();
+        let o = |x: f32, y: f32, z: f32, w: f32| vp.outcode(&cv(x, y, z, w).position_bits()).0;
+        assert_eq!(o(0.0, 0.0, 0.0, 1.0), 0);
+        assert_eq!(o(2.0, 0.0, 0.0, 1.0), Outcode::RIGHT);
+        assert_eq!(o(0.0, 0.0, -2.0, 1.0), Outcode::NEAR);
+        assert_eq!(o(0.0, 0.0, 0.0, -1.0) & Outcode::W_MIN, Outcode::W_MIN);
+        assert_eq!(
+            o(-200.0, 0.0, 0.0, 1.0),
+            Outcode::LEFT | Outcode::GUARD_LEFT
+        );
+    }
+}
