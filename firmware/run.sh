@@ -3,9 +3,12 @@
 # counter (-icount shift=0: 1 instruction = 1 ns of virtual time) and prints Markdown tables of
 # flash/RAM use and instructions per frame and per shaded pixel.
 #
-#   firmware/run.sh                      # opt-level 3 (profile `release`)
-#   PROFILE=release-s firmware/run.sh    # opt-level "s"
+#   firmware/run.sh                      # opt-level "s" (profile `release`)
+#   PROFILE=release-o3 firmware/run.sh   # opt-level 3
 #   TIMEOUT=900 firmware/run.sh          # seconds per QEMU run (default 600)
+#   FIXEL_FW_M0_RAM_KB=32 firmware/run.sh # diagnostic: link and run the M0 image with 32 KB of
+#                                        # RAM to measure what an image that does not fit needs
+#   SIZE_TOOLS=none firmware/run.sh      # force the readelf fallback for section sizes
 #
 # Progress and the raw firmware output go to stderr (and target/fw-out/<image>.log); the tables
 # go to stdout. Bit-identity with the host renderer is checked by `cargo test --test
@@ -51,6 +54,7 @@ sections() {
 sec() { awk -v n="$2" '$1 == n { s += $2 } END { print s + 0 }' <<<"$1"; }
 
 mkdir -p target/fw-out
+FAILED=0
 MEM_ROWS=""
 INS_ROWS=""
 for spec in "${IMAGES[@]}"; do
@@ -61,16 +65,24 @@ for spec in "${IMAGES[@]}"; do
   elf=target/$target/$PROFILE/$pkg
   log=target/fw-out/$img.log
   echo "== $img: qemu-system-arm -machine $machine (icount shift=0) $elf" >&2
+  extra=()
+  if [ "$img" = m0 ] && [ -n "${FIXEL_FW_M0_RAM_KB:-}" ]; then
+    extra=(-global "nrf51-soc.sram-size=$((FIXEL_FW_M0_RAM_KB * 1024))")
+  fi
   set +e
-  timeout "$TIMEOUT" qemu-system-arm -machine "$machine" -nographic -monitor none \
+  timeout "$TIMEOUT" qemu-system-arm -machine "$machine" "${extra[@]}" -nographic -monitor none \
     -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
     -kernel "$elf" >"$log" 2>&1
   status=$?
   set -e
   cat "$log" >&2
   if [ $status -ne 0 ] || ! grep -q '^done: ok' "$log"; then
+    why=$(grep -m1 -E '^FAIL|^qemu: fatal' "$log" || true)
+    case $why in *Lockup*) why+=" (stack overflow? FIXEL_FW_M0_RAM_KB=32 measures the need)" ;; esac
     echo "FAILED: $img exited with status $status (log: firmware/$log)" >&2
-    exit 1
+    MEM_ROWS+="| $img ($machine) | FAILED (status $status): ${why:-see firmware/$log} | | | | | |"$'\n'
+    FAILED=1
+    continue
   fi
 
   s=$(sections "$elf")
@@ -80,7 +92,11 @@ for spec in "${IMAGES[@]}"; do
   stack=$(awk '/^stack high-water/ { print $3 }' "$log")
   buffers=$(sed -n 's/.*(band buffers \([0-9]*\) bytes.*/\1/p' "$log")
   ram=$((data + bss + stack))
-  MEM_ROWS+="| $img ($machine) | $text | $rodata | $flash | $data + $bss | $stack (bands $buffers) | **$ram** / $budget ($((ram * 100 / budget)) %) |"$'\n'
+  linked=$(sed -n 's/.*, RAM \([0-9]*\) bytes,.*/\1/p' "$log")
+  note=""
+  [ "$linked" -ne "$budget" ] && note=" (diagnostic build linked for $linked)"
+  [ "$ram" -gt "$budget" ] && note+=" **over budget**"
+  MEM_ROWS+="| $img ($machine) | $text | $rodata | $flash | $data + $bss | $stack (bands $buffers) | **$ram** / $budget ($((ram * 100 / budget)) %)$note |"$'\n'
 
   # frame N VARIANT hash H insns T flush F geometry G raster R shaded S tiles N raster/px X render/px Y
   while read -r variant; do
@@ -101,7 +117,7 @@ done
 opt=$(awk -v p="$PROFILE" '
   $0 ~ "^\\[profile\\." p "\\]" { inp = 1; next } /^\[/ { inp = 0 }
   inp && $1 == "opt-level" { print $3 }' Cargo.toml)
-[ -n "$opt" ] || opt=3
+[ -n "$opt" ] || opt="?"
 echo
 echo "Profile \`$PROFILE\` (opt-level $opt), QEMU $(qemu-system-arm --version | awk 'NR == 1 { print $4 }'), -icount shift=0; sizes by ${SIZE_TOOL:-readelf}."
 echo
@@ -114,3 +130,4 @@ echo
 echo "| image | variant | frame 0 | frame 50 | frame 100 | frame 150 | flush (f0) | total (f0) | geometry (f0) | shaded px (f0) | insns/shaded px (f0) | raster insns/shaded px (f0) |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 printf '%s' "$INS_ROWS"
+exit $FAILED

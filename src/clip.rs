@@ -108,7 +108,10 @@ fn intersect<const N: usize>(
     }
     plane.clamp(&mut p, kx, ky);
     let mut varyings = a.varyings;
-    for (v, (va, vb)) in varyings.iter_mut().zip(a.varyings.iter().zip(b.varyings.iter())) {
+    for (v, (va, vb)) in varyings
+        .iter_mut()
+        .zip(a.varyings.iter().zip(b.varyings.iter()))
+    {
         *v = Scalar::from_bits(lerp(va.to_bits(), vb.to_bits(), num, den));
     }
     ClipVertex {

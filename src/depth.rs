@@ -183,7 +183,10 @@ mod tests {
         assert_eq!(Depth16::lane_from_q32(1 << 32), (1i64 << 32) - (1 << 17));
         assert_eq!(Depth16::lane_from_q32(u64::MAX), (1i64 << 32) - (1 << 17));
         assert_eq!(Depth16::store(Depth16::lane_from_q32(0) as u32), 1);
-        assert_eq!(Depth16::store(Depth16::lane_from_q32(1 << 32) as u32), 65534);
+        assert_eq!(
+            Depth16::store(Depth16::lane_from_q32(1 << 32) as u32),
+            65534
+        );
         assert_eq!(Depth32::lane_from_q32(0), 1 << 15);
         assert_eq!(Depth32::lane_from_q32(1 << 32), (1i64 << 38) - (1 << 15));
         assert_eq!(Depth32::store(Depth32::lane_from_q32(0) as u64), 512);

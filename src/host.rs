@@ -74,7 +74,10 @@ impl<C: embedded_graphics_core::pixelcolor::PixelColor + Default> DrawTarget for
     type Color = C;
     type Error = core::convert::Infallible;
 
-    fn draw_iter<I: IntoIterator<Item = Pixel<C>>>(&mut self, pixels: I) -> Result<(), Self::Error> {
+    fn draw_iter<I: IntoIterator<Item = Pixel<C>>>(
+        &mut self,
+        pixels: I,
+    ) -> Result<(), Self::Error> {
         for Pixel(p, c) in pixels {
             if p.x >= 0 && p.y >= 0 && (p.x as u32) < self.width && (p.y as u32) < self.height {
                 self.pixels[(p.y as u32 * self.width + p.x as u32) as usize] = c;
@@ -83,7 +86,11 @@ impl<C: embedded_graphics_core::pixelcolor::PixelColor + Default> DrawTarget for
         Ok(())
     }
 
-    fn fill_contiguous<I: IntoIterator<Item = C>>(&mut self, area: &Rectangle, colors: I) -> Result<(), Self::Error> {
+    fn fill_contiguous<I: IntoIterator<Item = C>>(
+        &mut self,
+        area: &Rectangle,
+        colors: I,
+    ) -> Result<(), Self::Error> {
         let full = Rectangle::new(Point::zero(), self.size());
         if full.intersection(area) == *area {
             // Fast path: the area is inside the frame, copy row by row.
@@ -136,7 +143,12 @@ impl std::fmt::Display for PngError {
 impl std::error::Error for PngError {}
 
 /// Writes packed 8-bit RGB pixels as a PNG.
-pub fn write_png(path: impl AsRef<Path>, width: u32, height: u32, rgb: &[u8]) -> Result<(), PngError> {
+pub fn write_png(
+    path: impl AsRef<Path>,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+) -> Result<(), PngError> {
     let file = std::fs::File::create(path).map_err(PngError::Io)?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
@@ -160,7 +172,10 @@ pub fn read_png(path: impl AsRef<Path>) -> Result<(u32, u32, Vec<u8>), PngError>
     let data = &buf[..info.buffer_size()];
     let rgb = match info.color_type {
         png::ColorType::Rgb => data.to_vec(),
-        png::ColorType::Rgba => data.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        png::ColorType::Rgba => data
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect(),
         _ => return Err(PngError::Format),
     };
     Ok((info.width, info.height, rgb))
@@ -237,11 +252,17 @@ impl<C: embedded_graphics_core::pixelcolor::PixelColor + Default> DrawTarget for
         Err(StrictError::NotBulk)
     }
 
-    fn fill_contiguous<I: IntoIterator<Item = C>>(&mut self, area: &Rectangle, colors: I) -> Result<(), StrictError> {
+    fn fill_contiguous<I: IntoIterator<Item = C>>(
+        &mut self,
+        area: &Rectangle,
+        colors: I,
+    ) -> Result<(), StrictError> {
         self.mark(area)?;
         let n = area.size.width as usize * area.size.height as usize;
         let mut count = 0;
-        let _ = self.frame.fill_contiguous(area, colors.into_iter().inspect(|_| count += 1));
+        let _ = self
+            .frame
+            .fill_contiguous(area, colors.into_iter().inspect(|_| count += 1));
         if count != n {
             return Err(StrictError::NotBulk);
         }

@@ -286,7 +286,10 @@ impl Mat4F {
     /// ```
     pub fn perspective(fovy: f32, aspect: f32, near: f32, far: f32) -> Result<Mat4F, MatrixError> {
         let (fovy, aspect, near, far) = (check(fovy)?, check(aspect)?, check(near)?, check(far)?);
-        if !(fovy > 0.0 && fovy < core::f32::consts::PI) || aspect <= 0.0 || near <= 0.0 || far <= near
+        if !(fovy > 0.0 && fovy < core::f32::consts::PI)
+            || aspect <= 0.0
+            || near <= 0.0
+            || far <= near
         {
             return Err(MatrixError::Degenerate);
         }
@@ -302,7 +305,14 @@ impl Mat4F {
     }
 
     /// OpenGL-style orthographic projection onto the box `[l, r] x [b, t] x [-n, -f]`.
-    pub fn orthographic(l: f32, r: f32, b: f32, t: f32, n: f32, f: f32) -> Result<Mat4F, MatrixError> {
+    pub fn orthographic(
+        l: f32,
+        r: f32,
+        b: f32,
+        t: f32,
+        n: f32,
+        f: f32,
+    ) -> Result<Mat4F, MatrixError> {
         for v in [l, r, b, t, n, f] {
             check(v)?;
         }
@@ -469,7 +479,11 @@ impl Mat4 {
     /// ```
     #[inline]
     pub fn transform_point(&self, p: Vec3) -> Option<Vec4> {
-        let (x, y, z) = (p.x.to_bits() as i64, p.y.to_bits() as i64, p.z.to_bits() as i64);
+        let (x, y, z) = (
+            p.x.to_bits() as i64,
+            p.y.to_bits() as i64,
+            p.z.to_bits() as i64,
+        );
         let row = |r: &[i32; 4]| -> Option<Scalar> {
             let acc = r[0] as i64 * x + r[1] as i64 * y + r[2] as i64 * z + ((r[3] as i64) << 16);
             let v = round_shr(acc, 16);
@@ -486,10 +500,16 @@ impl Mat4 {
     /// `M·(v, 0)` for directions (normals through an orthonormal model matrix).
     #[inline]
     pub fn transform_dir(&self, v: Vec3) -> Option<Vec3> {
-        let (x, y, z) = (v.x.to_bits() as i64, v.y.to_bits() as i64, v.z.to_bits() as i64);
+        let (x, y, z) = (
+            v.x.to_bits() as i64,
+            v.y.to_bits() as i64,
+            v.z.to_bits() as i64,
+        );
         let row = |r: &[i32; 4]| -> Option<Scalar> {
             let acc = r[0] as i64 * x + r[1] as i64 * y + r[2] as i64 * z;
-            i32::try_from(round_shr(acc, 16)).ok().map(Scalar::from_bits)
+            i32::try_from(round_shr(acc, 16))
+                .ok()
+                .map(Scalar::from_bits)
         };
         Some(Vec3 {
             x: row(&self.rows[0])?,
@@ -535,7 +555,10 @@ mod tests {
     fn sqrt_accuracy() {
         for v in [2.0f32, 0.01, 1e-6, 3.0, 12345.678] {
             let r = sqrt_f32(v) as f64;
-            assert!((r - (v as f64).sqrt()).abs() <= (v as f64).sqrt() * 2.5e-7, "{v}");
+            assert!(
+                (r - (v as f64).sqrt()).abs() <= (v as f64).sqrt() * 2.5e-7,
+                "{v}"
+            );
         }
     }
 

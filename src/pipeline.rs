@@ -13,8 +13,8 @@
 
 use crate::clip::clip_triangle;
 use crate::depth::{CmpAlways, CmpLess, CmpLessEqual, DepthFormat, DepthTest};
-use crate::mesh::{Indices, Mesh};
-use crate::raster::{rasterize, setup, CullMode, RasterCounts, Setup, TileView, Triangle};
+use crate::mesh::Mesh;
+use crate::raster::{rasterize, setup, CullMode, RasterCounts, Setup, TileView};
 use crate::shader::{ClipVertex, FragmentShader, VertexShader};
 use crate::viewport::{Outcode, ScreenVertex, Viewport};
 use crate::{DepthState, Stats};
@@ -28,46 +28,40 @@ pub struct RenderState {
     pub depth: DepthState,
 }
 
-/// A vertex after the vertex stage: clip position (for clipping), outcode, and the projected
-/// screen vertex (meaningful only when the outcode needs no clipping).
+/// A vertex after the vertex stage, as primitive assembly needs it in the common case: the
+/// outcode, and the projected screen vertex (meaningful only when the outcode needs no
+/// clipping). `12 + 4·N` bytes plus the outcode: 28 bytes with 3 varyings, 16 with none.
+/// Triangles that need clipping fetch the clip-space vertices again
+/// ([`VertexSource::clip_vertex`]), so a per-vertex cache need not hold them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PostVertex<const N: usize> {
-    clip: ClipVertex<N>,
     screen: ScreenVertex<N>,
     outcode: Outcode,
 }
 
 impl<const N: usize> PostVertex<N> {
     /// A placeholder value for caller-provided cache arrays (overwritten by
-    /// [`ShadedMesh::shade`]).
+    /// [`ShadedMesh::shade`]); it marks a vertex the shader could not represent.
     pub const EMPTY: PostVertex<N> = PostVertex {
-        clip: ClipVertex {
-            position: crate::math::Vec4::from_bits(0, 0, 0, 0),
-            varyings: [crate::math::Scalar::ZERO; N],
-        },
         screen: ScreenVertex {
             x: 0,
             y: 0,
-            depth_q32: 0,
+            depth: 0,
             varyings: [0; N],
         },
-        outcode: Outcode(Outcode::W_MIN),
+        outcode: Outcode(Outcode::INVALID),
     };
 
     /// Runs the post-transform stage on a shaded vertex.
     #[inline]
-    pub fn new(vp: &Viewport, clip: ClipVertex<N>) -> Self {
+    pub fn new(vp: &Viewport, clip: &ClipVertex<N>) -> Self {
         let outcode = vp.outcode(&clip.position_bits());
         let screen = if outcode.0 & Outcode::MUST_CLIP == 0 {
-            vp.project(&clip)
+            vp.project(clip)
         } else {
             PostVertex::<N>::EMPTY.screen
         };
-        PostVertex {
-            clip,
-            screen,
-            outcode,
-        }
+        PostVertex { screen, outcode }
     }
 }
 
@@ -77,8 +71,11 @@ pub trait VertexSource<const N: usize> {
     fn triangle_count(&self) -> usize;
     /// The indices of triangle `t`.
     fn triangle(&self, t: usize) -> Option<[u32; 3]>;
-    /// Vertex `i` after the vertex stage; `None` when the shader could not represent it.
-    fn vertex(&self, vp: &Viewport, i: u32) -> Option<PostVertex<N>>;
+    /// Vertex `i` after the post-transform stage; its outcode has [`Outcode::INVALID`] set
+    /// when the shader could not represent it.
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N>;
+    /// Vertex `i` in clip space, for triangles that must be clipped.
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>>;
 }
 
 /// A mesh with its vertex shader: every vertex is shaded when a triangle needs it (no RAM
@@ -99,19 +96,86 @@ impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S>
         self.mesh.triangle(t)
     }
     #[inline]
-    fn vertex(&self, vp: &Viewport, i: u32) -> Option<PostVertex<N>> {
-        let attrs = self.mesh.vertex(i)?;
-        let clip = self.shader.shade(&attrs)?;
-        Some(PostVertex::new(vp, clip))
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        match self.clip_vertex(i) {
+            Some(clip) => PostVertex::new(vp, &clip),
+            None => PostVertex::EMPTY,
+        }
+    }
+    #[inline]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.shader.shade(&self.mesh.vertex(i)?)
     }
 }
 
-/// A mesh whose vertices went through the vertex stage once, into a caller-provided cache
-/// (`size_of::<PostVertex<N>>()` bytes per vertex); shared by every tile of the frame.
-pub struct ShadedMesh<'c, 'a, const N: usize> {
-    vertices: &'c [PostVertex<N>],
-    valid: &'c [bool],
-    indices: Indices<'a>,
+/// A mesh whose vertices went through the vertex stage once per frame, into a
+/// caller-provided cache of `size_of::<PostVertex<N>>()` bytes per vertex (28 with three
+/// varyings), shared by every tile of the frame.
+pub struct ShadedMesh<'c, 'm, 'a, S, const N: usize> {
+    cache: &'c [PostVertex<N>],
+    src: OnTheFly<'m, 'a, S>,
+}
+
+impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N> {
+    /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
+    ///
+    /// ```
+    /// use fixel::prelude::*;
+    /// use fixel::DrawError;
+    /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
+    /// let mesh = fixel::scenes::sphere_mesh().unwrap();
+    /// let vs = TransformVs { mvp: fixel::scenes::s1_mvp(0, 240, 240).unwrap() };
+    /// let mut cache = [PostVertex::<0>::EMPTY; 994];
+    /// assert!(ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).is_ok());
+    /// let mut small = [PostVertex::<0>::EMPTY; 10];
+    /// assert_eq!(
+    ///     ShadedMesh::shade(&vp, &mesh, &vs, &mut small).err(),
+    ///     Some(DrawError::CacheTooSmall { needed: 994, capacity: 10 })
+    /// );
+    /// ```
+    pub fn shade(
+        vp: &Viewport,
+        mesh: &'m Mesh<'a>,
+        shader: &'m S,
+        cache: &'c mut [PostVertex<N>],
+    ) -> Result<Self, DrawError> {
+        let n = mesh.vertex_count();
+        if cache.len() < n {
+            return Err(DrawError::CacheTooSmall {
+                needed: n,
+                capacity: cache.len(),
+            });
+        }
+        let src = OnTheFly { mesh, shader };
+        for (i, slot) in cache.iter_mut().take(n).enumerate() {
+            *slot = src.vertex(vp, i as u32);
+        }
+        Ok(ShadedMesh {
+            cache: &cache[..n],
+            src,
+        })
+    }
+}
+
+impl<S: VertexShader<N>, const N: usize> VertexSource<N> for ShadedMesh<'_, '_, '_, S, N> {
+    fn triangle_count(&self) -> usize {
+        self.src.mesh.triangle_count()
+    }
+    #[inline]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.src.mesh.triangle(t)
+    }
+    #[inline]
+    fn vertex(&self, _: &Viewport, i: u32) -> PostVertex<N> {
+        self.cache
+            .get(i as usize)
+            .copied()
+            .unwrap_or(PostVertex::EMPTY)
+    }
+    #[inline]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.src.clip_vertex(i)
+    }
 }
 
 /// Why a draw could not run.
@@ -124,58 +188,6 @@ pub enum DrawError {
         /// Entries in the cache.
         capacity: usize,
     },
-}
-
-impl<'c, 'a, const N: usize> ShadedMesh<'c, 'a, N> {
-    /// Shades every vertex of `mesh` once into `cache` and `valid` (one entry per vertex).
-    pub fn shade<S: VertexShader<N>>(
-        vp: &Viewport,
-        mesh: &Mesh<'a>,
-        shader: &S,
-        cache: &'c mut [PostVertex<N>],
-        valid: &'c mut [bool],
-    ) -> Result<Self, DrawError> {
-        let n = mesh.vertex_count();
-        if cache.len() < n || valid.len() < n {
-            return Err(DrawError::CacheTooSmall {
-                needed: n,
-                capacity: cache.len().min(valid.len()),
-            });
-        }
-        for (i, (slot, ok)) in cache.iter_mut().zip(valid.iter_mut()).take(n).enumerate() {
-            let shaded = mesh
-                .vertex(i as u32)
-                .and_then(|a| shader.shade(&a))
-                .map(|clip| PostVertex::new(vp, clip));
-            *ok = shaded.is_some();
-            if let Some(v) = shaded {
-                *slot = v;
-            }
-        }
-        Ok(ShadedMesh {
-            vertices: &cache[..n],
-            valid: &valid[..n],
-            indices: mesh.indices(),
-        })
-    }
-}
-
-impl<const N: usize> VertexSource<N> for ShadedMesh<'_, '_, N> {
-    fn triangle_count(&self) -> usize {
-        self.indices.len()
-    }
-    #[inline]
-    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
-        self.indices.get(t)
-    }
-    #[inline]
-    fn vertex(&self, _: &Viewport, i: u32) -> Option<PostVertex<N>> {
-        if *self.valid.get(i as usize)? {
-            self.vertices.get(i as usize).copied()
-        } else {
-            None
-        }
-    }
 }
 
 /// Draws every triangle of `src` that touches `tile`.
@@ -193,18 +205,34 @@ where
     F: FragmentShader<N, C>,
 {
     match (state.depth.test, state.depth.write) {
-        (DepthTest::Less, true) => draw_with::<N, D, CmpLess, true, _, _, _>(vp, tile, src, fs, state.cull, stats),
-        (DepthTest::Less, false) => draw_with::<N, D, CmpLess, false, _, _, _>(vp, tile, src, fs, state.cull, stats),
-        (DepthTest::LessEqual, true) => draw_with::<N, D, CmpLessEqual, true, _, _, _>(vp, tile, src, fs, state.cull, stats),
-        (DepthTest::LessEqual, false) => draw_with::<N, D, CmpLessEqual, false, _, _, _>(vp, tile, src, fs, state.cull, stats),
-        (DepthTest::Always, true) => draw_with::<N, D, CmpAlways, true, _, _, _>(vp, tile, src, fs, state.cull, stats),
-        (DepthTest::Always, false) => draw_with::<N, D, CmpAlways, false, _, _, _>(vp, tile, src, fs, state.cull, stats),
+        (DepthTest::Less, true) => {
+            draw_with::<N, D, CmpLess, true, _, _, _>(vp, tile, src, fs, state.cull, stats)
+        }
+        (DepthTest::Less, false) => {
+            draw_with::<N, D, CmpLess, false, _, _, _>(vp, tile, src, fs, state.cull, stats)
+        }
+        (DepthTest::LessEqual, true) => {
+            draw_with::<N, D, CmpLessEqual, true, _, _, _>(vp, tile, src, fs, state.cull, stats)
+        }
+        (DepthTest::LessEqual, false) => {
+            draw_with::<N, D, CmpLessEqual, false, _, _, _>(vp, tile, src, fs, state.cull, stats)
+        }
+        (DepthTest::Always, true) => {
+            draw_with::<N, D, CmpAlways, true, _, _, _>(vp, tile, src, fs, state.cull, stats)
+        }
+        (DepthTest::Always, false) => {
+            draw_with::<N, D, CmpAlways, false, _, _, _>(vp, tile, src, fs, state.cull, stats)
+        }
     }
 }
 
 /// Does the snapped bounding box of `v` reach a pixel centre of the tile?
 #[inline(always)]
-fn touches<const N: usize, C, S>(v: [&ScreenVertex<N>; 3], tile: &TileView<'_, C, S>, s: u32) -> bool {
+fn touches<const N: usize, C, S>(
+    v: [&ScreenVertex<N>; 3],
+    tile: &TileView<'_, C, S>,
+    s: u32,
+) -> bool {
     // Pixel centre of column i is (2i + 1)·2^s in half sub-pixel units.
     let cx0 = (2 * tile.x0 + 1) << s;
     let cx1 = (2 * tile.x1 - 1) << s;
@@ -217,6 +245,19 @@ fn touches<const N: usize, C, S>(v: [&ScreenVertex<N>; 3], tile: &TileView<'_, C
     xmax >= cx0 && xmin <= cx1 && ymax >= cy0 && ymin <= cy1
 }
 
+/// What one draw needs at every triangle; passed by reference so that the per-triangle
+/// functions below keep small stack frames (the Cortex-M0 build has under 1 KB of stack left
+/// beside its 15 KB band buffers).
+struct DrawCtx<'x, 't, F, C, S> {
+    vp: &'x Viewport,
+    tile: &'x mut TileView<'t, C, S>,
+    fs: &'x F,
+    cull: CullMode,
+    stats: &'x mut Stats,
+    counts: RasterCounts,
+}
+
+#[inline(never)]
 fn draw_with<const N: usize, D, T, const W: bool, Src, F, C>(
     vp: &Viewport,
     tile: &mut TileView<'_, C, D::Stored>,
@@ -231,73 +272,107 @@ where
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
-    let s = vp.subpixel().get();
-    let mut counts = RasterCounts::default();
-    let mut piece = |v: [&ScreenVertex<N>; 3], tile: &mut TileView<'_, C, D::Stored>, stats: &mut Stats| {
-        if !touches(v, tile, s) {
-            return;
-        }
-        match setup::<N, D>(vp, cull, v) {
-            Setup::Degenerate => inc(&mut stats.triangles_degenerate),
-            Setup::Culled => inc(&mut stats.triangles_culled),
-            Setup::Empty => inc(&mut stats.triangles_outside),
-            Setup::Small(t) => {
-                inc(&mut stats.triangles_rasterized);
-                run::<i32, D, T, W, N, C, F>(&t, tile, fs, &mut counts)
-            }
-            Setup::Large(t) => {
-                inc(&mut stats.triangles_rasterized);
-                run::<i64, D, T, W, N, C, F>(&t, tile, fs, &mut counts)
-            }
-        }
+    let mut cx = DrawCtx {
+        vp,
+        tile,
+        fs,
+        cull,
+        stats,
+        counts: RasterCounts::default(),
     };
     for t in 0..src.triangle_count() {
-        let Some([i0, i1, i2]) = src.triangle(t) else { break };
-        inc(&mut stats.triangles_in);
-        let (Some(a), Some(b), Some(c)) = (src.vertex(vp, i0), src.vertex(vp, i1), src.vertex(vp, i2)) else {
-            inc(&mut stats.triangles_rejected);
-            continue;
+        let Some([i0, i1, i2]) = src.triangle(t) else {
+            break;
         };
-        let and = a.outcode.0 & b.outcode.0 & c.outcode.0;
-        if and & Outcode::REJECT != 0 {
-            inc(&mut stats.triangles_outside);
+        inc(&mut cx.stats.triangles_in);
+        let (a, b, c) = (src.vertex(vp, i0), src.vertex(vp, i1), src.vertex(vp, i2));
+        let or = a.outcode.0 | b.outcode.0 | c.outcode.0;
+        if or & Outcode::INVALID != 0 {
+            inc(&mut cx.stats.triangles_rejected);
             continue;
         }
-        let or = (a.outcode.0 | b.outcode.0 | c.outcode.0) & Outcode::MUST_CLIP;
-        if or == 0 {
-            piece([&a.screen, &b.screen, &c.screen], tile, stats);
+        if a.outcode.0 & b.outcode.0 & c.outcode.0 & Outcode::REJECT != 0 {
+            inc(&mut cx.stats.triangles_outside);
             continue;
         }
-        inc(&mut stats.triangles_clipped);
-        let poly = clip_triangle(vp, [a.clip, b.clip, c.clip], or);
-        if poly.len() < 3 {
-            inc(&mut stats.triangles_outside);
-            continue;
-        }
-        let first = vp.project(&poly[0]);
-        let mut prev = vp.project(&poly[1]);
-        for v in poly.iter().skip(2) {
-            let cur = vp.project(v);
-            piece([&first, &prev, &cur], tile, stats);
-            prev = cur;
+        if or & Outcode::MUST_CLIP == 0 {
+            piece::<N, D, T, W, F, C>(&mut cx, [&a.screen, &b.screen, &c.screen]);
+        } else {
+            clipped::<N, D, T, W, Src, F, C>(&mut cx, src, [i0, i1, i2], or & Outcode::MUST_CLIP);
         }
     }
+    let counts = cx.counts;
     stats.fragments_tested = stats.fragments_tested.saturating_add(counts.tested);
     stats.fragments_passed = stats.fragments_passed.saturating_add(counts.passed);
     counts.passed
 }
 
-#[inline(always)]
-fn inc(c: &mut u32) {
-    *c = c.saturating_add(1);
+/// Clips, projects and fan-triangulates one triangle; out of line, so that its polygon
+/// buffers take stack only while a triangle is actually being clipped.
+#[inline(never)]
+fn clipped<const N: usize, D, T, const W: bool, Src, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    src: &Src,
+    idx: [u32; 3],
+    planes: u16,
+) where
+    D: DepthFormat,
+    T: crate::depth::DepthCompare,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    inc(&mut cx.stats.triangles_clipped);
+    let (Some(ca), Some(cb), Some(cc)) = (
+        src.clip_vertex(idx[0]),
+        src.clip_vertex(idx[1]),
+        src.clip_vertex(idx[2]),
+    ) else {
+        inc(&mut cx.stats.triangles_rejected);
+        return;
+    };
+    let poly = clip_triangle(cx.vp, [ca, cb, cc], planes);
+    if poly.len() < 3 {
+        inc(&mut cx.stats.triangles_outside);
+        return;
+    }
+    let first = cx.vp.project(&poly[0]);
+    let mut prev = cx.vp.project(&poly[1]);
+    for v in poly.iter().skip(2) {
+        let cur = cx.vp.project(v);
+        piece::<N, D, T, W, F, C>(cx, [&first, &prev, &cur]);
+        prev = cur;
+    }
+}
+
+/// Bounds test against the tile, culling, setup and rasterization of one triangle piece.
+#[inline(never)]
+fn piece<const N: usize, D, T, const W: bool, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    v: [&ScreenVertex<N>; 3],
+) where
+    D: DepthFormat,
+    T: crate::depth::DepthCompare,
+    F: FragmentShader<N, C>,
+{
+    if !touches(v, cx.tile, cx.vp.subpixel().get()) {
+        return;
+    }
+    match setup::<N, D>(cx.vp, cx.cull, v) {
+        Setup::Degenerate => inc(&mut cx.stats.triangles_degenerate),
+        Setup::Culled => inc(&mut cx.stats.triangles_culled),
+        Setup::Empty => inc(&mut cx.stats.triangles_outside),
+        Setup::Ready { tri, small } => {
+            inc(&mut cx.stats.triangles_rasterized);
+            if small {
+                rasterize::<i32, D, T, W, N, C, F>(&tri, cx.tile, cx.fs, &mut cx.counts)
+            } else {
+                rasterize::<i64, D, T, W, N, C, F>(&tri, cx.tile, cx.fs, &mut cx.counts)
+            }
+        }
+    }
 }
 
 #[inline(always)]
-fn run<E: crate::raster::EdgeInt, D: DepthFormat, T: crate::depth::DepthCompare, const W: bool, const N: usize, C, F: FragmentShader<N, C>>(
-    t: &Triangle<E, D::Lane, N>,
-    tile: &mut TileView<'_, C, D::Stored>,
-    fs: &F,
-    counts: &mut RasterCounts,
-) {
-    rasterize::<E, D, T, W, N, C, F>(t, tile, fs, counts)
+fn inc(c: &mut u32) {
+    *c = c.saturating_add(1);
 }

@@ -75,9 +75,25 @@ pub(crate) trait EdgeInt: Copy {
     fn step(self, d: Self) -> Self;
     fn step_by(self, d: Self, k: i32) -> Self;
     fn all_non_negative(a: Self, b: Self, c: Self) -> bool;
+    fn back(self, d: Self) -> Self;
+    fn sign(self) -> i32;
+    /// Bit `i` set when edge value `i` is negative.
+    fn sign_bits(a: Self, b: Self, c: Self) -> u32;
 }
 
 impl EdgeInt for i32 {
+    #[inline(always)]
+    fn sign_bits(a: Self, b: Self, c: Self) -> u32 {
+        ((a as u32 >> 31) | ((b as u32 >> 31) << 1) | ((c as u32 >> 31) << 2)) as u32
+    }
+    #[inline(always)]
+    fn back(self, d: Self) -> Self {
+        self.wrapping_sub(d)
+    }
+    #[inline(always)]
+    fn sign(self) -> i32 {
+        self.signum() as i32
+    }
     #[inline(always)]
     fn from_i64(v: i64) -> Self {
         v as i32
@@ -97,6 +113,18 @@ impl EdgeInt for i32 {
 }
 
 impl EdgeInt for i64 {
+    #[inline(always)]
+    fn sign_bits(a: Self, b: Self, c: Self) -> u32 {
+        ((a as u64 >> 63) | ((b as u64 >> 63) << 1) | ((c as u64 >> 63) << 2)) as u32
+    }
+    #[inline(always)]
+    fn back(self, d: Self) -> Self {
+        self.wrapping_sub(d)
+    }
+    #[inline(always)]
+    fn sign(self) -> i32 {
+        self.signum() as i32
+    }
     #[inline(always)]
     fn from_i64(v: i64) -> Self {
         v
@@ -118,14 +146,16 @@ impl EdgeInt for i64 {
 /// A set-up triangle: pixel bounding box (clamped to the screen, non-empty), edge functions
 /// and lane planes at the box's first pixel centre, and their per-pixel steps.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Triangle<E, L, const N: usize> {
+pub(crate) struct Triangle<L, const N: usize> {
     pub x0: i32,
     pub y0: i32,
     pub x1: i32,
     pub y1: i32,
-    e: [E; 3],
-    ex: [E; 3],
-    ey: [E; 3],
+    /// Edge functions are stored in `i64`; the rasterizer narrows them to `i32` when
+    /// [`Setup::Ready`] says the triangle is small (then they fit, see the module docs).
+    e: [i64; 3],
+    ex: [i64; 3],
+    ey: [i64; 3],
     z: L,
     zx: L,
     zy: L,
@@ -142,10 +172,14 @@ pub(crate) enum Setup<const N: usize, D: DepthFormat> {
     Culled,
     /// Covers no pixel centre of the screen.
     Empty,
-    /// Bounding box under `2^15` units: `i32` edge functions.
-    Small(Triangle<i32, D::Lane, N>),
-    /// Any other admitted triangle: `i64` edge functions.
-    Large(Triangle<i64, D::Lane, N>),
+    /// Ready to rasterize; `small` when the bounding box is under `2^15` units, so that
+    /// `i32` edge functions suffice.
+    Ready {
+        /// The set-up triangle.
+        tri: Triangle<D::Lane, N>,
+        /// Whether `i32` edge functions are exact for it.
+        small: bool,
+    },
 }
 
 struct Planes {
@@ -157,12 +191,13 @@ struct Planes {
     oy: i64,
     recip: i128,
     shift: u32,
-    step: i128,
+    step_shift: u32,
 }
 
 impl Planes {
     /// `(value at the origin centre, step per pixel in x, step per pixel in y)`, exact i128.
-    #[inline]
+    /// Out of line so that one lane's `i128` temporaries are live at a time (stack on M0).
+    #[inline(never)]
     fn plane(&self, a0: i64, a1: i64, a2: i64) -> (i128, i128, i128) {
         let (d1, d2) = (a1 - a0, a2 - a0);
         let nx = d1 * self.dy2 - d2 * self.dy1;
@@ -171,13 +206,17 @@ impl Planes {
         let gy = (ny as i128 * self.recip) >> self.shift;
         let half = 1i128 << 31;
         let c = a0 as i128 + ((gx * self.ox as i128 + gy * self.oy as i128 + half) >> 32);
-        let sx = (gx * self.step + half) >> 32;
-        let sy = (gy * self.step + half) >> 32;
+        let sx = ((gx << self.step_shift) + half) >> 32;
+        let sy = ((gy << self.step_shift) + half) >> 32;
         (c, sx, sy)
     }
 }
 
 /// Culls and sets up one triangle for rasterization.
+///
+/// Out of line: its `i128` temporaries then occupy stack only during setup, not during
+/// rasterization (on the Cortex-M0 every byte of stack counts).
+#[inline(never)]
 pub(crate) fn setup<const N: usize, D: DepthFormat>(
     vp: &Viewport,
     cull: CullMode,
@@ -209,10 +248,12 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
     let (xmin, xmax) = (xs[0].min(xs[1]).min(xs[2]), xs[0].max(xs[1]).max(xs[2]));
     let (ymin, ymax) = (ys[0].min(ys[1]).min(ys[2]), ys[0].max(ys[1]).max(ys[2]));
     // First and one-past-last pixel whose centre (2i+1)·2^s lies in [min, max].
-    let px0 = (xmin - half + step - 1).div_euclid(step).max(0);
-    let px1 = ((xmax - half).div_euclid(step) + 1).min(vp.width() as i64);
-    let py0 = (ymin - half + step - 1).div_euclid(step).max(0);
-    let py1 = ((ymax - half).div_euclid(step) + 1).min(vp.height() as i64);
+    // Arithmetic shifts are floor divisions by the power-of-two step.
+    let sh = s + 1;
+    let px0 = ((xmin - half + step - 1) >> sh).max(0);
+    let px1 = (((xmax - half) >> sh) + 1).min(vp.width() as i64);
+    let py0 = ((ymin - half + step - 1) >> sh).max(0);
+    let py1 = (((ymax - half) >> sh) + 1).min(vp.height() as i64);
     if px0 >= px1 || py0 >= py1 {
         return Setup::Empty;
     }
@@ -243,12 +284,12 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         oy: oy - ys[0],
         recip,
         shift,
-        step: step as i128,
+        step_shift: s + 1,
     };
     let (z, zx, zy) = planes.plane(
-        D::lane_from_q32(a.depth_q32),
-        D::lane_from_q32(b.depth_q32),
-        D::lane_from_q32(c.depth_q32),
+        D::lane_from_q32(a.depth as u64),
+        D::lane_from_q32(b.depth as u64),
+        D::lane_from_q32(c.depth as u64),
     );
     let mut v = [0i32; N];
     let mut vx = [0i32; N];
@@ -264,29 +305,23 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         vy[i] = sy as i32;
     }
     let dmax = (xmax - xmin).max(ymax - ymin);
-    macro_rules! tri {
-        ($t:ty) => {
-            Triangle::<$t, D::Lane, N> {
-                x0: px0 as i32,
-                y0: py0 as i32,
-                x1: px1 as i32,
-                y1: py1 as i32,
-                e: e.map(<$t>::from_i64),
-                ex: ex.map(<$t>::from_i64),
-                ey: ey.map(<$t>::from_i64),
-                z: D::lane_from_i128(z),
-                zx: D::lane_from_i128(zx),
-                zy: D::lane_from_i128(zy),
-                v,
-                vx,
-                vy,
-            }
-        };
-    }
-    if dmax < (1 << 15) {
-        Setup::Small(tri!(i32))
-    } else {
-        Setup::Large(tri!(i64))
+    Setup::Ready {
+        tri: Triangle {
+            x0: px0 as i32,
+            y0: py0 as i32,
+            x1: px1 as i32,
+            y1: py1 as i32,
+            e,
+            ex,
+            ey,
+            z: D::lane_from_i128(z),
+            zx: D::lane_from_i128(zx),
+            zy: D::lane_from_i128(zy),
+            v,
+            vx,
+            vy,
+        },
+        small: dmax < (1 << 15),
     }
 }
 
@@ -308,10 +343,16 @@ pub(crate) struct RasterCounts {
 }
 
 /// Rasterizes `t` into the tile: coverage, depth test (`T`, write when `WRITE`), shading.
-#[inline]
-#[allow(clippy::too_many_arguments)]
+///
+/// Rows are walked with a cursor that starts each row where the previous row's span started
+/// and moves towards the span in the direction the failing edges point to, so finding a span
+/// costs about as many steps as the span start moves (the triangle's perimeter), not the width
+/// of the bounding box. The covered set of a row is an interval (an intersection of three
+/// discrete half-planes), so once a failing edge asks for the opposite direction to the one
+/// already taken, the row is empty.
+#[inline(never)]
 pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
-    t: &Triangle<E, D::Lane, N>,
+    t: &Triangle<D::Lane, N>,
     tile: &mut TileView<'_, C, D::Stored>,
     fs: &F,
     counts: &mut RasterCounts,
@@ -330,7 +371,7 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
     }
     let stride = (tile.x1 - tile.x0) as usize;
     let (kx, ky) = (xs - t.x0, ys - t.y0);
-    let mut er = [0usize, 1, 2].map(|i| t.e[i].step_by(t.ex[i], kx).step_by(t.ey[i], ky));
+    // Row-start values (at x = xs) of the lanes, and the cursor with its edge values.
     let mut zr = D::mul_add(D::mul_add(t.z, t.zx, kx), t.zy, ky);
     let mut vr = [0i32; N];
     for i in 0..N {
@@ -338,42 +379,93 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
             .wrapping_add(t.vx[i].wrapping_mul(kx))
             .wrapping_add(t.vy[i].wrapping_mul(ky));
     }
+    let [ex0, ex1, ex2] = t.ex.map(E::from_i64);
+    let [ey0, ey1, ey2] = t.ey.map(E::from_i64);
+    let mut cx = xs;
+    let [mut c0, mut c1, mut c2] = [0usize, 1, 2].map(|i| {
+        E::from_i64(t.e[i])
+            .step_by(E::from_i64(t.ex[i]), kx)
+            .step_by(E::from_i64(t.ey[i]), ky)
+    });
+    // Edges that, when failing, ask the cursor to move right (E grows with x) or left;
+    // a horizontal edge (ex = 0) is in both sets: failing, it empties the row.
+    let (mut go_right, mut go_left) = (0u32, 0u32);
+    for (i, d) in [ex0, ex1, ex2].into_iter().enumerate() {
+        let sg = E::sign(d);
+        if sg >= 0 {
+            go_left |= (sg == 0) as u32 * (1 << i);
+            go_right |= 1 << i;
+        }
+        if sg <= 0 {
+            go_left |= 1 << i;
+            go_right |= (sg == 0) as u32 * (1 << i);
+        }
+    }
     let mut tested = 0u32;
     let mut passed = 0u32;
     for y in ys..ye {
-        // Find the covered span [xa, xb) of this row: the covered set of a row is an
-        // interval, because it is the intersection of three half-planes.
-        let [mut e0, mut e1, mut e2] = er;
-        let mut x = xs;
-        while x < xe && !E::all_non_negative(e0, e1, e2) {
-            e0 = e0.step(t.ex[0]);
-            e1 = e1.step(t.ex[1]);
-            e2 = e2.step(t.ex[2]);
-            x += 1;
-        }
-        let xa = x;
-        while x < xe && E::all_non_negative(e0, e1, e2) {
-            e0 = e0.step(t.ex[0]);
-            e1 = e1.step(t.ex[1]);
-            e2 = e2.step(t.ex[2]);
-            x += 1;
-        }
-        let xb = x;
-        if xa < xb {
-            let k = xa - xs;
+        let (mut x, mut e0, mut e1, mut e2) = (cx, c0, c1, c2);
+        let mut dir = 0i32;
+        let found = loop {
+            if E::all_non_negative(e0, e1, e2) {
+                // Started inside, or arrived from either side: walk back to the span start.
+                while x > xs {
+                    let (p0, p1, p2) = (e0.back(ex0), e1.back(ex1), e2.back(ex2));
+                    if !E::all_non_negative(p0, p1, p2) {
+                        break;
+                    }
+                    (e0, e1, e2) = (p0, p1, p2);
+                    x -= 1;
+                }
+                break true;
+            }
+            // Failing edges, and the directions they ask for (both: the row is empty).
+            let neg = E::sign_bits(e0, e1, e2);
+            let (r, l) = (neg & go_right != 0, neg & go_left != 0);
+            let need = if r == l {
+                0
+            } else if r {
+                1
+            } else {
+                -1
+            };
+            if need == 0 || (dir != 0 && need != dir) {
+                break false;
+            }
+            dir = need;
+            if need > 0 {
+                if x + 1 >= xe {
+                    break false;
+                }
+                (e0, e1, e2) = (e0.step(ex0), e1.step(ex1), e2.step(ex2));
+                x += 1;
+            } else {
+                if x <= xs {
+                    break false;
+                }
+                (e0, e1, e2) = (e0.back(ex0), e1.back(ex1), e2.back(ex2));
+                x -= 1;
+            }
+        };
+        (cx, c0, c1, c2) = (x, e0, e1, e2);
+        if found {
+            let k = x - xs;
             let mut z = D::mul_add(zr, t.zx, k);
             let mut v = [0i32; N];
             for i in 0..N {
                 v[i] = vr[i].wrapping_add(t.vx[i].wrapping_mul(k));
             }
             let row = (y - tile.y0) as usize * stride;
-            let a = row + (xa - tile.x0) as usize;
-            let b = row + (xb - tile.x0) as usize;
-            // The ranges are inside the tile by construction; `get_mut` keeps a logic error
+            let a = row + (x - tile.x0) as usize;
+            let b = row + (xe - tile.x0) as usize;
+            // The range is inside the tile by construction; `get_mut` keeps a logic error
             // from ever becoming a panic.
             if let (Some(cs), Some(ds)) = (tile.color.get_mut(a..b), tile.depth.get_mut(a..b)) {
-                tested += (xb - xa) as u32;
                 for (c, d) in cs.iter_mut().zip(ds.iter_mut()) {
+                    if !E::all_non_negative(e0, e1, e2) {
+                        break;
+                    }
+                    tested += 1;
                     let zs = D::store(z);
                     if T::pass(zs, *d) {
                         if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
@@ -384,6 +476,7 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
                             passed += 1;
                         }
                     }
+                    (e0, e1, e2) = (e0.step(ex0), e1.step(ex1), e2.step(ex2));
                     z = D::add(z, t.zx);
                     for i in 0..N {
                         v[i] = v[i].wrapping_add(t.vx[i]);
@@ -391,9 +484,9 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
                 }
             }
         }
-        for i in 0..3 {
-            er[i] = er[i].step(t.ey[i]);
-        }
+        c0 = c0.step(ey0);
+        c1 = c1.step(ey1);
+        c2 = c2.step(ey2);
         zr = D::add(zr, t.zy);
         for i in 0..N {
             vr[i] = vr[i].wrapping_add(t.vy[i]);

@@ -14,6 +14,15 @@
 
 use crate::math::{Mat4, Mat4F, MatrixError, Vec3};
 use crate::mesh::{Indices, Mesh};
+use crate::pipeline::{PostVertex, RenderState, ShadedMesh};
+use crate::shader::{
+    ConstantColor, FragmentShader, GouraudFs, GouraudVs, TransformVs, VertexShader,
+};
+use crate::viewport::{SubPixelBits, Viewport};
+use crate::{Depth16, Renderer};
+use embedded_graphics_core::draw_target::DrawTarget;
+use embedded_graphics_core::geometry::Size;
+use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::pixelcolor::Rgb888;
 
 // ---- const-evaluable trigonometry (f64, |error| < 1e-15 on the ranges used) ----
@@ -21,7 +30,11 @@ use embedded_graphics_core::pixelcolor::Rgb888;
 const fn sin_cos_f64(x: f64) -> (f64, f64) {
     // Reduce to r in [-pi/4, pi/4] and quadrant q.
     let k = x * core::f64::consts::FRAC_2_PI;
-    let kf = if k >= 0.0 { (k + 0.5) as i64 } else { (k - 0.5) as i64 };
+    let kf = if k >= 0.0 {
+        (k + 0.5) as i64
+    } else {
+        (k - 0.5) as i64
+    };
     let r = x - kf as f64 * core::f64::consts::FRAC_PI_2;
     let r2 = r * r;
     // Taylor series to r^17 / r^16: truncation error < (pi/4)^19/19! < 1e-17.
@@ -71,8 +84,11 @@ pub const fn uv_sphere_positions<const STACKS: usize, const SLICES: usize, const
         let mut j = 0;
         while j < SLICES {
             let (sp, cp) = sin_cos_f64(2.0 * core::f64::consts::PI * j as f64 / SLICES as f64);
-            out[1 + (i - 1) * SLICES + j] =
-                Vec3::from_bits(q16(radius * st * cp), q16(radius * ct), q16(radius * st * sp));
+            out[1 + (i - 1) * SLICES + j] = Vec3::from_bits(
+                q16(radius * st * cp),
+                q16(radius * ct),
+                q16(radius * st * sp),
+            );
             j += 1;
         }
         i += 1;
@@ -87,7 +103,8 @@ const fn ring<const SLICES: usize>(i: usize, j: usize) -> u16 {
 
 /// Counter-clockwise (seen from outside) triangles of the UV sphere above.
 /// `T` must equal `2·SLICES + (STACKS - 2)·SLICES·2`.
-pub const fn uv_sphere_indices<const STACKS: usize, const SLICES: usize, const T: usize>() -> [[u16; 3]; T] {
+pub const fn uv_sphere_indices<const STACKS: usize, const SLICES: usize, const T: usize>(
+) -> [[u16; 3]; T] {
     assert!(T == 2 * SLICES + (STACKS - 2) * SLICES * 2);
     assert!(2 + (STACKS - 1) * SLICES <= 65536);
     let mut out = [[0u16; 3]; T];
@@ -104,7 +121,12 @@ pub const fn uv_sphere_indices<const STACKS: usize, const SLICES: usize, const T
     while i < STACKS - 1 {
         let mut j = 0;
         while j < SLICES {
-            let (u0, u1, l0, l1) = (ring::<SLICES>(i, j), ring::<SLICES>(i, j + 1), ring::<SLICES>(i + 1, j), ring::<SLICES>(i + 1, j + 1));
+            let (u0, u1, l0, l1) = (
+                ring::<SLICES>(i, j),
+                ring::<SLICES>(i, j + 1),
+                ring::<SLICES>(i + 1, j),
+                ring::<SLICES>(i + 1, j + 1),
+            );
             out[t] = [u0, u1, l0];
             out[t + 1] = [u1, l1, l0];
             t += 2;
@@ -114,7 +136,11 @@ pub const fn uv_sphere_indices<const STACKS: usize, const SLICES: usize, const T
     }
     let mut j = 0;
     while j < SLICES {
-        out[t] = [ring::<SLICES>(STACKS - 1, j), ring::<SLICES>(STACKS - 1, j + 1), south];
+        out[t] = [
+            ring::<SLICES>(STACKS - 1, j),
+            ring::<SLICES>(STACKS - 1, j + 1),
+            south,
+        ];
         t += 1;
         j += 1;
     }
@@ -147,9 +173,11 @@ pub const SPHERE_VERTICES: usize = 2 + 31 * 32;
 /// S1 triangle count.
 pub const SPHERE_TRIANGLES: usize = 32 * 2 + 30 * 32 * 2;
 /// S1 positions (in flash on a microcontroller).
-pub static SPHERE_POSITIONS: [Vec3; SPHERE_VERTICES] = uv_sphere_positions::<32, 32, SPHERE_VERTICES>(1.0);
+pub static SPHERE_POSITIONS: [Vec3; SPHERE_VERTICES] =
+    uv_sphere_positions::<32, 32, SPHERE_VERTICES>(1.0);
 /// S1 triangles.
-pub static SPHERE_INDICES: [[u16; 3]; SPHERE_TRIANGLES] = uv_sphere_indices::<32, 32, SPHERE_TRIANGLES>();
+pub static SPHERE_INDICES: [[u16; 3]; SPHERE_TRIANGLES] =
+    uv_sphere_indices::<32, 32, SPHERE_TRIANGLES>();
 /// S1 Gouraud colours.
 pub static SPHERE_COLORS: [Rgb888; SPHERE_VERTICES] = normal_colors(&SPHERE_POSITIONS);
 
@@ -201,38 +229,105 @@ pub const S2_FRAMES: [u32; 4] = [0, 50, 100, 150];
 
 /// Renders S2 frame `frame` into 240x16 bands in `color`/`depth` (at least 240·16 entries
 /// each), flushing each band to `target` with one `fill_contiguous`. Vertices are shaded per
-/// triangle and band (no per-vertex RAM), so this runs in the 16 KB of a Cortex-M0.
+/// triangle and band (no per-vertex RAM), so this runs in the 16 KB of a Cortex-M0; see
+/// [`render_s2_flat`] and [`render_s2_gouraud`] for the variants with a vertex cache.
 pub fn render_s2_frame<T>(
     frame: u32,
     shading: SphereShading,
-    color: &mut [embedded_graphics_core::pixelcolor::Rgb565],
+    color: &mut [Rgb565],
     depth: &mut [u16],
     target: &mut T,
     stats: &mut crate::Stats,
 ) -> Result<(), crate::RenderError<T::Error>>
 where
-    T: embedded_graphics_core::draw_target::DrawTarget<Color = embedded_graphics_core::pixelcolor::Rgb565>,
+    T: DrawTarget<Color = Rgb565>,
 {
-    use crate::prelude::*;
-    use embedded_graphics_core::geometry::Size;
-    use embedded_graphics_core::pixelcolor::Rgb565;
+    match shading {
+        SphereShading::Flat => render_s2_flat(frame, color, depth, None, target, stats),
+        SphereShading::Gouraud => render_s2_gouraud(frame, color, depth, None, target, stats),
+    }
+}
+
+/// S2 flat: with `cache` (994 entries of 16 bytes), vertices are shaded once per frame,
+/// without it once per triangle and band. The output is the same bits either way.
+pub fn render_s2_flat<T>(
+    frame: u32,
+    color: &mut [Rgb565],
+    depth: &mut [u16],
+    cache: Option<&mut [PostVertex<0>]>,
+    target: &mut T,
+    stats: &mut crate::Stats,
+) -> Result<(), crate::RenderError<T::Error>>
+where
+    T: DrawTarget<Color = Rgb565>,
+{
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::RenderError::Matrix)?;
+    let fs = ConstantColor(Rgb565::from(S1_FLAT_COLOR));
+    render_s2(
+        &TransformVs { mvp },
+        &fs,
+        color,
+        depth,
+        cache,
+        target,
+        stats,
+    )
+}
+
+/// S2 Gouraud: with `cache` (994 entries of 28 bytes), vertices are shaded once per frame,
+/// without it once per triangle and band. The output is the same bits either way.
+pub fn render_s2_gouraud<T>(
+    frame: u32,
+    color: &mut [Rgb565],
+    depth: &mut [u16],
+    cache: Option<&mut [PostVertex<3>]>,
+    target: &mut T,
+    stats: &mut crate::Stats,
+) -> Result<(), crate::RenderError<T::Error>>
+where
+    T: DrawTarget<Color = Rgb565>,
+{
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::RenderError::Matrix)?;
+    render_s2(
+        &GouraudVs { mvp },
+        &GouraudFs,
+        color,
+        depth,
+        cache,
+        target,
+        stats,
+    )
+}
+
+#[inline(never)]
+fn render_s2<T, VS, FS, const N: usize>(
+    vs: &VS,
+    fs: &FS,
+    color: &mut [Rgb565],
+    depth: &mut [u16],
+    cache: Option<&mut [PostVertex<N>]>,
+    target: &mut T,
+    stats: &mut crate::Stats,
+) -> Result<(), crate::RenderError<T::Error>>
+where
+    T: DrawTarget<Color = Rgb565>,
+    VS: VertexShader<N>,
+    FS: FragmentShader<N, Rgb565>,
+{
     use crate::RenderError;
     let vp = Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT)
         .ok_or(RenderError::Config(crate::ConfigError::TileSize))?;
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(RenderError::Matrix)?;
-    let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(S2_WIDTH, S2_BAND_HEIGHT), color, depth)
-        .map_err(RenderError::Config)?;
+    let mut r =
+        Renderer::<Rgb565, Depth16>::new(vp, Size::new(S2_WIDTH, S2_BAND_HEIGHT), color, depth)
+            .map_err(RenderError::Config)?;
     let mesh = sphere_mesh().map_err(RenderError::Mesh)?;
     let state = RenderState::default();
-    let result = match shading {
-        SphereShading::Flat => {
-            let (vs, fs) = (TransformVs { mvp }, ConstantColor(Rgb565::from(S1_FLAT_COLOR)));
-            r.render(target, |tile| tile.draw(&mesh, &vs, &fs, &state))
+    let result = match cache {
+        Some(cache) => {
+            let shaded = ShadedMesh::shade(&vp, &mesh, vs, cache).map_err(RenderError::Draw)?;
+            r.render(target, |tile| tile.draw_source(&shaded, fs, &state))
         }
-        SphereShading::Gouraud => {
-            let vs = GouraudVs { mvp };
-            r.render(target, |tile| tile.draw(&mesh, &vs, &GouraudFs, &state))
-        }
+        None => r.render(target, |tile| tile.draw(&mesh, vs, fs, &state)),
     };
     *stats = *r.stats();
     result
@@ -251,7 +346,10 @@ mod tests {
         assert_eq!(SPHERE_POSITIONS[993], Vec3::from_bits(0, -(1 << 16), 0));
         // Ring 16 is the equator; vertex 8 of it is at azimuth pi/2: (0, 0, 1).
         let p = SPHERE_POSITIONS[1 + 15 * 32 + 8];
-        assert_eq!((p.x.to_bits(), p.y.to_bits(), p.z.to_bits()), (0, 0, 1 << 16));
+        assert_eq!(
+            (p.x.to_bits(), p.y.to_bits(), p.z.to_bits()),
+            (0, 0, 1 << 16)
+        );
     }
 
     #[test]
@@ -270,11 +368,19 @@ mod tests {
     fn every_triangle_faces_outwards() {
         for t in SPHERE_INDICES.iter() {
             let p = t.map(|i| SPHERE_POSITIONS[i as usize]).map(|v| {
-                [v.x.to_num::<f64>(), v.y.to_num::<f64>(), v.z.to_num::<f64>()]
+                [
+                    v.x.to_num::<f64>(),
+                    v.y.to_num::<f64>(),
+                    v.z.to_num::<f64>(),
+                ]
             });
             let u = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
             let v = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-            let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
             let c = [
                 p[0][0] + p[1][0] + p[2][0],
                 p[0][1] + p[1][1] + p[2][1],

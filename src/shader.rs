@@ -121,6 +121,17 @@ pub fn lane_to_u8(v: Scalar) -> u8 {
 impl<C: From<Rgb888>> FragmentShader<3, C> for GouraudFs {
     #[inline(always)]
     fn shade(&self, v: &[Scalar; 3]) -> Option<C> {
+        let half = 1 << 15;
+        let (r, g, b) = (
+            (v[0].to_bits() + half) >> 16,
+            (v[1].to_bits() + half) >> 16,
+            (v[2].to_bits() + half) >> 16,
+        );
+        // Lanes from `GouraudVs` are always in range (interpolation error < 2^-2 unit), so the
+        // saturation below is a rarely taken slow path for other vertex shaders.
+        if (r | g | b) as u32 <= 255 {
+            return Some(C::from(Rgb888::new(r as u8, g as u8, b as u8)));
+        }
         Some(C::from(Rgb888::new(
             lane_to_u8(v[0]),
             lane_to_u8(v[1]),

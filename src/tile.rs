@@ -147,7 +147,11 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
 
     /// Renders one frame: for every tile, clears it, runs `draw_calls` on it, flushes it to
     /// `target` with one bulk call. Errors from `target` and from draw calls pass through.
-    pub fn render<T, F>(&mut self, target: &mut T, mut draw_calls: F) -> Result<(), RenderError<T::Error>>
+    pub fn render<T, F>(
+        &mut self,
+        target: &mut T,
+        mut draw_calls: F,
+    ) -> Result<(), RenderError<T::Error>>
     where
         T: DrawTarget<Color = C>,
         F: FnMut(&mut Tile<'_, C, D>) -> Result<(), DrawError>,
@@ -166,8 +170,8 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
                 let w = self.tile.width.min(sw - tx);
                 let n = (w * h) as usize;
                 let (color, depth) = (&mut self.color[..n], &mut self.depth[..n]);
-                color.fill(self.clear);
-                depth.fill(D::CLEAR);
+                fill(color, self.clear);
+                fill(depth, D::CLEAR);
                 let mut tile = Tile {
                     view: TileView {
                         color,
@@ -190,7 +194,9 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
                         .map_err(RenderError::Target)?;
                 } else {
                     self.stats.tiles_solid = self.stats.tiles_solid.saturating_add(1);
-                    target.fill_solid(&rect, self.clear).map_err(RenderError::Target)?;
+                    target
+                        .fill_solid(&rect, self.clear)
+                        .map_err(RenderError::Target)?;
                 }
                 self.stats.tiles_flushed = self.stats.tiles_flushed.saturating_add(1);
                 tx += w;
@@ -238,13 +244,45 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
     }
 
     /// Draws from any vertex source, e.g. a [`crate::pipeline::ShadedMesh`] shaded once per frame.
-    pub fn draw_source<const N: usize, S, FS>(&mut self, src: &S, fs: &FS, state: &RenderState) -> Result<(), DrawError>
+    pub fn draw_source<const N: usize, S, FS>(
+        &mut self,
+        src: &S,
+        fs: &FS,
+        state: &RenderState,
+    ) -> Result<(), DrawError>
     where
         S: VertexSource<N>,
         FS: FragmentShader<N, C>,
     {
-        let passed = draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
+        let passed =
+            draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
         self.written |= passed > 0;
         Ok(())
+    }
+}
+
+/// Fills `buf` with `v` by doubling copies (`copy_within` is a `memmove`): for 3-byte colours
+/// like `Rgb888`, a plain `fill` stores one element at a time and is several times slower.
+fn fill<T: Copy>(buf: &mut [T], v: T) {
+    let Some(first) = buf.first_mut() else { return };
+    *first = v;
+    let mut done = 1;
+    while done < buf.len() {
+        let n = done.min(buf.len() - done);
+        buf.copy_within(0..n, done);
+        done += n;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn doubling_fill_fills_every_length() {
+        for len in 0..70 {
+            let mut b = [0u8; 70];
+            super::fill(&mut b[..len], 7);
+            assert!(b[..len].iter().all(|v| *v == 7));
+            assert!(b[len..].iter().all(|v| *v == 0));
+        }
     }
 }

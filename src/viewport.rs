@@ -26,8 +26,11 @@
 //!
 //! `X = round((x + w)·W·2^s / (2w))`: `|x + w| < 2^32`, `W <= 2^12`, `2^s <= 2^8`, so the
 //! numerator is below `2^52` in `i64`; `w >= 1` (raw) is guaranteed before the division.
-//! The window depth is `q = ((z + w)·2^31) / w` with `0 <= z + w <= 2w < 2^32`, so the
-//! dividend is below `2^63`.
+//! There is one division per vertex, the reciprocal `r = floor(2^63 / w)` (relative error
+//! below `2^-32`); `X = floor((num + w)·r / 2^64)` then equals the exactly rounded quotient
+//! except when that quotient lies within `2^-9` of a rounding tie (`|X| < 2^23`), where it may
+//! round down instead. The window depth is `q = (z + w)·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
+//! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`.
 
 use crate::shader::ClipVertex;
 
@@ -148,15 +151,19 @@ impl Viewport {
             (p.w.to_bits() as i64).max(W_MIN as i64),
         );
         let s = self.subpixel.get();
-        let den = 2 * w;
-        let sx = round_div((x + w) * self.width as i64 * (1 << s), den);
-        let sy = round_div((w - y) * self.height as i64 * (1 << s), den);
+        // One division per vertex: r = floor(2^63 / w), 2^32 <= r <= 2^63 - 1 for
+        // 1 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
+        // |num + w| < 2^53 so the product stays below 2^116 in i128.
+        let r = ((1u64 << 63) / w as u64) as i128;
+        let sx = (((x + w) * self.width as i64 * (1 << s) + w) as i128 * r) >> 64;
+        let sy = (((w - y) * self.height as i64 * (1 << s) + w) as i128 * r) >> 64;
         let zc = z.clamp(-w, w);
-        let q = (((zc + w) << 31) / w) as u64;
+        // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with (z + w) <= 2w, so q <= 2^32.
+        let q = ((((zc + w) as i128 * r) >> 32) as u64).min(1 << 32);
         ScreenVertex {
             x: (2 * sx) as i32,
             y: (2 * sy) as i32,
-            depth_q32: q,
+            depth: q.min(u32::MAX as u64) as u32,
             varyings: v.varyings.map(|l| l.to_bits()),
         }
     }
@@ -164,12 +171,6 @@ impl Viewport {
 
 /// Smallest admitted `w` (one Q16.16 unit): clipping enforces `w >= W_MIN`.
 pub const W_MIN: i32 = 1;
-
-/// `round(num / den)` (half up) for `den > 0`, with floor semantics for negative `num`.
-#[inline(always)]
-fn round_div(num: i64, den: i64) -> i64 {
-    (2 * num + den).div_euclid(2 * den)
-}
 
 /// Which clip planes and guard-band planes a vertex is outside of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -198,6 +199,8 @@ impl Outcode {
     pub const GUARD_BOTTOM: u16 = 512;
     /// `y > K_y·w`
     pub const GUARD_TOP: u16 = 1024;
+    /// Not a position: the vertex shader could not represent the vertex.
+    pub const INVALID: u16 = 0x8000;
     /// The planes a triangle is clipped against when a vertex is outside them.
     pub const MUST_CLIP: u16 = Self::NEAR
         | Self::FAR
@@ -218,8 +221,8 @@ pub struct ScreenVertex<const N: usize> {
     pub x: i32,
     /// y in half sub-pixel units, even, `|y| < 2^23`.
     pub y: i32,
-    /// Window depth, Q0.32 in `[0, 2^32]`.
-    pub depth_q32: u64,
+    /// Window depth, Q0.32 in `[0, 2^32 - 1]` (the far plane saturates to `2^32 - 1`).
+    pub depth: u32,
     /// Raw Q16.16 varyings.
     pub varyings: [i32; N],
 }
@@ -240,11 +243,11 @@ mod tests {
     fn corners_and_centre_snap_exactly() {
         let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
         let c = vp.project(&cv(-1.0, 1.0, -1.0, 1.0));
-        assert_eq!((c.x, c.y, c.depth_q32), (0, 0, 0));
+        assert_eq!((c.x, c.y, c.depth), (0, 0, 0));
         let c = vp.project(&cv(1.0, -1.0, 1.0, 1.0));
-        assert_eq!((c.x, c.y, c.depth_q32), (320 * 512, 240 * 512, 1 << 32));
+        assert_eq!((c.x, c.y, c.depth), (320 * 512, 240 * 512, u32::MAX));
         let c = vp.project(&cv(0.0, 0.0, 0.0, 2.0));
-        assert_eq!((c.x, c.y, c.depth_q32), (160 * 512, 120 * 512, 1 << 31));
+        assert_eq!((c.x, c.y, c.depth), (160 * 512, 120 * 512, 1 << 31));
     }
 
     #[test]

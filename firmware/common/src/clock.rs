@@ -33,9 +33,11 @@ impl Clock {
         syst.set_reload(MASK);
         syst.clear_current();
         syst.enable_counter();
-        // The counter and its peripheral handle are not needed again.
-        core::mem::forget(syst);
-        Clock { last: Cell::new(SYST::get_current()), ticks: Cell::new(0), hz }
+        Clock {
+            last: Cell::new(SYST::get_current()),
+            ticks: Cell::new(0),
+            hz,
+        }
     }
 
     /// Ticks since [`Clock::start`].
@@ -71,7 +73,11 @@ impl Clock {
             t1 - t0,
             measured,
             self.hz,
-            if ok { "ok" } else { "FAIL (is QEMU running with -icount shift=0?)" }
+            if ok {
+                "ok"
+            } else {
+                "FAIL (is QEMU running with -icount shift=0?)"
+            }
         );
         ok
     }

@@ -4,8 +4,8 @@
 //! [`Board`]. [`run`] renders S2 frames 0, 50, 100 and 150 for every variant of the board into a
 //! [`FrameSink`], which
 //! - checks the flush contract (one `fill_contiguous` per tile, every tile non-empty and inside
-//!   the 240x240 screen, exactly one colour per pixel of the tile, the tiles of a frame cover
-//!   240*240 pixels, no per-pixel `draw_iter`),
+//!   the 240x240 screen, exactly one colour per pixel of the tile, the tile areas of a frame add
+//!   up to 240*240 pixels, no per-pixel `draw_iter`),
 //! - streams the tile's pixels as little-endian `u16` to a host file through semihosting
 //!   (`target/fw-out/<board>-<variant>-<frame:04>.raw`, relative to QEMU's working directory),
 //! - folds the same bytes into an FNV-1a 64 hash,
@@ -19,7 +19,10 @@
 //! Instruction counts: QEMU runs with `-icount shift=0`, so virtual time advances exactly 1 ns
 //! per guest instruction. SysTick runs on the core clock QEMU gives the board (25 MHz on
 //! mps2-an386, 16 MHz on the micro:bit), so one tick is 40 resp. 62.5 instructions; [`clock`]
-//! converts and checks the ratio at start-up against a loop of known length.
+//! converts and checks the ratio at start-up against a loop of known length. Stages: "flush" is
+//! the time inside `fill_contiguous` (this harness's sink, not the library); "geometry" would be a
+//! separately callable vertex pass, which `render_s2_frame` does not have (it shades vertices per
+//! triangle and band), so it prints `n/a` and "raster" is everything else in the frame.
 #![no_std]
 
 pub mod clock;
@@ -38,9 +41,9 @@ pub use clock::Clock;
 pub use sink::{FlushError, FrameSink};
 
 /// Screen width of S2 in pixels.
-pub const WIDTH: u32 = S2_WIDTH as u32;
+pub const WIDTH: u32 = S2_WIDTH;
 /// Screen height of S2 in pixels.
-pub const HEIGHT: u32 = S2_HEIGHT as u32;
+pub const HEIGHT: u32 = S2_HEIGHT;
 /// Pixels in one 240x16 band: the size of each of the two band buffers.
 pub const BAND_PIXELS: usize = (S2_WIDTH as usize) * (S2_BAND_HEIGHT as usize);
 /// The S2 frames measured on the Cortex-M targets (shared/SCENES.md).
@@ -98,12 +101,13 @@ pub fn run<const CHUNK: usize>(board: &Board) -> ! {
     let cp = cortex_m::Peripherals::take().unwrap();
     let clock = Clock::start(cp.SYST, board.systick_hz);
     hprintln!(
-        "fixel-fw {} on {}: S2 {}x{}, band {} px, systick {} Hz",
+        "fixel-fw {} on {}: S2 {}x{}, band {} px, RAM {} bytes, systick {} Hz",
         board.name,
         board.machine,
         WIDTH,
         HEIGHT,
         BAND_PIXELS,
+        stack::ram_bytes(),
         board.systick_hz
     );
     let mut ok = clock.calibrate();
@@ -131,6 +135,9 @@ pub fn run<const CHUNK: usize>(board: &Board) -> ! {
     exit(ok)
 }
 
+/// Out of line, so that the stack frames of the library (inlined into it) and of [`run`] (which
+/// holds the band buffers) stay apart in a disassembly.
+#[inline(never)]
 fn render_one<const CHUNK: usize>(
     board: &Board,
     clock: &Clock,
@@ -142,7 +149,7 @@ fn render_one<const CHUNK: usize>(
     let path = semihost::PathBuf::frame(board.name, variant.name(), frame);
     let file = match semihost::HostFile::create(&path) {
         Ok(f) => f,
-        Err(()) => {
+        Err(semihost::HostIoError) => {
             hprintln!(
                 "FAIL: cannot create host file {} (run from a directory with target/fw-out/, e.g. via qemu-run.sh)",
                 path.as_str()
@@ -154,7 +161,14 @@ fn render_one<const CHUNK: usize>(
     let mut stats = fixel::Stats::default();
 
     let t0 = clock.now();
-    let result = render_s2_frame(frame, variant.shading(), color, depth, &mut sink, &mut stats);
+    let result = render_s2_frame(
+        frame,
+        variant.shading(),
+        color,
+        depth,
+        &mut sink,
+        &mut stats,
+    );
     let t1 = clock.now();
 
     let total = clock.insns(t1 - t0);
@@ -175,10 +189,19 @@ fn render_one<const CHUNK: usize>(
 
     let mut ok = true;
     if let Some(fault) = fault {
-        hprintln!("FAIL: frame {} {}: flush contract violated: {:?}", frame, variant.name(), fault);
+        hprintln!(
+            "FAIL: frame {} {}: flush contract violated: {:?}",
+            frame,
+            variant.name(),
+            fault
+        );
         ok = false;
     } else if result.is_err() {
-        hprintln!("FAIL: frame {} {}: render_s2_frame returned an error", frame, variant.name());
+        hprintln!(
+            "FAIL: frame {} {}: render_s2_frame returned an error",
+            frame,
+            variant.name()
+        );
         ok = false;
     }
     if ok && pixels != WIDTH * HEIGHT {
@@ -237,7 +260,11 @@ impl FrameReport {
 
 /// Ends the QEMU session with exit status 0 (`ok`) or 1.
 pub fn exit(ok: bool) -> ! {
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    debug::exit(if ok {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
     loop {
         core::hint::spin_loop();
     }
@@ -245,7 +272,11 @@ pub fn exit(ok: bool) -> ! {
 
 /// HardFault body for the images' `#[exception] HardFault`: report and exit with failure.
 pub fn hard_fault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
-    hprintln!("FAIL: HardFault at pc {:#010x} lr {:#010x}", ef.pc(), ef.lr());
+    hprintln!(
+        "FAIL: HardFault at pc {:#010x} lr {:#010x}",
+        ef.pc(),
+        ef.lr()
+    );
     exit(false)
 }
 

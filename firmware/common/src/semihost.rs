@@ -5,6 +5,10 @@ use core::fmt::{self, Write};
 
 use cortex_m_semihosting::{nr, syscall};
 
+/// A semihosting call failed (the host refused the file or the write).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct HostIoError;
+
 /// A host file opened for writing through semihosting.
 pub struct HostFile {
     fd: usize,
@@ -12,35 +16,38 @@ pub struct HostFile {
 
 impl HostFile {
     /// Creates (truncates) `path`, relative to QEMU's working directory.
-    pub fn create(path: &PathBuf) -> Result<Self, ()> {
+    pub fn create(path: &PathBuf) -> Result<Self, HostIoError> {
         let bytes = path.as_nul_terminated();
         // SAFETY: the argument block is valid for the call; the name is NUL-terminated and its
         // length excludes the NUL, as SYS_OPEN requires.
         let fd = unsafe {
             syscall(
                 nr::OPEN,
-                &[bytes.as_ptr() as usize, nr::open::W_TRUNC_BINARY, bytes.len() - 1],
+                &[
+                    bytes.as_ptr() as usize,
+                    nr::open::W_TRUNC_BINARY,
+                    bytes.len() - 1,
+                ],
             )
         };
         if fd as isize == -1 {
-            Err(())
+            Err(HostIoError)
         } else {
             Ok(HostFile { fd })
         }
     }
 
     /// Writes all of `buf`.
-    pub fn write_all(&self, mut buf: &[u8]) -> Result<(), ()> {
+    pub fn write_all(&self, mut buf: &[u8]) -> Result<(), HostIoError> {
         while !buf.is_empty() {
             // SAFETY: `buf` is valid for reads of `buf.len()` bytes during the call.
             // SYS_WRITE returns the number of bytes NOT written.
-            let left =
-                unsafe { syscall(nr::WRITE, &[self.fd, buf.as_ptr() as usize, buf.len()]) };
+            let left = unsafe { syscall(nr::WRITE, &[self.fd, buf.as_ptr() as usize, buf.len()]) };
             if left > buf.len() {
-                return Err(());
+                return Err(HostIoError);
             }
             if left == buf.len() {
-                return Err(()); // no progress
+                return Err(HostIoError); // no progress
             }
             buf = &buf[buf.len() - left..];
         }
@@ -66,7 +73,10 @@ pub struct Text<const N: usize> {
 impl<const N: usize> Text<N> {
     /// An empty buffer.
     pub const fn new() -> Self {
-        Text { buf: [0; N], len: 0 }
+        Text {
+            buf: [0; N],
+            len: 0,
+        }
     }
 
     /// Appends formatted text (truncated at the capacity).
@@ -76,11 +86,9 @@ impl<const N: usize> Text<N> {
 
     /// Appends `num / den` with one decimal (`n/a` when `den` is 0).
     pub fn push_tenths(&mut self, num: u64, den: u64) {
-        if den == 0 {
-            self.push_fmt(format_args!("n/a"));
-        } else {
-            let t = (num * 10 + den / 2) / den;
-            self.push_fmt(format_args!("{}.{}", t / 10, t % 10));
+        match (num * 10 + den / 2).checked_div(den) {
+            Some(t) => self.push_fmt(format_args!("{}.{}", t / 10, t % 10)),
+            None => self.push_fmt(format_args!("n/a")),
         }
     }
 
@@ -119,7 +127,10 @@ impl PathBuf {
     /// `target/fw-out/<board>-<variant>-<frame:04>.raw`.
     pub fn frame(board: &str, variant: &str, frame: u32) -> Self {
         let mut t = Text::new();
-        t.push_fmt(format_args!("target/fw-out/{}-{}-{:04}.raw\0", board, variant, frame));
+        t.push_fmt(format_args!(
+            "target/fw-out/{}-{}-{:04}.raw\0",
+            board, variant, frame
+        ));
         PathBuf(t)
     }
 

@@ -30,7 +30,10 @@ pub fn fnv_mul(h: u64) -> u64 {
     let lo_lo = (lo & 0xffff) * P; // < 2^25
     let mid = (lo >> 16) * P + (lo_lo >> 16); // < 2^26; lo * P = mid * 2^16 + (lo_lo & 0xffff)
     let new_lo = (mid << 16) | (lo_lo & 0xffff);
-    let new_hi = hi.wrapping_mul(P).wrapping_add(mid >> 16).wrapping_add(lo << 8);
+    let new_hi = hi
+        .wrapping_mul(P)
+        .wrapping_add(mid >> 16)
+        .wrapping_add(lo << 8);
     ((new_hi as u64) << 32) | new_lo as u64
 }
 
@@ -73,13 +76,21 @@ pub struct FrameSink<'c, const CHUNK: usize> {
 }
 
 impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
-    const CHUNK_OK: () = assert!(CHUNK >= 2 && CHUNK % 2 == 0, "CHUNK must be even and >= 2");
+    const CHUNK_OK: () = assert!(CHUNK >= 2 && CHUNK & 1 == 0, "CHUNK must be even and >= 2");
 
     /// A sink writing to `file`.
     pub fn new(clock: &'c Clock, file: HostFile) -> Self {
         #[allow(clippy::let_unit_value)]
         let () = Self::CHUNK_OK;
-        FrameSink { clock, file, hash: FNV_OFFSET, flush_ticks: 0, tiles: 0, pixels: 0, fault: None }
+        FrameSink {
+            clock,
+            file,
+            hash: FNV_OFFSET,
+            flush_ticks: 0,
+            tiles: 0,
+            pixels: 0,
+            fault: None,
+        }
     }
 
     /// Ticks spent inside `fill_contiguous` so far.

@@ -24,6 +24,11 @@ fn bounds() -> (usize, usize) {
     (addr_of!(__sheap) as usize, addr_of!(_stack_start) as usize)
 }
 
+/// RAM the image was linked for (`memory.x`), in bytes.
+pub fn ram_bytes() -> usize {
+    addr_of!(_stack_start) as usize - ram_start()
+}
+
 fn ram_start() -> usize {
     addr_of!(_ram_start) as usize
 }
