@@ -14,7 +14,7 @@
 use crate::clip::clip_triangle;
 use crate::depth::{CmpAlways, CmpLess, CmpLessEqual, DepthFormat, DepthTest};
 use crate::mesh::Mesh;
-use crate::raster::{rasterize, setup, CullMode, RasterCounts, Setup, TileView};
+use crate::raster::{rasterize, setup, CullMode, RasterCounts, Setup, TileView, Triangle};
 use crate::shader::{ClipVertex, FragmentShader, VertexShader};
 use crate::viewport::{Outcode, ScreenVertex, Viewport};
 use crate::{DepthState, Stats};
@@ -53,7 +53,7 @@ impl<const N: usize> PostVertex<N> {
     };
 
     /// Runs the post-transform stage on a shaded vertex.
-    #[inline]
+    #[inline(never)]
     pub fn new(vp: &Viewport, clip: &ClipVertex<N>) -> Self {
         let outcode = vp.outcode(&clip.position_bits());
         let screen = if outcode.0 & Outcode::MUST_CLIP == 0 {
@@ -76,6 +76,27 @@ pub trait VertexSource<const N: usize> {
     fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N>;
     /// Vertex `i` in clip space, for triangles that must be clipped.
     fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>>;
+
+    /// Calls `f` with the post-transform vertices `idx` of one triangle.
+    ///
+    /// The default fetches them with [`VertexSource::vertex`] into locals; a source that keeps
+    /// its vertices in memory ([`ShadedMesh`]) passes references instead, so that nothing is
+    /// copied per triangle.
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R
+    where
+        Self: Sized,
+    {
+        let a = self.vertex(vp, idx[0]);
+        let b = self.vertex(vp, idx[1]);
+        let c = self.vertex(vp, idx[2]);
+        f([&a, &b, &c])
+    }
 }
 
 /// A mesh with its vertex shader: every vertex is shaded when a triangle needs it (no RAM
@@ -95,14 +116,16 @@ impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S>
     fn triangle(&self, t: usize) -> Option<[u32; 3]> {
         self.mesh.triangle(t)
     }
-    #[inline]
+    // Shading and projection are two out-of-line calls one after the other (not nested), so
+    // that their temporaries never share a stack frame (Cortex-M0).
+    #[inline(always)]
     fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
         match self.clip_vertex(i) {
             Some(clip) => PostVertex::new(vp, &clip),
             None => PostVertex::EMPTY,
         }
     }
-    #[inline]
+    #[inline(never)]
     fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
         self.shader.shade(&self.mesh.vertex(i)?)
     }
@@ -176,6 +199,31 @@ impl<S: VertexShader<N>, const N: usize> VertexSource<N> for ShadedMesh<'_, '_, 
     fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
         self.src.clip_vertex(i)
     }
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R {
+        let c = self.cache;
+        match (
+            c.get(idx[0] as usize),
+            c.get(idx[1] as usize),
+            c.get(idx[2] as usize),
+        ) {
+            (Some(a), Some(b), Some(c)) => f([a, b, c]),
+            // Never taken: `shade` validated the mesh's indices against the cache.
+            _ => {
+                let (a, b, c) = (
+                    self.vertex(vp, idx[0]),
+                    self.vertex(vp, idx[1]),
+                    self.vertex(vp, idx[2]),
+                );
+                f([&a, &b, &c])
+            }
+        }
+    }
 }
 
 /// Why a draw could not run.
@@ -204,26 +252,7 @@ where
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
-    match (state.depth.test, state.depth.write) {
-        (DepthTest::Less, true) => {
-            draw_with::<N, D, CmpLess, true, _, _, _>(vp, tile, src, fs, state.cull, stats)
-        }
-        (DepthTest::Less, false) => {
-            draw_with::<N, D, CmpLess, false, _, _, _>(vp, tile, src, fs, state.cull, stats)
-        }
-        (DepthTest::LessEqual, true) => {
-            draw_with::<N, D, CmpLessEqual, true, _, _, _>(vp, tile, src, fs, state.cull, stats)
-        }
-        (DepthTest::LessEqual, false) => {
-            draw_with::<N, D, CmpLessEqual, false, _, _, _>(vp, tile, src, fs, state.cull, stats)
-        }
-        (DepthTest::Always, true) => {
-            draw_with::<N, D, CmpAlways, true, _, _, _>(vp, tile, src, fs, state.cull, stats)
-        }
-        (DepthTest::Always, false) => {
-            draw_with::<N, D, CmpAlways, false, _, _, _>(vp, tile, src, fs, state.cull, stats)
-        }
-    }
+    draw_with::<N, D, Src, F, C>(vp, tile, src, fs, *state, stats)
 }
 
 /// Does the snapped bounding box of `v` reach a pixel centre of the tile?
@@ -252,23 +281,22 @@ struct DrawCtx<'x, 't, F, C, S> {
     vp: &'x Viewport,
     tile: &'x mut TileView<'t, C, S>,
     fs: &'x F,
-    cull: CullMode,
+    state: RenderState,
     stats: &'x mut Stats,
     counts: RasterCounts,
 }
 
 #[inline(never)]
-fn draw_with<const N: usize, D, T, const W: bool, Src, F, C>(
+fn draw_with<const N: usize, D, Src, F, C>(
     vp: &Viewport,
     tile: &mut TileView<'_, C, D::Stored>,
     src: &Src,
     fs: &F,
-    cull: CullMode,
+    state: RenderState,
     stats: &mut Stats,
 ) -> u32
 where
     D: DepthFormat,
-    T: crate::depth::DepthCompare,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
@@ -276,29 +304,13 @@ where
         vp,
         tile,
         fs,
-        cull,
+        state,
         stats,
         counts: RasterCounts::default(),
     };
     for t in 0..src.triangle_count() {
-        let Some([i0, i1, i2]) = src.triangle(t) else {
+        if !triangle::<N, D, Src, F, C>(&mut cx, src, t) {
             break;
-        };
-        inc(&mut cx.stats.triangles_in);
-        let (a, b, c) = (src.vertex(vp, i0), src.vertex(vp, i1), src.vertex(vp, i2));
-        let or = a.outcode.0 | b.outcode.0 | c.outcode.0;
-        if or & Outcode::INVALID != 0 {
-            inc(&mut cx.stats.triangles_rejected);
-            continue;
-        }
-        if a.outcode.0 & b.outcode.0 & c.outcode.0 & Outcode::REJECT != 0 {
-            inc(&mut cx.stats.triangles_outside);
-            continue;
-        }
-        if or & Outcode::MUST_CLIP == 0 {
-            piece::<N, D, T, W, F, C>(&mut cx, [&a.screen, &b.screen, &c.screen]);
-        } else {
-            clipped::<N, D, T, W, Src, F, C>(&mut cx, src, [i0, i1, i2], or & Outcode::MUST_CLIP);
         }
     }
     let counts = cx.counts;
@@ -307,25 +319,67 @@ where
     counts.passed
 }
 
+/// Primitive assembly of triangle `t` (`false` past the end of the index buffer). Out of line:
+/// the loop above then keeps almost nothing live across it, and this frame holds the three
+/// vertices and the set-up triangle.
+#[inline(never)]
+fn triangle<const N: usize, D, Src, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    src: &Src,
+    t: usize,
+) -> bool
+where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    let Some([i0, i1, i2]) = src.triangle(t) else {
+        return false;
+    };
+    inc(&mut cx.stats.triangles_in);
+    let clip = src.with_vertices(cx.vp, [i0, i1, i2], |[a, b, c]| {
+        let or = a.outcode.0 | b.outcode.0 | c.outcode.0;
+        if or & Outcode::INVALID != 0 {
+            inc(&mut cx.stats.triangles_rejected);
+            return 0;
+        }
+        if a.outcode.0 & b.outcode.0 & c.outcode.0 & Outcode::REJECT != 0 {
+            inc(&mut cx.stats.triangles_outside);
+            return 0;
+        }
+        if or & Outcode::MUST_CLIP == 0 {
+            piece::<N, D, F, C>(cx, &a.screen, &b.screen, &c.screen);
+            return 0;
+        }
+        or & Outcode::MUST_CLIP
+    });
+    if clip != 0 {
+        // After the vertices' storage is released: the clipper's frame is large.
+        clipped::<N, D, Src, F, C>(cx, src, i0, i1, i2, clip);
+    }
+    true
+}
+
 /// Clips, projects and fan-triangulates one triangle; out of line, so that its polygon
 /// buffers take stack only while a triangle is actually being clipped.
 #[inline(never)]
-fn clipped<const N: usize, D, T, const W: bool, Src, F, C>(
+fn clipped<const N: usize, D, Src, F, C>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
     src: &Src,
-    idx: [u32; 3],
+    i0: u32,
+    i1: u32,
+    i2: u32,
     planes: u16,
 ) where
     D: DepthFormat,
-    T: crate::depth::DepthCompare,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
     inc(&mut cx.stats.triangles_clipped);
     let (Some(ca), Some(cb), Some(cc)) = (
-        src.clip_vertex(idx[0]),
-        src.clip_vertex(idx[1]),
-        src.clip_vertex(idx[2]),
+        src.clip_vertex(i0),
+        src.clip_vertex(i1),
+        src.clip_vertex(i2),
     ) else {
         inc(&mut cx.stats.triangles_rejected);
         return;
@@ -339,36 +393,83 @@ fn clipped<const N: usize, D, T, const W: bool, Src, F, C>(
     let mut prev = cx.vp.project(&poly[1]);
     for v in poly.iter().skip(2) {
         let cur = cx.vp.project(v);
-        piece::<N, D, T, W, F, C>(cx, [&first, &prev, &cur]);
+        piece_call::<N, D, F, C>(cx, &first, &prev, &cur);
         prev = cur;
     }
 }
 
-/// Bounds test against the tile, culling, setup and rasterization of one triangle piece.
+/// [`piece`] out of line, for the clipper's pieces.
 #[inline(never)]
-fn piece<const N: usize, D, T, const W: bool, F, C>(
+fn piece_call<const N: usize, D, F, C>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
-    v: [&ScreenVertex<N>; 3],
+    a: &ScreenVertex<N>,
+    b: &ScreenVertex<N>,
+    c: &ScreenVertex<N>,
 ) where
     D: DepthFormat,
-    T: crate::depth::DepthCompare,
     F: FragmentShader<N, C>,
 {
+    piece::<N, D, F, C>(cx, a, b, c)
+}
+
+/// Bounds test against the tile, culling, setup and rasterization of one triangle piece.
+///
+/// Inlined into [`draw_with`]: one stack frame fewer between a draw and the raster loop.
+#[inline(always)]
+fn piece<const N: usize, D, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    a: &ScreenVertex<N>,
+    b: &ScreenVertex<N>,
+    c: &ScreenVertex<N>,
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
+    let v = [a, b, c];
     if !touches(v, cx.tile, cx.vp.subpixel().get()) {
         return;
     }
-    match setup::<N, D>(cx.vp, cx.cull, v) {
+    let mut tri = Triangle::new(D::lane_from_i128(0));
+    match setup::<N, D>(cx.vp, cx.state.cull, v, &mut tri) {
         Setup::Degenerate => inc(&mut cx.stats.triangles_degenerate),
         Setup::Culled => inc(&mut cx.stats.triangles_culled),
         Setup::Empty => inc(&mut cx.stats.triangles_outside),
-        Setup::Ready { tri, small } => {
+        Setup::Ready => {
             inc(&mut cx.stats.triangles_rasterized);
-            if small {
-                rasterize::<i32, D, T, W, N, C, F>(&tri, cx.tile, cx.fs, &mut cx.counts)
-            } else {
-                rasterize::<i64, D, T, W, N, C, F>(&tri, cx.tile, cx.fs, &mut cx.counts)
-            }
+            raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts)
         }
+    }
+}
+
+/// Calls the rasterizer compiled for the edge-function width and the depth test: the
+/// per-pixel loop never branches on either (one match per triangle here instead).
+#[inline(always)]
+fn raster<const N: usize, D, F, C>(
+    t: &Triangle<D::Lane, N>,
+    tile: &mut TileView<'_, C, D::Stored>,
+    fs: &F,
+    depth: DepthState,
+    counts: &mut RasterCounts,
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
+    macro_rules! go {
+        ($cmp:ty, $write:literal) => {
+            if t.small {
+                rasterize::<i32, D, $cmp, $write, N, C, F>(t, tile, fs, counts)
+            } else {
+                rasterize::<i64, D, $cmp, $write, N, C, F>(t, tile, fs, counts)
+            }
+        };
+    }
+    match (depth.test, depth.write) {
+        (DepthTest::Less, true) => go!(CmpLess, true),
+        (DepthTest::Less, false) => go!(CmpLess, false),
+        (DepthTest::LessEqual, true) => go!(CmpLessEqual, true),
+        (DepthTest::LessEqual, false) => go!(CmpLessEqual, false),
+        (DepthTest::Always, true) => go!(CmpAlways, true),
+        (DepthTest::Always, false) => go!(CmpAlways, false),
     }
 }
 

@@ -53,7 +53,9 @@
 //!   triangle may wrap; they are never shaded.
 
 use crate::depth::{DepthCompare, DepthFormat};
-use crate::math::Scalar;
+use crate::math::{
+    div_capped, mul_shr_wrapping, recip63, recip63_restoring, recip94, Scalar, SOFT_DIVIDE,
+};
 use crate::shader::FragmentShader;
 use crate::viewport::{ScreenVertex, Viewport};
 
@@ -71,139 +73,235 @@ pub enum CullMode {
 
 /// An edge-function integer: `i32` for small triangles, `i64` for the rest.
 pub(crate) trait EdgeInt: Copy {
-    fn from_i64(v: i64) -> Self;
+    /// `a · b`, exact for the products the module docs bound.
+    fn mul(a: i32, b: i32) -> Self;
+    /// `self + d` (wrapping: only values past the last visited row may wrap, never used).
     fn step(self, d: Self) -> Self;
-    fn step_by(self, d: Self, k: i32) -> Self;
-    fn all_non_negative(a: Self, b: Self, c: Self) -> bool;
-    fn back(self, d: Self) -> Self;
-    fn sign(self) -> i32;
-    /// Bit `i` set when edge value `i` is negative.
-    fn sign_bits(a: Self, b: Self, c: Self) -> u32;
+    /// `self - 1` when `bias`.
+    fn bias(self, bias: bool) -> Self;
+    /// `self < 0`.
+    fn is_neg(self) -> bool;
+    /// `self > 0`.
+    fn is_pos(self) -> bool;
+    /// `min(ceil(-e / d), n)` for `e < 0 < d`: pixels from the row start to the first one
+    /// inside the edge.
+    fn rise(e: Self, d: Self, n: i32) -> i32;
+    /// `min(floor(e / -d) + 1, n)` for `e >= 0 > d`: pixels from the row start that are
+    /// inside the edge.
+    fn fall(e: Self, d: Self, n: i32) -> i32;
 }
 
 impl EdgeInt for i32 {
     #[inline(always)]
-    fn sign_bits(a: Self, b: Self, c: Self) -> u32 {
-        ((a as u32 >> 31) | ((b as u32 >> 31) << 1) | ((c as u32 >> 31) << 2)) as u32
-    }
-    #[inline(always)]
-    fn back(self, d: Self) -> Self {
-        self.wrapping_sub(d)
-    }
-    #[inline(always)]
-    fn sign(self) -> i32 {
-        self.signum() as i32
-    }
-    #[inline(always)]
-    fn from_i64(v: i64) -> Self {
-        v as i32
+    fn mul(a: i32, b: i32) -> Self {
+        a.wrapping_mul(b)
     }
     #[inline(always)]
     fn step(self, d: Self) -> Self {
         self.wrapping_add(d)
     }
     #[inline(always)]
-    fn step_by(self, d: Self, k: i32) -> Self {
-        self.wrapping_add(d.wrapping_mul(k))
+    fn bias(self, bias: bool) -> Self {
+        self.wrapping_sub(bias as i32)
     }
     #[inline(always)]
-    fn all_non_negative(a: Self, b: Self, c: Self) -> bool {
-        (a | b | c) >= 0
+    fn is_neg(self) -> bool {
+        self < 0
+    }
+    #[inline(always)]
+    fn is_pos(self) -> bool {
+        self > 0
+    }
+    #[inline(always)]
+    fn rise(e: Self, d: Self, n: i32) -> i32 {
+        // -e <= 2^31 and d < 2^24: the numerator is below 2^32 as u32.
+        let a = (e.wrapping_neg() as u32).wrapping_add(d as u32 - 1);
+        div_capped(a, d as u32, n as u32) as i32
+    }
+    #[inline(always)]
+    fn fall(e: Self, d: Self, n: i32) -> i32 {
+        // min(q + 1, n) = min(q, n - 1) + 1, n >= 1.
+        div_capped(e as u32, d.wrapping_neg() as u32, n as u32 - 1) as i32 + 1
     }
 }
 
 impl EdgeInt for i64 {
     #[inline(always)]
-    fn sign_bits(a: Self, b: Self, c: Self) -> u32 {
-        ((a as u64 >> 63) | ((b as u64 >> 63) << 1) | ((c as u64 >> 63) << 2)) as u32
-    }
-    #[inline(always)]
-    fn back(self, d: Self) -> Self {
-        self.wrapping_sub(d)
-    }
-    #[inline(always)]
-    fn sign(self) -> i32 {
-        self.signum() as i32
-    }
-    #[inline(always)]
-    fn from_i64(v: i64) -> Self {
-        v
+    fn mul(a: i32, b: i32) -> Self {
+        a as i64 * b as i64
     }
     #[inline(always)]
     fn step(self, d: Self) -> Self {
         self.wrapping_add(d)
     }
     #[inline(always)]
-    fn step_by(self, d: Self, k: i32) -> Self {
-        self.wrapping_add(d.wrapping_mul(k as i64))
+    fn bias(self, bias: bool) -> Self {
+        self - bias as i64
     }
     #[inline(always)]
-    fn all_non_negative(a: Self, b: Self, c: Self) -> bool {
-        (a | b | c) >= 0
+    fn is_neg(self) -> bool {
+        self < 0
+    }
+    #[inline(always)]
+    fn is_pos(self) -> bool {
+        self > 0
+    }
+    #[inline(always)]
+    fn rise(e: Self, d: Self, n: i32) -> i32 {
+        // ceil(-e / d) = floor((-e - 1) / d) + 1; |e| < 2^49 and d < 2^34.
+        div_below((e.wrapping_neg() - 1) as u64, d as u64, n as u32) as i32 + 1
+    }
+    #[inline(always)]
+    fn fall(e: Self, d: Self, n: i32) -> i32 {
+        div_below(e as u64, d.wrapping_neg() as u64, n as u32) as i32 + 1
     }
 }
 
-/// A set-up triangle: pixel bounding box (clamped to the screen, non-empty), edge functions
-/// and lane planes at the box's first pixel centre, and their per-pixel steps.
+/// `min(floor(a / d), n - 1)` for `d > 0`, `1 <= n <= 4096` and `a < 2^50`: a quotient of at
+/// most 12 bits, by restoring division (`d·2^12 < 2^46`), so that the rare `i64` rows of large
+/// triangles need no 64-bit division routine (and none of its stack on the Cortex-M0).
+#[inline(always)]
+fn div_below(a: u64, d: u64, n: u32) -> u32 {
+    if a >= d * (n as u64 - 1) {
+        return n - 1;
+    }
+    // Now the quotient is below n - 1 < 2^12.
+    let (mut r, mut q) = (a, 0u32);
+    let mut k = 12;
+    while k > 0 {
+        k -= 1;
+        if r >= d << k {
+            r -= d << k;
+            q |= 1 << k;
+        }
+    }
+    q
+}
+
+/// A set-up triangle: its snapped vertices (ordered so that the signed area is positive), its
+/// pixel bounding box (clamped to the screen, non-empty) and its lane planes at the box's
+/// first pixel centre with their per-pixel steps.
+///
+/// Built only by [`setup`], which guarantees the ranges the rasterizer's proofs need; the edge
+/// functions are formed by [`rasterize`] directly in the integer width `small` selects.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Triangle<L, const N: usize> {
-    pub x0: i32,
-    pub y0: i32,
-    pub x1: i32,
-    pub y1: i32,
-    /// Edge functions are stored in `i64`; the rasterizer narrows them to `i32` when
-    /// [`Setup::Ready`] says the triangle is small (then they fit, see the module docs).
-    e: [i64; 3],
-    ex: [i64; 3],
-    ey: [i64; 3],
+    // The box in `i16` (screens are at most 4096 pixels): this struct is on the stack of every
+    // triangle being drawn.
+    x0: i16,
+    y0: i16,
+    x1: i16,
+    y1: i16,
+    /// Vertex positions in half sub-pixel units.
+    vx: [i32; 3],
+    vy: [i32; 3],
+    /// `s + 1`: one pixel is `2^sh` half sub-pixel units.
+    sh: u8,
+    /// The bounding box of the vertices is under `2^15` units in both directions, so that
+    /// `i32` edge functions are exact (module docs).
+    pub small: bool,
     z: L,
     zx: L,
     zy: L,
     v: [i32; N],
-    vx: [i32; N],
-    vy: [i32; N],
+    vx_: [i32; N],
+    vy_: [i32; N],
+}
+
+impl<L: Copy, const N: usize> Triangle<L, N> {
+    /// Storage for [`setup`] to fill (`zero` is any lane value).
+    #[inline(always)]
+    pub(crate) fn new(zero: L) -> Self {
+        Triangle {
+            x0: 0,
+            y0: 0,
+            x1: 0,
+            y1: 0,
+            vx: [0; 3],
+            vy: [0; 3],
+            sh: 1,
+            small: true,
+            z: zero,
+            zx: zero,
+            zy: zero,
+            v: [0; N],
+            vx_: [0; N],
+            vy_: [0; N],
+        }
+    }
 }
 
 /// Result of triangle setup.
-pub(crate) enum Setup<const N: usize, D: DepthFormat> {
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Setup {
     /// Zero area after snapping.
     Degenerate,
     /// Removed by the cull mode.
     Culled,
     /// Covers no pixel centre of the screen.
     Empty,
-    /// Ready to rasterize; `small` when the bounding box is under `2^15` units, so that
-    /// `i32` edge functions suffice.
-    Ready {
-        /// The set-up triangle.
-        tri: Triangle<D::Lane, N>,
-        /// Whether `i32` edge functions are exact for it.
-        small: bool,
-    },
+    /// The triangle was written and is ready to rasterize.
+    Ready,
 }
 
+/// What the plane equations of one triangle share (module docs, "Plane equations").
 struct Planes {
-    dx1: i64,
-    dy1: i64,
-    dx2: i64,
-    dy2: i64,
-    ox: i64,
-    oy: i64,
-    recip: i128,
+    /// `v1 - v0` and `v2 - v0`, `|·| < 2^24`.
+    dx1: i32,
+    dy1: i32,
+    dx2: i32,
+    dy2: i32,
+    /// The bounding box's first pixel centre relative to `v0`, `|·| < 2^24`.
+    ox: i32,
+    oy: i32,
+    /// `R = floor(2^Q / A) < 2^64`.
+    recip: u64,
+    /// `Q - 32`: 31 or 62.
     shift: u32,
+    /// `s + 1`.
     step_shift: u32,
 }
 
 impl Planes {
-    /// `(value at the origin centre, step per pixel in x, step per pixel in y)`, exact i128.
-    /// Out of line so that one lane's `i128` temporaries are live at a time (stack on M0).
-    #[inline(never)]
-    fn plane(&self, a0: i64, a1: i64, a2: i64) -> (i128, i128, i128) {
+    /// `nx, ny`, the numerators of the two gradients (`|·| < 2^63`, module docs).
+    #[inline(always)]
+    fn numerators(&self, a0: i64, a1: i64, a2: i64) -> (i64, i64) {
         let (d1, d2) = (a1 - a0, a2 - a0);
-        let nx = d1 * self.dy2 - d2 * self.dy1;
-        let ny = d2 * self.dx1 - d1 * self.dx2;
-        let gx = (nx as i128 * self.recip) >> self.shift;
-        let gy = (ny as i128 * self.recip) >> self.shift;
+        let nx = d1 * self.dy2 as i64 - d2 * self.dy1 as i64;
+        let ny = d2 * self.dx1 as i64 - d1 * self.dx2 as i64;
+        (nx, ny)
+    }
+
+    /// `(value at the origin centre, step per pixel in x, step per pixel in y)` modulo `2^32`,
+    /// for lanes of at most 32 bits. These are exactly the low 32 bits of [`Planes::plane_wide`]:
+    /// the low `32 + k` bits of a sum or product depend only on the low `32 + k` bits of its
+    /// operands, so `G mod 2^64` (taken from the 128-bit product by `mul_shr_wrapping`) and
+    /// `u64` wrapping arithmetic give bits `32..64` of `G·Δ + 2^31`: no `i128` at all.
+    #[inline(always)]
+    fn plane32(&self, a0: i64, a1: i64, a2: i64) -> (u32, u32, u32) {
+        let (nx, ny) = self.numerators(a0, a1, a2);
+        let gx = mul_shr_wrapping(nx, self.recip, self.shift);
+        let gy = mul_shr_wrapping(ny, self.recip, self.shift);
+        let half = 1u64 << 31;
+        let at = gx
+            .wrapping_mul(self.ox as i64 as u64)
+            .wrapping_add(gy.wrapping_mul(self.oy as i64 as u64))
+            .wrapping_add(half);
+        let c = (a0 as u32).wrapping_add((at >> 32) as u32);
+        let sx = ((gx << self.step_shift).wrapping_add(half) >> 32) as u32;
+        let sy = ((gy << self.step_shift).wrapping_add(half) >> 32) as u32;
+        (c, sx, sy)
+    }
+
+    /// The same, exact in `i128`, for lanes wider than 32 bits ([`crate::Depth32`]).
+    /// Out of line: its `i128` temporaries then take stack only on that path.
+    #[inline(never)]
+    fn plane_wide(&self, a0: i64, a1: i64, a2: i64) -> (i128, i128, i128) {
+        let (nx, ny) = self.numerators(a0, a1, a2);
+        let recip = self.recip as i128;
+        let shift = self.shift;
+        let gx = (nx as i128 * recip) >> shift;
+        let gy = (ny as i128 * recip) >> shift;
         let half = 1i128 << 31;
         let c = a0 as i128 + ((gx * self.ox as i128 + gy * self.oy as i128 + half) >> 32);
         let sx = ((gx << self.step_shift) + half) >> 32;
@@ -212,19 +310,30 @@ impl Planes {
     }
 }
 
-/// Culls and sets up one triangle for rasterization.
+/// Culls and sets up one triangle for rasterization, writing it into `t`.
 ///
-/// Out of line: its `i128` temporaries then occupy stack only during setup, not during
-/// rasterization (on the Cortex-M0 every byte of stack counts).
+/// Out of line, and writing into caller storage instead of returning the triangle: its
+/// temporaries then occupy stack only during setup, not during rasterization (on the
+/// Cortex-M0 every byte of stack counts).
 #[inline(never)]
 pub(crate) fn setup<const N: usize, D: DepthFormat>(
     vp: &Viewport,
     cull: CullMode,
     v: [&ScreenVertex<N>; 3],
-) -> Setup<N, D> {
+    t: &mut Triangle<D::Lane, N>,
+) -> Setup {
     let [a, mut b, mut c] = v;
-    let area = (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
-        - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64);
+    let (xmin, xmax) = (a.x.min(b.x).min(c.x), a.x.max(b.x).max(c.x));
+    let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
+    // Below 2^24 (|X|, |Y| < 2^23).
+    let small = (xmax - xmin).max(ymax - ymin) < (1 << 15);
+    let area = if small {
+        // Each product below 2^30 in magnitude, the difference below 2^31.
+        ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y)) as i64
+    } else {
+        (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
+            - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)
+    };
     if area == 0 {
         return Setup::Degenerate;
     }
@@ -241,88 +350,72 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         area
     };
     let s = vp.subpixel().get();
-    let half = 1i64 << s;
-    let step = 1i64 << (s + 1);
-    let xs = [a.x as i64, b.x as i64, c.x as i64];
-    let ys = [a.y as i64, b.y as i64, c.y as i64];
-    let (xmin, xmax) = (xs[0].min(xs[1]).min(xs[2]), xs[0].max(xs[1]).max(xs[2]));
-    let (ymin, ymax) = (ys[0].min(ys[1]).min(ys[2]), ys[0].max(ys[1]).max(ys[2]));
-    // First and one-past-last pixel whose centre (2i+1)·2^s lies in [min, max].
-    // Arithmetic shifts are floor divisions by the power-of-two step.
     let sh = s + 1;
+    let half = 1i32 << s;
+    let step = 1i32 << sh;
+    // First and one-past-last pixel whose centre (2i+1)·2^s lies in [min, max].
+    // Arithmetic shifts are floor divisions by the power-of-two step; |min|, |max| < 2^23.
     let px0 = ((xmin - half + step - 1) >> sh).max(0);
-    let px1 = (((xmax - half) >> sh) + 1).min(vp.width() as i64);
+    let px1 = (((xmax - half) >> sh) + 1).min(vp.width() as i32);
     let py0 = ((ymin - half + step - 1) >> sh).max(0);
-    let py1 = (((ymax - half) >> sh) + 1).min(vp.height() as i64);
+    let py1 = (((ymax - half) >> sh) + 1).min(vp.height() as i32);
     if px0 >= px1 || py0 >= py1 {
         return Setup::Empty;
     }
-    let (ox, oy) = (px0 * step + half, py0 * step + half);
-
-    let mut e = [0i64; 3];
-    let mut ex = [0i64; 3];
-    let mut ey = [0i64; 3];
-    for (k, (p, q)) in [(1usize, 2usize), (2, 0), (0, 1)].into_iter().enumerate() {
-        let (dx, dy) = (xs[q] - xs[p], ys[q] - ys[p]);
-        let top_left = dy < 0 || (dy == 0 && dx > 0);
-        e[k] = dx * (oy - ys[p]) - dy * (ox - xs[p]) - (!top_left) as i64;
-        ex[k] = -dy * step;
-        ey[k] = dx * step;
-    }
-
     let (recip, shift) = if area < (1 << 31) {
-        (((1u64 << 63) / area as u64) as i128, 63 - 32)
+        let r = if SOFT_DIVIDE {
+            // Keeps the runtime's division (and its stack) off setup's frame on the Cortex-M0.
+            recip63_restoring(area as u32)
+        } else {
+            recip63(area as u32)
+        };
+        (r, 63 - 32)
     } else {
-        (((1u128 << 94) / area as u128) as i128, 94 - 32)
+        (recip94(area as u64), 94 - 32)
     };
     let planes = Planes {
-        dx1: xs[1] - xs[0],
-        dy1: ys[1] - ys[0],
-        dx2: xs[2] - xs[0],
-        dy2: ys[2] - ys[0],
-        ox: ox - xs[0],
-        oy: oy - ys[0],
+        dx1: b.x - a.x,
+        dy1: b.y - a.y,
+        dx2: c.x - a.x,
+        dy2: c.y - a.y,
+        ox: px0 * step + half - a.x,
+        oy: py0 * step + half - a.y,
         recip,
         shift,
-        step_shift: s + 1,
+        step_shift: sh,
     };
-    let (z, zx, zy) = planes.plane(
+    (t.x0, t.y0, t.x1, t.y1) = (px0 as i16, py0 as i16, px1 as i16, py1 as i16);
+    (t.vx, t.vy) = ([a.x, b.x, c.x], [a.y, b.y, c.y]);
+    (t.sh, t.small) = (sh as u8, small);
+    let (a0, a1, a2) = (
         D::lane_from_q32(a.depth as u64),
         D::lane_from_q32(b.depth as u64),
         D::lane_from_q32(c.depth as u64),
     );
-    let mut v = [0i32; N];
-    let mut vx = [0i32; N];
-    let mut vy = [0i32; N];
+    if core::mem::size_of::<D::Lane>() <= 4 {
+        // The lane is at most 32 bits wide and `lane_from_i128` truncates modulo its width,
+        // so the low 32 bits of the exact plane decide it.
+        let (z, zx, zy) = planes.plane32(a0, a1, a2);
+        t.z = D::lane_from_i128(z as i128);
+        t.zx = D::lane_from_i128(zx as i128);
+        t.zy = D::lane_from_i128(zy as i128);
+    } else {
+        let (z, zx, zy) = planes.plane_wide(a0, a1, a2);
+        t.z = D::lane_from_i128(z);
+        t.zx = D::lane_from_i128(zx);
+        t.zy = D::lane_from_i128(zy);
+    }
     for i in 0..N {
-        let (c0, sx, sy) = planes.plane(
+        let (c0, sx, sy) = planes.plane32(
             a.varyings[i] as i64,
             b.varyings[i] as i64,
             c.varyings[i] as i64,
         );
-        v[i] = c0 as i32;
-        vx[i] = sx as i32;
-        vy[i] = sy as i32;
+        t.v[i] = c0 as i32;
+        t.vx_[i] = sx as i32;
+        t.vy_[i] = sy as i32;
     }
-    let dmax = (xmax - xmin).max(ymax - ymin);
-    Setup::Ready {
-        tri: Triangle {
-            x0: px0 as i32,
-            y0: py0 as i32,
-            x1: px1 as i32,
-            y1: py1 as i32,
-            e,
-            ex,
-            ey,
-            z: D::lane_from_i128(z),
-            zx: D::lane_from_i128(zx),
-            zy: D::lane_from_i128(zy),
-            v,
-            vx,
-            vy,
-        },
-        small: dmax < (1 << 15),
-    }
+    Setup::Ready
 }
 
 /// The part of a tile's buffers that the rasterizer writes: a window of the screen.
@@ -342,14 +435,47 @@ pub(crate) struct RasterCounts {
     pub passed: u32,
 }
 
+/// One edge's constraint on the covered pixels of a row: `[lo, hi)` are offsets from the row's
+/// first pixel `xs`, `e` the edge value at the centre of `xs`, `ex` its step, `n` the row
+/// length. Returns `false` when the edge excludes the whole row.
+///
+/// The edge is affine in `x`, so its inside set on the row is a half-line: failing at `xs`
+/// with `ex <= 0`, it fails on the whole row; failing with `ex > 0`, it starts passing
+/// `ceil(-e / ex)` pixels later; passing with `ex < 0`, it keeps passing for
+/// `floor(e / -ex) + 1` pixels (a horizontal edge, `ex = 0`, passes or fails a whole row).
+/// The covered span is the intersection of the three: exact integer arithmetic, the same
+/// pixels a test of every centre finds, at a cost per row instead of per pixel.
+#[inline(always)]
+fn clip_span<E: EdgeInt>(e: E, ex: E, n: i32, lo: &mut i32, hi: &mut i32) -> bool {
+    if e.is_neg() {
+        if !ex.is_pos() {
+            return false;
+        }
+        *lo = (*lo).max(E::rise(e, ex, n));
+    } else if ex.is_neg() {
+        *hi = (*hi).min(E::fall(e, ex, n));
+    }
+    true
+}
+
+/// The edge `a -> b` of a set-up triangle at the centre `(ox, oy)`, with its steps per pixel:
+/// `E = (b.x - a.x)(oy - a.y) - (b.y - a.y)(ox - a.x)`, minus 1 unless the edge is top-left
+/// (module docs), and `E(x + 1) - E(x)`, `E(y + 1) - E(y)`.
+#[inline(always)]
+fn edge<E: EdgeInt>(a: (i32, i32), b: (i32, i32), ox: i32, oy: i32, sh: u32) -> [E; 3] {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let top_left = dy < 0 || (dy == 0 && dx > 0);
+    let e = E::mul(dx, oy - a.1)
+        .step(E::mul(-dy, ox - a.0))
+        .bias(!top_left);
+    [e, E::mul(-dy, 1 << sh), E::mul(dx, 1 << sh)]
+}
+
 /// Rasterizes `t` into the tile: coverage, depth test (`T`, write when `WRITE`), shading.
 ///
-/// Rows are walked with a cursor that starts each row where the previous row's span started
-/// and moves towards the span in the direction the failing edges point to, so finding a span
-/// costs about as many steps as the span start moves (the triangle's perimeter), not the width
-/// of the bounding box. The covered set of a row is an interval (an intersection of three
-/// discrete half-planes), so once a failing edge asks for the opposite direction to the one
-/// already taken, the row is empty.
+/// Edge functions are formed once at the tile-clipped box's first centre, in `E` (`i32` when
+/// [`Triangle::small`], module docs), and stepped per row; each row's covered span comes from
+/// [`clip_span`], so the per-pixel loop only tests depth, shades and steps the lanes.
 #[inline(never)]
 pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
     t: &Triangle<D::Lane, N>,
@@ -362,110 +488,54 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
     T: DepthCompare,
     F: FragmentShader<N, C>,
 {
-    let xs = t.x0.max(tile.x0);
-    let xe = t.x1.min(tile.x1);
-    let ys = t.y0.max(tile.y0);
-    let ye = t.y1.min(tile.y1);
+    let (x0, y0) = (t.x0 as i32, t.y0 as i32);
+    let xs = x0.max(tile.x0);
+    let xe = (t.x1 as i32).min(tile.x1);
+    let ys = y0.max(tile.y0);
+    let ye = (t.y1 as i32).min(tile.y1);
     if xs >= xe || ys >= ye {
         return;
     }
+    let n = xe - xs;
     let stride = (tile.x1 - tile.x0) as usize;
-    let (kx, ky) = (xs - t.x0, ys - t.y0);
-    // Row-start values (at x = xs) of the lanes, and the cursor with its edge values.
+    let (kx, ky) = (xs - x0, ys - y0);
+    // Row-start values (at x = xs) of the lanes.
     let mut zr = D::mul_add(D::mul_add(t.z, t.zx, kx), t.zy, ky);
-    let mut vr = [0i32; N];
-    for i in 0..N {
-        vr[i] = t.v[i]
-            .wrapping_add(t.vx[i].wrapping_mul(kx))
-            .wrapping_add(t.vy[i].wrapping_mul(ky));
+    let mut vr = t.v;
+    for ((r, dx), dy) in vr.iter_mut().zip(&t.vx_).zip(&t.vy_) {
+        *r = r
+            .wrapping_add(dx.wrapping_mul(kx))
+            .wrapping_add(dy.wrapping_mul(ky));
     }
-    let [ex0, ex1, ex2] = t.ex.map(E::from_i64);
-    let [ey0, ey1, ey2] = t.ey.map(E::from_i64);
-    let mut cx = xs;
-    let [mut c0, mut c1, mut c2] = [0usize, 1, 2].map(|i| {
-        E::from_i64(t.e[i])
-            .step_by(E::from_i64(t.ex[i]), kx)
-            .step_by(E::from_i64(t.ey[i]), ky)
-    });
-    // Edges that, when failing, ask the cursor to move right (E grows with x) or left;
-    // a horizontal edge (ex = 0) is in both sets: failing, it empties the row.
-    let (mut go_right, mut go_left) = (0u32, 0u32);
-    for (i, d) in [ex0, ex1, ex2].into_iter().enumerate() {
-        let sg = E::sign(d);
-        if sg >= 0 {
-            go_left |= (sg == 0) as u32 * (1 << i);
-            go_right |= 1 << i;
-        }
-        if sg <= 0 {
-            go_left |= 1 << i;
-            go_right |= (sg == 0) as u32 * (1 << i);
-        }
-    }
+    // Edge functions at the centre of (xs, ys), which is inside the vertices' bounding box.
+    let sh = t.sh as u32;
+    let half = 1i32 << (sh - 1);
+    let (ox, oy) = ((xs << sh) + half, (ys << sh) + half);
+    let (a, b, c) = ((t.vx[0], t.vy[0]), (t.vx[1], t.vy[1]), (t.vx[2], t.vy[2]));
+    let [mut e0, ex0, ey0] = edge::<E>(b, c, ox, oy, sh);
+    let [mut e1, ex1, ey1] = edge::<E>(c, a, ox, oy, sh);
+    let [mut e2, ex2, ey2] = edge::<E>(a, b, ox, oy, sh);
     let mut tested = 0u32;
     let mut passed = 0u32;
-    for y in ys..ye {
-        let (mut x, mut e0, mut e1, mut e2) = (cx, c0, c1, c2);
-        let mut dir = 0i32;
-        let found = loop {
-            if E::all_non_negative(e0, e1, e2) {
-                // Started inside, or arrived from either side: walk back to the span start.
-                while x > xs {
-                    let (p0, p1, p2) = (e0.back(ex0), e1.back(ex1), e2.back(ex2));
-                    if !E::all_non_negative(p0, p1, p2) {
-                        break;
-                    }
-                    (e0, e1, e2) = (p0, p1, p2);
-                    x -= 1;
-                }
-                break true;
-            }
-            // Failing edges, and the directions they ask for (both: the row is empty).
-            let neg = E::sign_bits(e0, e1, e2);
-            let (r, l) = (neg & go_right != 0, neg & go_left != 0);
-            let need = if r == l {
-                0
-            } else if r {
-                1
-            } else {
-                -1
-            };
-            if need == 0 || (dir != 0 && need != dir) {
-                break false;
-            }
-            dir = need;
-            if need > 0 {
-                if x + 1 >= xe {
-                    break false;
-                }
-                (e0, e1, e2) = (e0.step(ex0), e1.step(ex1), e2.step(ex2));
-                x += 1;
-            } else {
-                if x <= xs {
-                    break false;
-                }
-                (e0, e1, e2) = (e0.back(ex0), e1.back(ex1), e2.back(ex2));
-                x -= 1;
-            }
-        };
-        (cx, c0, c1, c2) = (x, e0, e1, e2);
-        if found {
-            let k = x - xs;
-            let mut z = D::mul_add(zr, t.zx, k);
+    let mut row = (ys - tile.y0) as usize * stride + (xs - tile.x0) as usize;
+    for _ in ys..ye {
+        let (mut lo, mut hi) = (0, n);
+        if clip_span(e0, ex0, n, &mut lo, &mut hi)
+            && clip_span(e1, ex1, n, &mut lo, &mut hi)
+            && clip_span(e2, ex2, n, &mut lo, &mut hi)
+            && lo < hi
+        {
+            tested += (hi - lo) as u32;
+            let mut z = D::mul_add(zr, t.zx, lo);
             let mut v = [0i32; N];
             for i in 0..N {
-                v[i] = vr[i].wrapping_add(t.vx[i].wrapping_mul(k));
+                v[i] = vr[i].wrapping_add(t.vx_[i].wrapping_mul(lo));
             }
-            let row = (y - tile.y0) as usize * stride;
-            let a = row + (x - tile.x0) as usize;
-            let b = row + (xe - tile.x0) as usize;
+            let (a, b) = (row + lo as usize, row + hi as usize);
             // The range is inside the tile by construction; `get_mut` keeps a logic error
             // from ever becoming a panic.
             if let (Some(cs), Some(ds)) = (tile.color.get_mut(a..b), tile.depth.get_mut(a..b)) {
                 for (c, d) in cs.iter_mut().zip(ds.iter_mut()) {
-                    if !E::all_non_negative(e0, e1, e2) {
-                        break;
-                    }
-                    tested += 1;
                     let zs = D::store(z);
                     if T::pass(zs, *d) {
                         if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
@@ -476,21 +546,19 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
                             passed += 1;
                         }
                     }
-                    (e0, e1, e2) = (e0.step(ex0), e1.step(ex1), e2.step(ex2));
                     z = D::add(z, t.zx);
-                    for i in 0..N {
-                        v[i] = v[i].wrapping_add(t.vx[i]);
+                    for (vi, dx) in v.iter_mut().zip(&t.vx_) {
+                        *vi = vi.wrapping_add(*dx);
                     }
                 }
             }
         }
-        c0 = c0.step(ey0);
-        c1 = c1.step(ey1);
-        c2 = c2.step(ey2);
+        (e0, e1, e2) = (e0.step(ey0), e1.step(ey1), e2.step(ey2));
         zr = D::add(zr, t.zy);
-        for i in 0..N {
-            vr[i] = vr[i].wrapping_add(t.vy[i]);
+        for (r, dy) in vr.iter_mut().zip(&t.vy_) {
+            *r = r.wrapping_add(*dy);
         }
+        row += stride;
     }
     counts.tested = counts.tested.saturating_add(tested);
     counts.passed = counts.passed.saturating_add(passed);

@@ -184,6 +184,7 @@ pub static SPHERE_COLORS: [Rgb888; SPHERE_VERTICES] = normal_colors(&SPHERE_POSI
 /// The S1 sphere with its Gouraud colours (positions, indices, colours all `'static`).
 ///
 /// The static data always validates (tested); the `Result` is the mesh constructor's.
+#[inline(never)]
 pub fn sphere_mesh() -> Result<Mesh<'static>, crate::mesh::MeshError> {
     Mesh::new(&SPHERE_POSITIONS, Indices::U16(&SPHERE_INDICES))?.with_colors(&SPHERE_COLORS)
 }
@@ -194,19 +195,73 @@ pub const S1_FLAT_COLOR: Rgb888 = Rgb888::new(255, 128, 0);
 pub const S1_FRAMES: u32 = 200;
 
 /// The S1 camera, projection and frame-`frame` model rotation for a `width x height` target.
+///
+/// Out of line, so that its `f32` temporaries never add to the stack frame of a caller that
+/// goes on to render (on the Cortex-M0 that frame is live during the whole frame).
+#[inline(never)]
 pub fn s1_mvp(frame: u32, width: u32, height: u32) -> Result<Mat4, MatrixError> {
-    let m = s1_mvp_f32(frame, width, height)?;
+    let mut m = Mat4F::IDENTITY;
+    s1_camera(frame, width, height, &mut m)?;
     m.to_fixed()
 }
 
 /// [`s1_mvp`] before conversion to fixed point (for reference renderers).
 pub fn s1_mvp_f32(frame: u32, width: u32, height: u32) -> Result<Mat4F, MatrixError> {
-    let aspect = width as f32 / height as f32;
-    let proj = Mat4F::perspective(core::f32::consts::PI / 3.0, aspect, 0.1, 100.0)?;
-    let view = Mat4F::look_at([0.0, 0.0, 2.2], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0])?;
+    let mut m = Mat4F::IDENTITY;
+    s1_camera(frame, width, height, &mut m)?;
+    Ok(m)
+}
+
+/// `out = (proj · view) · model`, the same operations in the same order as
+/// `proj.mul(&view).mul(&model)`. Each factor is built by its own out-of-line call into one of
+/// two matrices and multiplied in place row by row: on the soft-float Cortex-M0 this needs a
+/// fraction of the stack that the constructors' inlined `Result`s and products need.
+#[inline(never)]
+fn s1_camera(frame: u32, width: u32, height: u32, out: &mut Mat4F) -> Result<(), MatrixError> {
+    let mut t = Mat4F::IDENTITY;
+    s1_projection(width, height, out)?;
+    s1_view(&mut t)?;
+    mul_in_place(out, &t);
     let angle = (frame % S1_FRAMES) as f32 * (2.0 * core::f32::consts::PI / S1_FRAMES as f32);
-    let model = Mat4F::rotation_y(angle)?;
-    Ok(proj.mul(&view).mul(&model))
+    s1_model(angle, &mut t)?;
+    mul_in_place(out, &t);
+    Ok(())
+}
+
+/// `a = a · b`, bit for bit what [`Mat4F::mul`] computes (each row of the product depends only
+/// on the same row of `a`).
+#[inline(never)]
+fn mul_in_place(a: &mut Mat4F, b: &Mat4F) {
+    for row in a.0.iter_mut() {
+        let mut out = [0.0f32; 4];
+        for (j, cell) in out.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for (k, r) in row.iter().enumerate() {
+                acc += r * b.0[k][j];
+            }
+            *cell = acc;
+        }
+        *row = out;
+    }
+}
+
+#[inline(never)]
+fn s1_view(out: &mut Mat4F) -> Result<(), MatrixError> {
+    *out = Mat4F::look_at([0.0, 0.0, 2.2], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0])?;
+    Ok(())
+}
+
+#[inline(never)]
+fn s1_projection(width: u32, height: u32, out: &mut Mat4F) -> Result<(), MatrixError> {
+    let aspect = width as f32 / height as f32;
+    *out = Mat4F::perspective(core::f32::consts::PI / 3.0, aspect, 0.1, 100.0)?;
+    Ok(())
+}
+
+#[inline(never)]
+fn s1_model(angle: f32, out: &mut Mat4F) -> Result<(), MatrixError> {
+    *out = Mat4F::rotation_y(angle)?;
+    Ok(())
 }
 
 /// S1/S2 shading variant.

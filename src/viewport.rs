@@ -32,6 +32,7 @@
 //! round down instead. The window depth is `q = (z + w)·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
 //! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`.
 
+use crate::math::{mul_i64_u64, recip63};
 use crate::shader::ClipVertex;
 
 /// Number of sub-pixel bits used for snapping (0..=8).
@@ -71,11 +72,12 @@ pub const MAX_SCREEN_SIZE: u32 = 4096;
 /// Guarantees (checked by [`Viewport::new`]): `1 <= width, height <= 4096`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Viewport {
-    width: u32,
-    height: u32,
+    // Compact (10 bytes): firmware keeps copies of it on small stacks. All are at most 16384.
+    width: u16,
+    height: u16,
     subpixel: SubPixelBits,
-    guard_x: i64,
-    guard_y: i64,
+    guard_x: u16,
+    guard_y: u16,
 }
 
 impl Viewport {
@@ -93,21 +95,21 @@ impl Viewport {
             return None;
         }
         Some(Viewport {
-            width,
-            height,
+            width: width as u16,
+            height: height as u16,
             subpixel,
-            guard_x: (16384 / width) as i64,
-            guard_y: (16384 / height) as i64,
+            guard_x: (16384 / width) as u16,
+            guard_y: (16384 / height) as u16,
         })
     }
 
     /// Width in pixels.
     pub const fn width(&self) -> u32 {
-        self.width
+        self.width as u32
     }
     /// Height in pixels.
     pub const fn height(&self) -> u32 {
-        self.height
+        self.height as u32
     }
     /// Sub-pixel bits.
     pub const fn subpixel(&self) -> SubPixelBits {
@@ -115,7 +117,7 @@ impl Viewport {
     }
     /// Guard-band factors `(K_x, K_y)`: a vertex is inside when `|x| <= K_x·w`, `|y| <= K_y·w`.
     pub const fn guard_band(&self) -> (i64, i64) {
-        (self.guard_x, self.guard_y)
+        (self.guard_x as i64, self.guard_y as i64)
     }
 
     /// Classifies a clip position against the view volume and the guard band.
@@ -130,10 +132,11 @@ impl Viewport {
         c |= (z < -w) as u16 * Outcode::NEAR;
         c |= (z > w) as u16 * Outcode::FAR;
         c |= (w < W_MIN as i64) as u16 * Outcode::W_MIN;
-        c |= (x < -self.guard_x * w) as u16 * Outcode::GUARD_LEFT;
-        c |= (x > self.guard_x * w) as u16 * Outcode::GUARD_RIGHT;
-        c |= (y < -self.guard_y * w) as u16 * Outcode::GUARD_BOTTOM;
-        c |= (y > self.guard_y * w) as u16 * Outcode::GUARD_TOP;
+        let (gx, gy) = self.guard_band();
+        c |= (x < -gx * w) as u16 * Outcode::GUARD_LEFT;
+        c |= (x > gx * w) as u16 * Outcode::GUARD_RIGHT;
+        c |= (y < -gy * w) as u16 * Outcode::GUARD_BOTTOM;
+        c |= (y > gy * w) as u16 * Outcode::GUARD_TOP;
         Outcode(c)
     }
 
@@ -141,7 +144,7 @@ impl Viewport {
     ///
     /// The caller guarantees `w >= W_MIN`, `-w <= z <= w` (up to rounding: `z` is clamped)
     /// and the guard band; under those the arithmetic below cannot overflow (module docs).
-    #[inline]
+    #[inline(always)]
     pub fn project<const N: usize>(&self, v: &ClipVertex<N>) -> ScreenVertex<N> {
         let p = &v.position;
         let (x, y, z, w) = (
@@ -151,15 +154,17 @@ impl Viewport {
             (p.w.to_bits() as i64).max(W_MIN as i64),
         );
         let s = self.subpixel.get();
-        // One division per vertex: r = floor(2^63 / w), 2^32 <= r <= 2^63 - 1 for
+        // One reciprocal per vertex: r = floor(2^63 / w) (`recip63`), 2^32 < r <= 2^63 for
         // 1 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
-        // |num + w| < 2^53 so the product stays below 2^116 in i128.
-        let r = ((1u64 << 63) / w as u64) as i128;
-        let sx = (((x + w) * self.width as i64 * (1 << s) + w) as i128 * r) >> 64;
-        let sy = (((w - y) * self.height as i64 * (1 << s) + w) as i128 * r) >> 64;
+        // |num + w| < 2^53: the high word of the exact 128-bit product (`mul_i64_u64`).
+        let r = recip63(w as u32);
+        let (sx, _) = mul_i64_u64((x + w) * self.width as i64 * (1 << s) + w, r);
+        let (sy, _) = mul_i64_u64((w - y) * self.height as i64 * (1 << s) + w, r);
         let zc = z.clamp(-w, w);
-        // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with (z + w) <= 2w, so q <= 2^32.
-        let q = ((((zc + w) as i128 * r) >> 32) as u64).min(1 << 32);
+        // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with 0 <= z + w <= 2w < 2^32, so the
+        // product is below 2^95 and q = product >> 32 is below 2^63 before the clamp to 2^32.
+        let (qh, ql) = mul_i64_u64(zc + w, r);
+        let q = (((qh as u64) << 32) | (ql >> 32)).min(1 << 32);
         ScreenVertex {
             x: (2 * sx) as i32,
             y: (2 * sy) as i32,

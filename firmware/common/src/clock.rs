@@ -59,6 +59,7 @@ impl Clock {
     /// Times a loop of known length and checks that the tick-to-instruction ratio is what
     /// [`Clock::insns`] assumes (within 0.5 %). Prints the result; `false` if it is off, which
     /// means QEMU was not started with `-icount shift=0` or models another clock.
+    #[inline(never)]
     pub fn calibrate(&self) -> bool {
         const ITERATIONS: u32 = 1_000_000;
         let t0 = self.now();

@@ -20,9 +20,14 @@
 //! per guest instruction. SysTick runs on the core clock QEMU gives the board (25 MHz on
 //! mps2-an386, 16 MHz on the micro:bit), so one tick is 40 resp. 62.5 instructions; [`clock`]
 //! converts and checks the ratio at start-up against a loop of known length. Stages: "flush" is
-//! the time inside `fill_contiguous` (this harness's sink, not the library); "geometry" would be a
-//! separately callable vertex pass, which `render_s2_frame` does not have (it shades vertices per
-//! triangle and band), so it prints `n/a` and "raster" is everything else in the frame.
+//! the time inside `fill_contiguous` (this harness's sink, not the library); "geometry" is the
+//! per-frame vertex pass of [`Geometry::Cached`] (matrix, `ShadedMesh::shade`, triangle bins),
+//! `n/a` for [`Geometry::PerBand`], which shades vertices per triangle and band; "raster" is
+//! the rest of the frame (band clears, triangle setup, rasterization).
+//!
+//! Stack: while a frame renders, the harness keeps only [`FrameSink`] and the statistics live
+//! above the library's frames (see `one_frame`); paths, report lines and formatting run before
+//! and after, in their own frames.
 #![no_std]
 
 pub mod clock;
@@ -33,12 +38,17 @@ pub mod stack;
 use core::panic::PanicInfo;
 
 use cortex_m_semihosting::{debug, hprintln};
+use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
-use fixel::scenes::{render_s2_frame, SphereShading, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH};
+use fixel::pipeline::{OnTheFly, VertexSource};
+use fixel::prelude::*;
+use fixel::scenes::{
+    s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_VERTICES,
+};
 
 pub use clock::Clock;
-pub use sink::{FlushError, FrameSink};
+pub use sink::{FlushError, FrameSink, FrameSummary};
 
 /// Screen width of S2 in pixels.
 pub const WIDTH: u32 = S2_WIDTH;
@@ -66,13 +76,18 @@ impl Variant {
             Variant::Gouraud => "gouraud",
         }
     }
+}
 
-    fn shading(self) -> SphereShading {
-        match self {
-            Variant::Flat => SphereShading::Flat,
-            Variant::Gouraud => SphereShading::Gouraud,
-        }
-    }
+/// How an image gets its post-transform vertices.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Geometry {
+    /// `render_s2_flat/gouraud` without a cache: every vertex is shaded again for every
+    /// triangle and band that uses it, so no RAM per vertex (the Cortex-M0 image). There is no
+    /// separate geometry stage to time.
+    PerBand,
+    /// A per-frame pass shades the 994 vertices into a cache on the stack (16 or 28 bytes
+    /// each) and bins the triangles by rows; the bands then read both. Timed as "geometry".
+    Cached,
 }
 
 /// What differs between the images.
@@ -90,36 +105,86 @@ pub struct Board {
 /// Renders every frame of every variant, prints the report and exits QEMU.
 ///
 /// `CHUNK` is the size in bytes of the stack buffer the sink collects pixels in before each
-/// semihosting write (even, at least 2).
-pub fn run<const CHUNK: usize>(board: &Board) -> ! {
+/// semihosting write (even, at least 2). `CACHED` selects [`Geometry::Cached`] (else
+/// [`Geometry::PerBand`]); it is a const parameter so that an image contains only the path it
+/// runs, and its stack analysis sees only that path.
+pub fn run<const CHUNK: usize, const CACHED: bool>(board: &Board) -> ! {
     // The band buffers are locals of this never-returning function: they live at the top of the
-    // stack, so the stack high-water mark below includes them.
+    // stack, so the stack high-water mark below includes them. Everything else runs in
+    // out-of-line callees, so that this frame holds little besides the buffers.
     let mut color = [Rgb565::BLACK; BAND_PIXELS];
     let mut depth = [0u16; BAND_PIXELS];
     let painted = stack::paint();
+    let ok = all_frames::<CHUNK, CACHED>(board, &mut color, &mut depth);
+    finish(
+        ok,
+        painted,
+        core::mem::size_of_val(&color) + core::mem::size_of_val(&depth),
+    )
+}
 
-    let cp = cortex_m::Peripherals::take().unwrap();
+#[inline(never)]
+fn all_frames<const CHUNK: usize, const CACHED: bool>(
+    board: &Board,
+    color: &mut [Rgb565],
+    depth: &mut [u16],
+) -> bool {
+    let Some(cp) = cortex_m::Peripherals::take() else {
+        return false;
+    };
     let clock = Clock::start(cp.SYST, board.systick_hz);
+    let geometry = if CACHED {
+        Geometry::Cached
+    } else {
+        Geometry::PerBand
+    };
+    banner(board, geometry);
+    let mut ok = clock.calibrate();
+    let cx = Context {
+        board,
+        clock: &clock,
+    };
+    let mut bufs = Bands { color, depth };
+    let bufs = &mut bufs;
+    for &variant in board.variants {
+        let flat = ConstantColor(Rgb565::from(S1_FLAT_COLOR));
+        ok &= match (geometry, variant) {
+            (Geometry::PerBand, Variant::Flat) => {
+                per_band::<CHUNK, 0, TransformVs, _>(&cx, variant, &flat, bufs)
+            }
+            (Geometry::PerBand, Variant::Gouraud) => {
+                per_band::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudFs, bufs)
+            }
+            (Geometry::Cached, Variant::Flat) => {
+                cached::<CHUNK, 0, TransformVs, _>(&cx, variant, &flat, bufs)
+            }
+            (Geometry::Cached, Variant::Gouraud) => {
+                cached::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudFs, bufs)
+            }
+        };
+    }
+    ok
+}
+
+#[inline(never)]
+fn banner(board: &Board, geometry: Geometry) {
     hprintln!(
-        "fixel-fw {} on {}: S2 {}x{}, band {} px, RAM {} bytes, systick {} Hz",
+        "fixel-fw {} on {}: S2 {}x{}, band {} px, RAM {} bytes, systick {} Hz, geometry {:?}",
         board.name,
         board.machine,
         WIDTH,
         HEIGHT,
         BAND_PIXELS,
         stack::ram_bytes(),
-        board.systick_hz
+        board.systick_hz,
+        geometry
     );
-    let mut ok = clock.calibrate();
+}
 
-    for &variant in board.variants {
-        for frame in FRAMES {
-            ok &= render_one::<CHUNK>(board, &clock, variant, frame, &mut color, &mut depth);
-        }
-    }
-
+/// Reports the stack high-water mark and exits.
+#[inline(never)]
+fn finish(mut ok: bool, painted: usize, buffers: usize) -> ! {
     let used = stack::high_water();
-    let buffers = core::mem::size_of_val(&color) + core::mem::size_of_val(&depth);
     hprintln!(
         "stack high-water {} bytes (band buffers {} bytes of it), painted {} bytes, static {} bytes",
         used.used,
@@ -135,127 +200,316 @@ pub fn run<const CHUNK: usize>(board: &Board) -> ! {
     exit(ok)
 }
 
-/// Out of line, so that the stack frames of the library (inlined into it) and of [`run`] (which
-/// holds the band buffers) stay apart in a disassembly.
+/// A vertex shader whose matrix [`set_mvp`] can write in place.
+trait WithMvp {
+    /// The shader with the identity matrix.
+    fn new() -> Self;
+    /// Its matrix.
+    fn mvp_mut(&mut self) -> &mut Mat4;
+}
+
+impl WithMvp for TransformVs {
+    fn new() -> Self {
+        TransformVs {
+            mvp: Mat4::IDENTITY,
+        }
+    }
+    fn mvp_mut(&mut self) -> &mut Mat4 {
+        &mut self.mvp
+    }
+}
+
+impl WithMvp for GouraudVs {
+    fn new() -> Self {
+        GouraudVs {
+            mvp: Mat4::IDENTITY,
+        }
+    }
+    fn mvp_mut(&mut self) -> &mut Mat4 {
+        &mut self.mvp
+    }
+}
+
+/// Writes the S2 matrix of `frame` into `out`. Out of line, so that the `Result` that
+/// `s1_mvp` returns (68 bytes) takes stack only during this call, not in the caller's frame
+/// for the whole frame.
 #[inline(never)]
-fn render_one<const CHUNK: usize>(
-    board: &Board,
-    clock: &Clock,
+fn set_mvp(frame: u32, out: &mut Mat4) -> bool {
+    match s1_mvp(frame, S2_WIDTH, S2_HEIGHT) {
+        Ok(m) => {
+            *out = m;
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+/// The two band buffers, passed down as one pointer (fewer arguments, less stack on the
+/// Cortex-M0).
+struct Bands<'a> {
+    color: &'a mut [Rgb565],
+    depth: &'a mut [u16],
+}
+
+/// What every frame needs from [`run`].
+struct Context<'a> {
+    board: &'a Board,
+    clock: &'a Clock,
+}
+
+/// What one frame produced: the measurements and what the sink saw. Compact (32 bytes: it is
+/// returned through the frames that are live during rendering); instruction counts of one
+/// frame fit a `u32` on both boards.
+#[derive(Default)]
+struct Outcome {
+    /// FNV-1a 64 of the flushed bytes, in order.
+    hash: u64,
+    /// Instructions of the whole frame, flush included.
+    total: u32,
+    /// Instructions inside the sink.
+    flush: u32,
+    /// Instructions of the geometry stage; `u32::MAX` when there is none ([`Geometry::PerBand`]).
+    geometry: u32,
+    /// Fragments written.
+    shaded: u32,
+    /// Pixels flushed.
+    pixels: u32,
+    /// Tiles flushed.
+    tiles: u8,
+    /// The first contract violation, if any (already printed).
+    fault: Option<FlushError>,
+    /// The frame ran (host file created, renderer built) and the renderer returned `Ok`.
+    rendered: bool,
+}
+
+/// The S2 viewport (`Viewport::new` checks its arguments; these always pass).
+fn s2_viewport() -> Option<Viewport> {
+    Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT)
+}
+
+/// [`Geometry::PerBand`]: every band shades the vertices its triangles need again.
+///
+/// The stack is the budget here (16 KB in all on the Cortex-M0, 15 KB of it band buffers), so
+/// a frame runs in two levels: this loop holds the vertex shader, and calls [`set_mvp`] (whose
+/// soft-float temporaries are then not stacked on the renderer's) and [`report`] (whose
+/// formatting is not either); [`per_band_frame`] holds the mesh, the sink and the renderer;
+/// the library's draw call runs below that.
+#[inline(never)]
+fn per_band<const CHUNK: usize, const N: usize, VS, FS>(
+    cx: &Context<'_>,
     variant: Variant,
-    frame: u32,
-    color: &mut [Rgb565],
-    depth: &mut [u16],
-) -> bool {
-    let path = semihost::PathBuf::frame(board.name, variant.name(), frame);
-    let file = match semihost::HostFile::create(&path) {
-        Ok(f) => f,
+    fs: &FS,
+    bufs: &mut Bands<'_>,
+) -> bool
+where
+    VS: VertexShader<N> + WithMvp,
+    FS: FragmentShader<N, Rgb565>,
+{
+    let mut ok = true;
+    // By index: iterating the array by value would copy it into this (stack-critical) frame.
+    #[allow(clippy::needless_range_loop)]
+    for i in 0..FRAMES.len() {
+        let frame = FRAMES[i];
+        let mut vs = VS::new();
+        let t0 = cx.clock.now();
+        let mvp_ok = set_mvp(frame, vs.mvp_mut());
+        let matrix = cx.clock.now() - t0;
+        let Some(file) = open_frame_file(cx, variant, frame) else {
+            ok = false;
+            continue;
+        };
+        let outcome = per_band_frame::<CHUNK, N, _, _>(cx, file, matrix as u32, &vs, fs, bufs);
+        ok &= mvp_ok && report(variant, frame, &outcome);
+    }
+    ok
+}
+
+/// One frame of [`per_band`]. The mesh is validated here, outside the timed part (a program
+/// does that once; here it keeps the mesh off the outer frame).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn per_band_frame<const CHUNK: usize, const N: usize, VS, FS>(
+    cx: &Context<'_>,
+    file: semihost::HostFile,
+    before: u32,
+    vs: &VS,
+    fs: &FS,
+    bufs: &mut Bands<'_>,
+) -> Outcome
+where
+    VS: VertexShader<N>,
+    FS: FragmentShader<N, Rgb565>,
+{
+    let Ok(mesh) = sphere_mesh() else {
+        return Outcome::default();
+    };
+    let src = OnTheFly {
+        mesh: &mesh,
+        shader: vs,
+    };
+    bands::<CHUNK, N, _, _>(cx, file, before, &src, fs, bufs, u32::MAX)
+}
+
+/// [`Geometry::Cached`]: per frame, `ShadedMesh::shade` into a cache on this function's stack
+/// frame (one per variant, so the flat and Gouraud caches are never live together), timed as
+/// the geometry stage, then the bands.
+#[inline(never)]
+fn cached<const CHUNK: usize, const N: usize, VS, FS>(
+    cx: &Context<'_>,
+    variant: Variant,
+    fs: &FS,
+    bufs: &mut Bands<'_>,
+) -> bool
+where
+    VS: VertexShader<N> + WithMvp,
+    FS: FragmentShader<N, Rgb565>,
+{
+    let (Ok(mesh), Some(vp)) = (sphere_mesh(), s2_viewport()) else {
+        return false;
+    };
+    let mut cache = [PostVertex::<N>::EMPTY; SPHERE_VERTICES];
+    let mut ok = true;
+    for frame in FRAMES {
+        let clock = cx.clock;
+        let mut vs = VS::new();
+        let t0 = clock.now();
+        let shaded = match set_mvp(frame, vs.mvp_mut()) {
+            true => ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).ok(),
+            false => None,
+        };
+        let geometry = clock.now() - t0;
+        let outcome = match (shaded, open_frame_file(cx, variant, frame)) {
+            (Some(shaded), Some(file)) => {
+                let g = clock.insns(geometry) as u32;
+                bands::<CHUNK, N, _, _>(cx, file, geometry as u32, &shaded, fs, bufs, g)
+            }
+            _ => Outcome::default(),
+        };
+        ok &= report(variant, frame, &outcome);
+    }
+    ok
+}
+
+/// Renders the 15 bands of one frame from `src` into a new sink on the frame's host file and
+/// times them: the library's `Renderer` over the two band buffers, one `draw_source` per band.
+/// `before` (ticks of the matrix and geometry work) is added to the total.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn bands<const CHUNK: usize, const N: usize, Src, FS>(
+    cx: &Context<'_>,
+    file: semihost::HostFile,
+    before: u32,
+    src: &Src,
+    fs: &FS,
+    bufs: &mut Bands<'_>,
+    geometry: u32,
+) -> Outcome
+where
+    Src: VertexSource<N>,
+    FS: FragmentShader<N, Rgb565>,
+{
+    let clock = cx.clock;
+    let mut sink = FrameSink::<CHUNK>::new(clock, file);
+    let band = Size::new(S2_WIDTH, S2_BAND_HEIGHT);
+    let (color, depth) = (&mut *bufs.color, &mut *bufs.depth);
+    let Some(mut r) =
+        s2_viewport().and_then(|vp| Renderer::<Rgb565, Depth16>::new(vp, band, color, depth).ok())
+    else {
+        return Outcome::default();
+    };
+    let state = RenderState::default();
+    let t0 = clock.now();
+    let done = r.render(&mut sink, |tile| tile.draw_source(src, fs, &state));
+    let ticks = clock.now() - t0 + before as u64;
+    let seen = sink.summary();
+    Outcome {
+        hash: seen.hash,
+        total: clock.insns(ticks) as u32,
+        flush: clock.insns(sink.flush_ticks()) as u32,
+        geometry,
+        shaded: r.stats().fragments_passed,
+        pixels: seen.pixels,
+        tiles: seen.tiles as u8,
+        fault: seen.fault,
+        rendered: done.is_ok(),
+    }
+}
+
+/// Creates the frame's host file (`None` and a FAIL line when the host refuses it). Called
+/// from the outer loops: the path formatting goes through `core::fmt`, whose depth the renderer
+/// should not add to.
+#[inline(never)]
+fn open_frame_file(cx: &Context<'_>, variant: Variant, frame: u32) -> Option<semihost::HostFile> {
+    let path = semihost::PathBuf::frame(cx.board.name, variant.name(), frame);
+    match semihost::HostFile::create(&path) {
+        Ok(f) => Some(f),
         Err(semihost::HostIoError) => {
             hprintln!(
                 "FAIL: cannot create host file {} (run from a directory with target/fw-out/, e.g. via qemu-run.sh)",
                 path.as_str()
             );
-            return false;
+            None
         }
-    };
-    let mut sink = FrameSink::<CHUNK>::new(clock, file);
-    let mut stats = fixel::Stats::default();
+    }
+}
 
-    let t0 = clock.now();
-    let result = render_s2_frame(
+/// Prints the frame's report line and checks the flush contract; `true` when the frame is good.
+#[inline(never)]
+fn report(variant: Variant, frame: u32, m: &Outcome) -> bool {
+    let (total, flush, shaded) = (m.total as u64, m.flush as u64, m.shaded);
+    let geometry = (m.geometry != u32::MAX).then_some(m.geometry as u64);
+    let raster = total - flush.min(total) - geometry.unwrap_or(0).min(total - flush.min(total));
+    let mut line = semihost::Line::new();
+    line.push_fmt(format_args!(
+        "frame {} {} hash {:#018x} insns {} flush {} geometry ",
         frame,
-        variant.shading(),
-        color,
-        depth,
-        &mut sink,
-        &mut stats,
-    );
-    let t1 = clock.now();
-
-    let total = clock.insns(t1 - t0);
-    let flush = clock.insns(sink.flush_ticks());
-    let (hash, tiles, pixels, fault) = sink.finish();
-    let report = FrameReport {
-        frame,
-        variant,
-        hash,
+        variant.name(),
+        m.hash,
         total,
-        flush,
-        // The library exposes no separately callable geometry pass: raster = total - flush.
-        geometry: None,
-        shaded: stats.fragments_passed,
-        tiles,
-    };
-    report.print();
+        flush
+    ));
+    match geometry {
+        Some(g) => line.push_fmt(format_args!("{}", g)),
+        None => line.push_fmt(format_args!("n/a")),
+    }
+    line.push_fmt(format_args!(
+        " raster {} shaded {} tiles {} raster/px ",
+        raster, shaded, m.tiles
+    ));
+    line.push_tenths(raster, shaded as u64);
+    line.push_fmt(format_args!(" render/px "));
+    line.push_tenths(total - flush, shaded as u64);
+    hprintln!("{}", line.as_str());
 
-    let mut ok = true;
-    if let Some(fault) = fault {
+    let name = variant.name();
+    if let Some(fault) = m.fault {
         hprintln!(
             "FAIL: frame {} {}: flush contract violated: {:?}",
             frame,
-            variant.name(),
+            name,
             fault
         );
-        ok = false;
-    } else if result.is_err() {
-        hprintln!(
-            "FAIL: frame {} {}: render_s2_frame returned an error",
-            frame,
-            variant.name()
-        );
-        ok = false;
+        return false;
     }
-    if ok && pixels != WIDTH * HEIGHT {
+    if !m.rendered {
+        hprintln!(
+            "FAIL: frame {} {}: the render returned an error",
+            frame,
+            name
+        );
+        return false;
+    }
+    if m.pixels != WIDTH * HEIGHT {
         hprintln!(
             "FAIL: frame {} {}: tiles covered {} pixels, the screen has {}",
             frame,
-            variant.name(),
-            pixels,
+            name,
+            m.pixels,
             WIDTH * HEIGHT
         );
-        ok = false;
+        return false;
     }
-    ok
-}
-
-/// The measurements of one frame.
-struct FrameReport {
-    frame: u32,
-    variant: Variant,
-    hash: u64,
-    total: u64,
-    flush: u64,
-    geometry: Option<u64>,
-    shaded: u32,
-    tiles: u32,
-}
-
-impl FrameReport {
-    /// Kept out of line so that its line buffer is not on the stack while the frame renders.
-    #[inline(never)]
-    fn print(&self) {
-        let raster = self.total - self.flush - self.geometry.unwrap_or(0);
-        let mut line = semihost::Line::new();
-        line.push_fmt(format_args!(
-            "frame {} {} hash {:#018x} insns {} flush {} geometry ",
-            self.frame,
-            self.variant.name(),
-            self.hash,
-            self.total,
-            self.flush
-        ));
-        match self.geometry {
-            Some(g) => line.push_fmt(format_args!("{}", g)),
-            None => line.push_fmt(format_args!("n/a")),
-        }
-        line.push_fmt(format_args!(
-            " raster {} shaded {} tiles {} raster/px ",
-            raster, self.shaded, self.tiles
-        ));
-        line.push_tenths(raster, self.shaded as u64);
-        line.push_fmt(format_args!(" render/px "));
-        line.push_tenths(self.total - self.flush, self.shaded as u64);
-        hprintln!("{}", line.as_str());
-    }
+    true
 }
 
 /// Ends the QEMU session with exit status 0 (`ok`) or 1.

@@ -6,6 +6,8 @@ use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565};
 use embedded_graphics_core::prelude::*;
 use embedded_graphics_core::primitives::Rectangle;
 
+use cortex_m_semihosting::hprintln;
+
 use crate::semihost::HostFile;
 use crate::{Clock, HEIGHT, WIDTH};
 
@@ -44,24 +46,33 @@ pub fn fnv_mul(h: u64) -> u64 {
     h.wrapping_mul(FNV_PRIME)
 }
 
-/// A broken flush contract, or a failed host write.
+/// A broken flush contract, or a failed host write. No payload, so that the renderer's
+/// `Result`s that carry it stay small on the Cortex-M0's stack: the details are printed when
+/// the fault happens.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum FlushError {
     /// `fill_contiguous` with a rectangle that is not inside the 240x240 screen.
-    OutsideScreen(Rectangle),
+    OutsideScreen,
     /// `fill_contiguous` with an empty rectangle.
-    EmptyTile(Rectangle),
+    EmptyTile,
     /// The colour iterator ended before the rectangle was full.
-    ShortIterator {
-        /// The rectangle.
-        area: Rectangle,
-        /// Colours delivered.
-        got: u32,
-    },
+    ShortIterator,
     /// `draw_iter` was called: the renderer must flush whole tiles.
     PerPixelDraw,
     /// The semihosting write failed.
     HostWrite,
+}
+
+/// What a sink saw of one frame.
+pub struct FrameSummary {
+    /// FNV-1a 64 of the flushed bytes, in order.
+    pub hash: u64,
+    /// Tiles flushed.
+    pub tiles: u32,
+    /// Pixels flushed.
+    pub pixels: u32,
+    /// The first contract violation, if any (already printed).
+    pub fault: Option<FlushError>,
 }
 
 /// See the module docs. `CHUNK` bytes of stack buffer per semihosting write.
@@ -98,25 +109,55 @@ impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
         self.flush_ticks
     }
 
-    /// Closes the file; returns (hash, tiles, pixels, first contract violation).
-    pub fn finish(self) -> (u64, u32, u32, Option<FlushError>) {
-        (self.hash, self.tiles, self.pixels, self.fault)
+    /// What the sink saw so far.
+    pub fn summary(&self) -> FrameSummary {
+        FrameSummary {
+            hash: self.hash,
+            tiles: self.tiles,
+            pixels: self.pixels,
+            fault: self.fault,
+        }
     }
 
-    fn fail(&mut self, e: FlushError) -> Result<(), FlushError> {
+    /// Records (the first) and prints (every) contract violation.
+    #[cold]
+    #[inline(never)]
+    fn fail(
+        &mut self,
+        e: FlushError,
+        area: Option<&Rectangle>,
+        got: u32,
+    ) -> Result<(), FlushError> {
         if self.fault.is_none() {
             self.fault = Some(e);
+        }
+        match area {
+            Some(a) => hprintln!(
+                "FAIL: flush contract violated: {:?} at tile {} (area {:?}, {} colours delivered)",
+                e,
+                self.tiles,
+                a,
+                got
+            ),
+            None => hprintln!(
+                "FAIL: flush contract violated: {:?} at tile {}",
+                e,
+                self.tiles
+            ),
         }
         Err(e)
     }
 
+    /// Out of line: its `CHUNK`-byte buffer then takes stack only while a tile is flushed, not
+    /// in the frame of the renderer that calls `fill_contiguous`.
+    #[inline(never)]
     fn stream<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), FlushError>
     where
         I: IntoIterator<Item = Rgb565>,
     {
         let Size { width, height } = area.size;
         if width == 0 || height == 0 {
-            return self.fail(FlushError::EmptyTile(*area));
+            return self.fail(FlushError::EmptyTile, Some(area), 0);
         }
         let (x0, y0) = (area.top_left.x as i64, area.top_left.y as i64);
         if x0 < 0
@@ -124,7 +165,7 @@ impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
             || x0 + width as i64 > WIDTH as i64
             || y0 + height as i64 > HEIGHT as i64
         {
-            return self.fail(FlushError::OutsideScreen(*area));
+            return self.fail(FlushError::OutsideScreen, Some(area), 0);
         }
         // Inside a 240x240 screen: cannot overflow.
         let n = width * height;
@@ -153,10 +194,10 @@ impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
         self.tiles += 1;
         self.pixels += got;
         if got != n {
-            return self.fail(FlushError::ShortIterator { area: *area, got });
+            return self.fail(FlushError::ShortIterator, Some(area), got);
         }
         if !io_ok {
-            return self.fail(FlushError::HostWrite);
+            return self.fail(FlushError::HostWrite, None, 0);
         }
         Ok(())
     }
@@ -176,9 +217,10 @@ impl<const CHUNK: usize> DrawTarget for FrameSink<'_, CHUNK> {
     where
         I: IntoIterator<Item = Pixel<Self::Color>>,
     {
-        self.fail(FlushError::PerPixelDraw)
+        self.fail(FlushError::PerPixelDraw, None, 0)
     }
 
+    #[inline(never)]
     fn fill_contiguous<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), Self::Error>
     where
         I: IntoIterator<Item = Self::Color>,

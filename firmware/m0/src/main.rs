@@ -17,7 +17,7 @@ static BOARD: Board = Board {
 #[entry]
 fn main() -> ! {
     // A small write buffer: the two band buffers already take 15 KB of the 16 KB.
-    fixel_fw_common::run::<64>(&BOARD)
+    fixel_fw_common::run::<64, false>(&BOARD)
 }
 
 #[exception]

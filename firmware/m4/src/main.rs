@@ -15,7 +15,7 @@ static BOARD: Board = Board {
 #[entry]
 fn main() -> ! {
     // One 240-pixel row per semihosting write.
-    fixel_fw_common::run::<480>(&BOARD)
+    fixel_fw_common::run::<480, true>(&BOARD)
 }
 
 #[exception]

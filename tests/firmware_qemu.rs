@@ -1,0 +1,457 @@
+//! The firmware images render exactly what the host renders (issue 3).
+//!
+//! For each image (`firmware/m4`: Cortex-M4F on QEMU `mps2-an386`; `firmware/m0`: Cortex-M0 on
+//! QEMU `microbit`) this test builds the image in release (`cargo build --release -p fixel-fw-…
+//! --target …` in `firmware/`), runs it under `qemu-system-arm` with semihosting and a timeout,
+//! and compares every frame file it wrote (`target/fw-out/<image>-<variant>-<frame>.raw`, the
+//! little-endian Rgb565 bytes of every flushed tile in flush order) byte for byte with
+//! [`render_s2_frame`] on the host into a target that records the same bytes. It also checks the
+//! FNV-1a 64 hash and the shaded-pixel count the firmware printed.
+//!
+//! Missing tools are a failure, never a skip: the message says how to install them.
+//! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run.
+
+use std::collections::BTreeMap;
+use std::ffi::OsString;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use embedded_graphics_core::draw_target::DrawTarget;
+use embedded_graphics_core::geometry::{OriginDimensions, Size};
+use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565};
+use embedded_graphics_core::primitives::Rectangle;
+use embedded_graphics_core::Pixel;
+use fixel::scenes::{render_s2_frame, SphereShading, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH};
+
+const FRAMES: [u32; 4] = [0, 50, 100, 150];
+
+struct Image {
+    name: &'static str,
+    package: &'static str,
+    target: &'static str,
+    machine: &'static str,
+    variants: &'static [(&'static str, SphereShading)],
+}
+
+const M4: Image = Image {
+    name: "m4",
+    package: "fixel-fw-m4",
+    target: "thumbv7em-none-eabihf",
+    machine: "mps2-an386",
+    variants: &[
+        ("flat", SphereShading::Flat),
+        ("gouraud", SphereShading::Gouraud),
+    ],
+};
+
+/// The issue asks for S2 flat on the Cortex-M0: the image renders only that variant (see
+/// `firmware/m0/src/main.rs`).
+const M0: Image = Image {
+    name: "m0",
+    package: "fixel-fw-m0",
+    target: "thumbv6m-none-eabi",
+    machine: "microbit",
+    variants: &[("flat", SphereShading::Flat)],
+};
+
+#[test]
+fn m4_frames_are_bit_identical_to_host() {
+    check_image(&M4);
+}
+
+#[test]
+fn m0_frames_are_bit_identical_to_host() {
+    check_image(&M0);
+}
+
+fn check_image(image: &Image) {
+    preflight(image);
+    let elf = build(image);
+    let workdir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("firmware_qemu")
+        .join(image.name);
+    let out_dir = workdir.join("target/fw-out");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let stdout = run_qemu(image, &elf, &workdir);
+    let reports = parse_frames(&stdout);
+
+    let mut failures = Vec::new();
+    for &(variant, shading) in image.variants {
+        for frame in FRAMES {
+            let file = out_dir.join(format!("{}-{variant}-{frame:04}.raw", image.name));
+            let what = format!("{} {variant} frame {frame}", image.name);
+            let Some(report) = reports.get(&(variant.to_string(), frame)) else {
+                failures.push(format!("{what}: the firmware printed no report line"));
+                continue;
+            };
+            let firmware = match std::fs::read(&file) {
+                Ok(b) => b,
+                Err(e) => {
+                    failures.push(format!("{what}: cannot read {}: {e}", file.display()));
+                    continue;
+                }
+            };
+            let (host, host_stats) = render_on_host(frame, shading);
+            if firmware != host {
+                let host_file =
+                    out_dir.join(format!("host-{}-{variant}-{frame:04}.raw", image.name));
+                std::fs::write(&host_file, &host).unwrap();
+                failures.push(format!(
+                    "{what}: {} differs from the host rendering (saved as {}): {}",
+                    file.display(),
+                    host_file.display(),
+                    describe_difference(&firmware, &host)
+                ));
+            }
+            let host_hash = fnv1a64(&host);
+            if report.hash != host_hash {
+                failures.push(format!(
+                    "{what}: firmware hash {:#018x}, host hash of the same frame {host_hash:#018x}",
+                    report.hash
+                ));
+            }
+            if report.shaded != host_stats.fragments_passed {
+                failures.push(format!(
+                    "{what}: firmware shaded {} pixels, host {}",
+                    report.shaded, host_stats.fragments_passed
+                ));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} firmware frames do not match the host:\n{}\n--- firmware output ---\n{stdout}",
+        image.name,
+        failures.join("\n")
+    );
+}
+
+// ---- tools ----
+
+fn firmware_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware")
+}
+
+fn cargo() -> OsString {
+    std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into())
+}
+
+/// Fails (with install instructions) when QEMU, its machine or the Rust target is missing.
+fn preflight(image: &Image) {
+    let install_qemu =
+        "install QEMU 7 or newer: `apt-get install -y qemu-system-arm` (Debian/Ubuntu), \
+                        `dnf install qemu-system-arm` (Fedora) or `brew install qemu` (macOS)";
+    match Command::new("qemu-system-arm")
+        .args(["-machine", "help"])
+        .output()
+    {
+        Err(e) => panic!("qemu-system-arm cannot be started ({e}): {install_qemu}"),
+        Ok(o) if !o.status.success() => {
+            panic!(
+                "`qemu-system-arm -machine help` failed ({}): {install_qemu}",
+                o.status
+            )
+        }
+        Ok(o) => {
+            let machines = String::from_utf8_lossy(&o.stdout);
+            assert!(
+                machines
+                    .lines()
+                    .any(|l| l.split_whitespace().next() == Some(image.machine)),
+                "qemu-system-arm has no machine `{}`: {install_qemu}",
+                image.machine
+            );
+        }
+    }
+    // The toolchain the firmware build will use: rustup resolves rust-toolchain.toml from the
+    // firmware directory, as the nested `cargo build` will.
+    let sysroot = Command::new("rustc")
+        .args(["--print", "sysroot"])
+        .current_dir(firmware_dir())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run rustc: {e}"));
+    let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
+    assert!(
+        sysroot
+            .join("lib/rustlib")
+            .join(image.target)
+            .join("lib")
+            .is_dir(),
+        "the Rust target {t} is not installed in {}: run `rustup target add {t}`",
+        sysroot.display(),
+        t = image.target
+    );
+}
+
+/// Serialises the firmware builds of the two tests (they share `firmware/target`, and the two
+/// cores of a small machine are better used one build at a time).
+static BUILD: Mutex<()> = Mutex::new(());
+
+fn build(image: &Image) -> PathBuf {
+    let _guard = BUILD.lock().unwrap_or_else(|e| e.into_inner());
+    let mut cmd = Command::new(cargo());
+    cmd.args([
+        "build",
+        "--release",
+        "-p",
+        image.package,
+        "--target",
+        image.target,
+    ])
+    .current_dir(firmware_dir());
+    // The outer `cargo test` exports settings meant for the host build; the firmware has its own
+    // (firmware/.cargo/config.toml links with -Tlink.x through target rustflags, which RUSTFLAGS
+    // would replace). FIXEL_FW_M0_RAM_KB (a diagnostic build with more RAM) is removed too: the
+    // test holds the M0 image to the micro:bit's real 16 KB.
+    for (key, _) in std::env::vars_os() {
+        let k = key.to_string_lossy();
+        if matches!(
+            &*k,
+            "RUSTFLAGS"
+                | "CARGO_ENCODED_RUSTFLAGS"
+                | "RUSTDOCFLAGS"
+                | "CARGO_ENCODED_RUSTDOCFLAGS"
+                | "CARGO_TARGET_DIR"
+                | "CARGO_MAKEFLAGS"
+                | "MAKEFLAGS"
+                | "MFLAGS"
+                | "FIXEL_FW_M0_RAM_KB"
+        ) || k.starts_with("CARGO_BUILD_")
+            || k.starts_with("CARGO_PROFILE_")
+            || k.starts_with("CARGO_TARGET_")
+        {
+            cmd.env_remove(&key);
+        }
+    }
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run cargo: {e}"));
+    if !out.status.success() {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let hint = if stderr.contains("may not be installed")
+            || stderr.contains("can't find crate for `core`")
+        {
+            format!(
+                "\nthe Rust target is missing: run `rustup target add {}`",
+                image.target
+            )
+        } else {
+            String::new()
+        };
+        panic!(
+            "building {} failed ({}):{hint}\n{stderr}",
+            image.package, out.status
+        );
+    }
+    let elf = firmware_dir()
+        .join("target")
+        .join(image.target)
+        .join("release")
+        .join(image.package);
+    assert!(elf.is_file(), "the build produced no {}", elf.display());
+    elf
+}
+
+fn run_qemu(image: &Image, elf: &Path, workdir: &Path) -> String {
+    let timeout = std::env::var("FIXEL_QEMU_TIMEOUT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .map(Duration::from_secs)
+        .unwrap_or(Duration::from_secs(600));
+    let mut child = Command::new("qemu-system-arm")
+        .args(["-machine", image.machine, "-nographic", "-monitor", "none"])
+        .args(["-semihosting-config", "enable=on,target=native"])
+        .args(["-icount", "shift=0,align=off,sleep=off"])
+        .arg("-kernel")
+        .arg(elf)
+        .current_dir(workdir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start qemu-system-arm: {e}"));
+    let stdout = reader(&mut child, true);
+    let stderr = reader(&mut child, false);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        if start.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let stdout = stdout.join().unwrap();
+    let stderr = stderr.join().unwrap();
+    match status {
+        None => panic!(
+            "{} did not finish within {timeout:?} under QEMU (FIXEL_QEMU_TIMEOUT raises it)\n{stdout}{stderr}",
+            image.name
+        ),
+        Some(s) if !s.success() || !stdout.contains("done: ok") => {
+            let hint = if stderr.contains("Lockup") || stdout.contains("Lockup") {
+                "\n(a lockup is a fault inside the HardFault handler, typically the stack running \
+                 past the start of RAM; `FIXEL_FW_M0_RAM_KB=32 firmware/run.sh` links the M0 image \
+                 with more RAM and reports what it needs)"
+            } else {
+                ""
+            };
+            panic!("{} failed under QEMU ({s}):{hint}\n{stdout}{stderr}", image.name)
+        }
+        Some(_) => stdout,
+    }
+}
+
+fn reader(child: &mut Child, stdout: bool) -> std::thread::JoinHandle<String> {
+    let mut pipe: Box<dyn Read + Send> = if stdout {
+        Box::new(child.stdout.take().unwrap())
+    } else {
+        Box::new(child.stderr.take().unwrap())
+    };
+    std::thread::spawn(move || {
+        let mut bytes = Vec::new();
+        let _ = pipe.read_to_end(&mut bytes);
+        String::from_utf8_lossy(&bytes).into_owned()
+    })
+}
+
+// ---- firmware output ----
+
+struct Report {
+    hash: u64,
+    shaded: u32,
+}
+
+/// `frame <n> <variant> hash 0x… insns … shaded <n> …` lines, by (variant, frame).
+fn parse_frames(stdout: &str) -> BTreeMap<(String, u32), Report> {
+    let mut out = BTreeMap::new();
+    for line in stdout.lines().filter(|l| l.starts_with("frame ")) {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        let field = |key: &str| {
+            t.iter()
+                .position(|&w| w == key)
+                .and_then(|i| t.get(i + 1))
+                .unwrap_or_else(|| panic!("no `{key}` in firmware line `{line}`"))
+        };
+        let hash = u64::from_str_radix(field("hash").trim_start_matches("0x"), 16).unwrap();
+        let shaded = field("shaded").parse().unwrap();
+        out.insert(
+            (t[2].to_string(), t[1].parse().unwrap()),
+            Report { hash, shaded },
+        );
+    }
+    out
+}
+
+// ---- host rendering ----
+
+/// Records what the firmware's sink writes: each tile's pixels as little-endian u16, in order.
+struct Recorder {
+    bytes: Vec<u8>,
+}
+
+impl OriginDimensions for Recorder {
+    fn size(&self) -> Size {
+        Size::new(S2_WIDTH, S2_HEIGHT)
+    }
+}
+
+impl DrawTarget for Recorder {
+    type Color = Rgb565;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I: IntoIterator<Item = Pixel<Rgb565>>>(
+        &mut self,
+        _: I,
+    ) -> Result<(), Self::Error> {
+        panic!("the renderer drew single pixels: tiles must be flushed with fill_contiguous");
+    }
+
+    fn fill_contiguous<I: IntoIterator<Item = Rgb565>>(
+        &mut self,
+        area: &Rectangle,
+        colors: I,
+    ) -> Result<(), Self::Error> {
+        let screen = Rectangle::new(Default::default(), self.size());
+        assert!(
+            area.size.width > 0 && area.size.height > 0 && screen.intersection(area) == *area,
+            "tile {area:?} is empty or not inside the screen"
+        );
+        let n = (area.size.width * area.size.height) as usize;
+        let before = self.bytes.len();
+        for c in colors.into_iter().take(n) {
+            self.bytes
+                .extend_from_slice(&c.into_storage().to_le_bytes());
+        }
+        assert_eq!(
+            self.bytes.len() - before,
+            2 * n,
+            "tile {area:?}: too few colours"
+        );
+        Ok(())
+    }
+}
+
+fn render_on_host(frame: u32, shading: SphereShading) -> (Vec<u8>, fixel::Stats) {
+    let band = (S2_WIDTH * S2_BAND_HEIGHT) as usize;
+    let mut color = vec![Rgb565::new(0, 0, 0); band];
+    let mut depth = vec![0u16; band];
+    let mut target = Recorder { bytes: Vec::new() };
+    let mut stats = fixel::Stats::default();
+    if render_s2_frame(
+        frame,
+        shading,
+        &mut color,
+        &mut depth,
+        &mut target,
+        &mut stats,
+    )
+    .is_err()
+    {
+        panic!("host render_s2_frame({frame}) failed");
+    }
+    (target.bytes, stats)
+}
+
+fn describe_difference(firmware: &[u8], host: &[u8]) -> String {
+    let px = |b: &[u8], i: usize| {
+        b.get(2 * i..2 * i + 2)
+            .map(|p| u16::from_le_bytes([p[0], p[1]]))
+    };
+    let show = |p: Option<u16>| p.map_or("none".to_string(), |v| format!("{v:#06x}"));
+    let pixels = firmware.len().max(host.len()) / 2;
+    let differing: Vec<usize> = (0..pixels)
+        .filter(|&i| px(firmware, i) != px(host, i))
+        .collect();
+    let Some(&first) = differing.first() else {
+        return format!(
+            "{} vs {} bytes (a trailing odd byte)",
+            firmware.len(),
+            host.len()
+        );
+    };
+    format!(
+        "{} vs {} bytes; {} pixels differ, the first at flushed pixel {first} (x {}, y {} if the tiles are \
+         full-width bands in order): firmware {}, host {}",
+        firmware.len(),
+        host.len(),
+        differing.len(),
+        first % S2_WIDTH as usize,
+        first / S2_WIDTH as usize,
+        show(px(firmware, first)),
+        show(px(host, first))
+    )
+}
+
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
