@@ -11,11 +11,18 @@
 //! exactly, without creating new vertices.
 //!
 //! **Watertightness.** A new vertex on edge `(a, b)` is always computed from the inside end
-//! `a` towards the outside end `b`: `a + (b - a)·d_a / (d_a - d_b)`, in `i128`
-//! (`|b - a| < 2^32`, `d_a < 2^46`) and rounded to nearest. Two triangles sharing an edge
-//! therefore create bit-identical vertices on it, and an edge that is inside a plane is never
-//! touched by it. Rounding can leave a new vertex one unit outside its plane; it is then
-//! moved onto the plane (`z = max(z, -w)` and so on), so the output is strictly inside.
+//! `a` towards the outside end `b`: `a + (b - a)·d_a / (d_a - d_b)`, exactly in `i128`
+//! (`|b - a| < 2^32`, `d_a < 2^46`). Two triangles sharing an edge therefore create
+//! bit-identical vertices on it, and an edge that is inside a plane is never touched by it.
+//!
+//! **Precision.** Homogeneous coordinates are scale-invariant, so the exact new position is
+//! scaled by `2^k` (`k <= 30`) until its largest component has 30 significant bits, then each
+//! component is rounded: the projected point moves by a relative `2^-30`, not by up to `1/w`
+//! (without the scaling, a cut at `w ≈ 1` raw unit could move a vertex by hundreds of pixels and
+//! fold the polygon). Varyings use the parameter `d_a / (d_a - d_b)` along the stored edge.
+//! Rounding can leave a vertex one unit outside a plane; after the last plane every output
+//! vertex is moved onto every requested plane it is outside of (`z = max(z, -w)` and so on), so
+//! the output is inside all of them.
 //! A vertex exactly on a plane (`d = 0`) counts as inside and creates no new vertex.
 
 use crate::math::Scalar;
@@ -102,9 +109,25 @@ fn intersect<const N: usize>(
     let (num, den) = (da as i128, (da - db) as i128);
     let pa = a.position_bits();
     let pb = b.position_bits();
+    // Exact position numerators: p_i = P_i / den with P_i = a_i·den + (b_i - a_i)·num
+    // (|a_i·den| < 2^31·2^47, |(b_i - a_i)·num| < 2^32·2^46: |P_i| < 2^79).
+    let mut exact = [0i128; 4];
+    for i in 0..4 {
+        exact[i] = pa[i] as i128 * den + (pb[i] as i128 - pa[i] as i128) * num;
+    }
+    // Homogeneous coordinates are scale-invariant: scale the new vertex by 2^k so that its
+    // largest component has about 30 significant bits before rounding. Rounding each component
+    // to a raw unit then moves its projection by a relative 2^-30 instead of up to 1/w, so a
+    // vertex with a tiny w cannot fold the polygon. k = 30 - bits(max |P_i| / den) <= 30, so
+    // |P_i·2^k| < 2^(bits + 47)·2^(30 - bits) = 2^77 and the result is below 2^31.
+    let largest =
+        exact.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0) / den.unsigned_abs().max(1);
+    let bits = 128 - largest.leading_zeros();
+    let k = 30u32.saturating_sub(bits);
     let mut p = [0i32; 4];
     for i in 0..4 {
-        p[i] = lerp(pa[i], pb[i], num, den);
+        let scaled = exact[i] << k;
+        p[i] = (2 * scaled + den).div_euclid(2 * den) as i32;
     }
     plane.clamp(&mut p, kx, ky);
     let mut varyings = a.varyings;
@@ -178,5 +201,121 @@ pub fn clip_triangle<const N: usize>(
             poly.clear();
         }
     }
+    // A later plane's rounding can move a vertex made by an earlier plane just outside that
+    // plane again; clamping every output vertex against every requested plane restores the
+    // invariant (per vertex and deterministic, so shared edges stay bit-identical).
+    for v in poly.iter_mut() {
+        let mut p = v.position_bits();
+        for (bit, plane) in PLANES {
+            if planes & bit != 0 {
+                plane.clamp(&mut p, kx, ky);
+            }
+        }
+        v.position = crate::math::Vec4::from_bits(p[0], p[1], p[2], p[3]);
+    }
     poly
+}
+
+/// Triangulates a clipped polygon after snapping.
+///
+/// Snapping moves each vertex by up to half a sub-pixel unit, so a convex clipped polygon can
+/// come out slightly non-convex (with `s = 0` and vertices a pixel apart, easily). A fan from
+/// the first vertex would then contain a reversed piece and two pieces that overlap: a pixel
+/// drawn twice. Ear clipping triangulates any simple polygon exactly, so the pieces cover the
+/// snapped polygon once and keep its boundary (shared with neighbouring triangles) unchanged.
+///
+/// `xy` are the snapped vertices (`|x|, |y| < 2^23`: every cross product is below `2^48` and
+/// the doubled area of ten vertices below `2^52`, in `i64`). Returns index triples, each with
+/// the polygon's orientation or zero area. A polygon that snapping made self-intersecting (a
+/// vertex moved across a nearly collinear edge, which takes vertices within a sub-pixel unit of
+/// another edge) has no exact answer; when no ear is left the rest falls back to the fan, whose
+/// pieces can then overlap by less than one sub-pixel unit's width.
+pub fn triangulate(xy: &[(i32, i32)]) -> Vec<[u8; 3], { MAX_POLYGON - 2 }> {
+    let mut out = Vec::new();
+    let n = xy.len().min(MAX_POLYGON);
+    if n < 3 {
+        return out;
+    }
+    let cross = |o: usize, a: usize, b: usize| -> i64 {
+        let (ox, oy) = (xy[o].0 as i64, xy[o].1 as i64);
+        (xy[a].0 as i64 - ox) * (xy[b].1 as i64 - oy)
+            - (xy[a].1 as i64 - oy) * (xy[b].0 as i64 - ox)
+    };
+    let mut area = 0i64;
+    for i in 1..n - 1 {
+        area += cross(0, i, i + 1);
+    }
+    let sign = area.signum();
+    let mut idx: Vec<u8, MAX_POLYGON> = (0..n as u8).collect();
+    while idx.len() > 3 {
+        let m = idx.len();
+        let mut ear = None;
+        for k in 0..m {
+            let (p, c, q) = (
+                idx[(k + m - 1) % m] as usize,
+                idx[k] as usize,
+                idx[(k + 1) % m] as usize,
+            );
+            let turn = cross(p, c, q) * sign;
+            if turn < 0 {
+                continue;
+            }
+            // No other vertex inside or on the candidate ear (a zero-area ear has none inside).
+            let blocked = turn > 0
+                && idx.iter().map(|&j| j as usize).any(|j| {
+                    j != p && j != c && j != q && {
+                        let (d0, d1, d2) = (
+                            cross(p, c, j) * sign,
+                            cross(c, q, j) * sign,
+                            cross(q, p, j) * sign,
+                        );
+                        d0 >= 0 && d1 >= 0 && d2 >= 0
+                    }
+                });
+            if !blocked {
+                ear = Some(k);
+                break;
+            }
+        }
+        let Some(k) = ear else { break };
+        let m = idx.len();
+        let _ = out.push([idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]]);
+        idx.remove(k);
+    }
+    // The last triangle, or the fan of what is left when no ear was found.
+    for k in 1..idx.len() - 1 {
+        let _ = out.push([idx[0], idx[k], idx[k + 1]]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::triangulate;
+
+    #[test]
+    fn snapped_polygon_with_a_dent_is_triangulated_without_overlap() {
+        // Snapping pushed (5, 2) inwards: the fan from (0, 0) would contain the reversed piece
+        // (0,0),(10,10),(5,2) and overlap; ear clipping must not.
+        let p = [(0, 0), (10, 0), (10, 10), (5, 2), (0, 10)];
+        let tris = triangulate(&p);
+        assert_eq!(tris.len(), 3);
+        let area = |t: &[u8; 3]| {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            (b.0 as i64 - a.0 as i64) * (c.1 as i64 - a.1 as i64)
+                - (b.1 as i64 - a.1 as i64) * (c.0 as i64 - a.0 as i64)
+        };
+        let total: i64 = tris.iter().map(area).sum();
+        let poly: i64 = (1..4u8).map(|i| area(&[0, i, i + 1])).sum();
+        assert_eq!(total, poly);
+        // Every piece has the polygon's orientation (or none): no reversed piece.
+        assert!(tris.iter().all(|t| area(t).signum() * poly.signum() >= 0));
+    }
+
+    #[test]
+    fn convex_polygon_gives_n_minus_2_triangles() {
+        let p = [(0, 0), (10, 0), (12, 5), (10, 10), (0, 10)];
+        assert_eq!(triangulate(&p).len(), 3);
+        assert!(triangulate(&p[..2]).is_empty());
+    }
 }

@@ -26,10 +26,9 @@
 //!
 //! `X = round((x + w)·W·2^s / (2w))`: `|x + w| < 2^32`, `W <= 2^12`, `2^s <= 2^8`, so the
 //! numerator is below `2^52` in `i64`; `w >= 1` (raw) is guaranteed before the division.
-//! There is one division per vertex, the reciprocal `r = floor(2^63 / w)` (relative error
-//! below `2^-32`); `X = floor((num + w)·r / 2^64)` then equals the exactly rounded quotient
-//! except when that quotient lies within `2^-9` of a rounding tie (`|X| < 2^23`), where it may
-//! round down instead. The window depth is `q = (z + w)·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
+//! There is one reciprocal per vertex, `r = floor(2^63 / w)` (relative error below `2^-32`);
+//! `floor((num + w)·r / 2^64)` is within one of the exact quotient and one exact comparison
+//! each way corrects it, so `X` is exactly `round(num / 2w)`, ties half up, for every `w`. The window depth is `q = (z + w)·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
 //! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`.
 
 use crate::math::{mul_i64_u64, recip63};
@@ -158,8 +157,8 @@ impl Viewport {
         // 1 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
         // |num + w| < 2^53: the high word of the exact 128-bit product (`mul_i64_u64`).
         let r = recip63(w as u32);
-        let (sx, _) = mul_i64_u64((x + w) * self.width as i64 * (1 << s) + w, r);
-        let (sy, _) = mul_i64_u64((w - y) * self.height as i64 * (1 << s) + w, r);
+        let sx = snap((x + w) * self.width as i64 * (1 << s) + w, w, r);
+        let sy = snap((w - y) * self.height as i64 * (1 << s) + w, w, r);
         let zc = z.clamp(-w, w);
         // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with 0 <= z + w <= 2w < 2^32, so the
         // product is below 2^95 and q = product >> 32 is below 2^63 before the clamp to 2^32.
@@ -172,6 +171,21 @@ impl Viewport {
             varyings: v.varyings.map(|l| l.to_bits()),
         }
     }
+}
+
+/// `floor(t / 2w)` from the reciprocal estimate `floor(t·r / 2^64)`, `r = floor(2^63 / w)`.
+///
+/// `r` is slightly small, so the estimate can be one too low (`t > 0`) or one too high
+/// (`t < 0`); one exact comparison each way makes it the correctly rounded quotient, so ties
+/// round half up for every `w` (not only powers of two). `|q| < 2^23` and `2w < 2^32`, so
+/// `q·2w < 2^55`.
+#[inline(always)]
+fn snap(t: i64, w: i64, r: u64) -> i64 {
+    let (mut q, _) = mul_i64_u64(t, r);
+    let d = 2 * w;
+    q += ((q + 1) * d <= t) as i64;
+    q -= (q * d > t) as i64;
+    q
 }
 
 /// Smallest admitted `w` (one Q16.16 unit): clipping enforces `w >= W_MIN`.
