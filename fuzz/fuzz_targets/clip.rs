@@ -1,0 +1,78 @@
+//! `fixel::clip::clip_triangle` with arbitrary clip vertices, varyings, viewport and planes.
+//!
+//! Invariants: no panic; 0 or 3..=MAX_POLYGON vertices; every output vertex inside every
+//! requested plane (up to the pinned guard-plane slack); varyings between the input values;
+//! a triangle inside every requested plane comes back unchanged; when the planes are the ones
+//! the pipeline would request, the output is inside all clip planes and projects into the
+//! rasterizer's exact range (`|X|, |Y| < 2^23`).
+#![no_main]
+
+mod common;
+
+use arbitrary::Arbitrary;
+use common::*;
+use fixel::clip::{clip_triangle, MAX_POLYGON};
+use fixel::prelude::*;
+use fixel::viewport::Outcode;
+use libfuzzer_sys::fuzz_target;
+
+#[derive(Debug, Arbitrary)]
+struct Input {
+    w: u16,
+    h: u16,
+    s: u8,
+    planes: u16,
+    pipeline_planes: bool,
+    v: [([i32; 4], [i32; 3]); 3],
+}
+
+fuzz_target!(|inp: Input| {
+    let sub = SubPixelBits::new(inp.s % 9).unwrap();
+    let vp = Viewport::new(inp.w as u32 % 4096 + 1, inp.h as u32 % 4096 + 1, sub).unwrap();
+    let v = inp.v.map(|(p, a)| (p, a.map(|c| c.clamp(-L, L))));
+    let codes = v.map(|(p, _)| vp.outcode(&p).0);
+    let violated = (codes[0] | codes[1] | codes[2]) & Outcode::MUST_CLIP;
+    let planes = if inp.pipeline_planes {
+        violated
+    } else {
+        inp.planes & Outcode::MUST_CLIP
+    };
+    let tri = v.map(|(p, a)| clip_vertex(p, a));
+    let poly = clip_triangle(&vp, tri, planes);
+    assert!(
+        poly.is_empty() || (3..=MAX_POLYGON).contains(&poly.len()),
+        "{} vertices",
+        poly.len()
+    );
+    if planes & violated == 0 {
+        assert_eq!(
+            &poly[..],
+            &tri[..],
+            "a triangle inside every requested plane is unchanged"
+        );
+    }
+    for out in &poly {
+        let p = out.position_bits();
+        for (bit, d) in distances(&vp, p) {
+            // Planes all inputs satisfy hold for the output too (convexity, up to rounding).
+            let must = planes & bit != 0 || violated & bit == 0;
+            assert!(
+                !must || d >= -slack(&vp, bit),
+                "{p:?} outside plane {bit} by {}",
+                -d
+            );
+        }
+        for k in 0..3 {
+            let vals = v.map(|(_, a)| a[k]);
+            let x = out.varyings[k].to_bits();
+            assert!(x >= *vals.iter().min().unwrap() && x <= *vals.iter().max().unwrap());
+        }
+        if inp.pipeline_planes {
+            let s = vp.project(out);
+            assert!(
+                s.x.unsigned_abs() < 1 << 23 && s.y.unsigned_abs() < 1 << 23,
+                "{p:?} -> {s:?}"
+            );
+        }
+    }
+});

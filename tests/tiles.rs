@@ -1,0 +1,143 @@
+//! Tile invariance: S1 frame 0 gives the same bytes for every tile shape, and every tile is
+//! flushed exactly once, inside the screen, with one bulk call, in row-major tile order.
+
+mod common;
+
+use common::*;
+use embedded_graphics_core::geometry::{Point, Size};
+use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
+use embedded_graphics_core::primitives::Rectangle;
+use fixel::host::{FrameBuffer, StrictTarget};
+use fixel::prelude::*;
+
+const SHAPES: [(u32, u32); 10] = [
+    (320, 240),
+    (320, 16),
+    (240, 16),
+    (32, 32),
+    (7, 13),
+    (1, 240),
+    (100, 1),
+    (320, 1),
+    (13, 240),
+    (64, 48),
+];
+
+/// The tiles of a `w x h` screen in `tw x th` tiles, row-major, cut at the right and bottom.
+fn expected_tiles(w: u32, h: u32, tw: u32, th: u32) -> Vec<Rectangle> {
+    let mut out = Vec::new();
+    for ty in (0..h).step_by(th as usize) {
+        for tx in (0..w).step_by(tw as usize) {
+            out.push(Rectangle::new(
+                Point::new(tx as i32, ty as i32),
+                Size::new(tw.min(w - tx), th.min(h - ty)),
+            ));
+        }
+    }
+    assert_eq!(out.len() as u32, w.div_ceil(tw) * h.div_ceil(th));
+    out
+}
+
+#[test]
+fn s1_frame0_is_identical_for_every_tile_shape() {
+    for shading in [Shading::Flat, Shading::Gouraud] {
+        let (full, full_stats) = s1_full(shading);
+        assert!(full_stats.fragments_passed > 30_000, "{full_stats:?}");
+        for (tw, th) in SHAPES {
+            let mut st = StrictTarget::<Rgb888>::new(320, 240);
+            let stats = render_s1::<Rgb888, Depth16, _>(&mut st, (320, 240), (tw, th), shading)
+                .unwrap_or_else(|e| panic!("{shading:?} {tw}x{th}: {e:?}"));
+            let what = format!("{shading:?} {tw}x{th}");
+            assert!(
+                st.frame == full,
+                "{what}: frame differs from the full-frame render"
+            );
+            assert!(st.complete(), "{what}: a pixel was never flushed");
+            let tiles = expected_tiles(320, 240, tw, th);
+            assert_eq!(st.flushes, tiles, "{what}: flushes");
+            assert_eq!(stats.tiles_flushed as usize, tiles.len(), "{what}");
+            // Each pixel is shaded in exactly one tile, whatever the tile shape.
+            assert_eq!(
+                stats.fragments_tested, full_stats.fragments_tested,
+                "{what}"
+            );
+            assert_eq!(
+                stats.fragments_passed, full_stats.fragments_passed,
+                "{what}"
+            );
+            assert_eq!(
+                stats.triangles_in as usize,
+                tiles.len() * fixel::scenes::SPHERE_TRIANGLES,
+                "{what}"
+            );
+        }
+    }
+}
+
+#[test]
+fn s1_frame0_rgb565_and_depth32_are_tile_invariant_too() {
+    for shading in [Shading::Flat, Shading::Gouraud] {
+        let mut full = FrameBuffer::<Rgb565>::new(320, 240);
+        render_s1::<Rgb565, Depth32, _>(&mut full, (320, 240), (320, 240), shading).unwrap();
+        for (tw, th) in [(240, 16), (7, 13), (1, 240)] {
+            let mut st = StrictTarget::<Rgb565>::new(320, 240);
+            render_s1::<Rgb565, Depth32, _>(&mut st, (320, 240), (tw, th), shading).unwrap();
+            assert!(st.frame == full, "{shading:?} {tw}x{th}");
+            assert_eq!(st.flushes, expected_tiles(320, 240, tw, th));
+        }
+        // Depth32 and Depth16 resolve S1 identically (the sphere has no near-coincident
+        // surfaces), so the Rgb565 frame is the Rgb888 frame converted.
+        let mut d16 = FrameBuffer::<Rgb565>::new(320, 240);
+        render_s1::<Rgb565, Depth16, _>(&mut d16, (320, 240), (32, 32), shading).unwrap();
+        assert!(d16 == full, "{shading:?}: Depth16 vs Depth32");
+        let (rgb888, _) = s1_full(shading);
+        let conv: Vec<Rgb565> = rgb888.pixels().iter().map(|c| Rgb565::from(*c)).collect();
+        assert!(
+            conv == full.pixels(),
+            "{shading:?}: Rgb565 is the converted Rgb888 frame"
+        );
+    }
+}
+
+#[test]
+fn shaded_mesh_cache_renders_the_same_bytes_as_on_the_fly_shading() {
+    use fixel::scenes::{s1_mvp, sphere_mesh, SPHERE_VERTICES};
+    let (full, full_stats) = s1_full(Shading::Gouraud);
+    let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
+    let mesh = sphere_mesh().unwrap();
+    let vs = GouraudVs {
+        mvp: s1_mvp(0, 320, 240).unwrap(),
+    };
+    let mut cache = vec![PostVertex::<3>::EMPTY; SPHERE_VERTICES];
+    let shaded = ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).unwrap();
+    for (tw, th) in [(320, 240), (240, 16), (7, 13)] {
+        let n = (tw * th) as usize;
+        let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
+        let mut r = Renderer::<Rgb888, Depth16>::new(vp, Size::new(tw, th), &mut color, &mut depth)
+            .unwrap();
+        let mut st = StrictTarget::<Rgb888>::new(320, 240);
+        let state = RenderState::default();
+        r.render(&mut st, |t| t.draw_source(&shaded, &GouraudFs, &state))
+            .unwrap();
+        assert!(st.frame == full, "{tw}x{th}");
+        assert_eq!(r.stats().fragments_passed, full_stats.fragments_passed);
+    }
+}
+
+#[test]
+fn tile_flush_uses_fill_solid_only_for_empty_tiles() {
+    // A small triangle in the top-left corner: with 16x16 tiles only tile (0, 0) is drawn.
+    let scr = Screen::new(64, 48, 8);
+    let tri = [
+        scr.clip_at(256, 256, ONE),
+        scr.clip_at(10 * 256, 256, ONE),
+        scr.clip_at(256, 10 * 256, ONE),
+    ];
+    let (cov, stats) = render_coverage(scr, (16, 16), &ClipSource::triangle(tri), CullMode::None);
+    assert_eq!(stats.tiles_flushed, 4 * 3);
+    assert_eq!(stats.tiles_solid, 4 * 3 - 1);
+    // Centres (i + 0.5, j + 0.5) with 1 < i + 0.5, 1 < j + 0.5 and i + j + 1 < 11 (the hypotenuse
+    // x + y = 11 is a right edge): i, j >= 1 and i + j <= 9: 8 + 7 + ... + 1 = 36.
+    assert_eq!(cov.iter().filter(|c| **c).count(), 36);
+    assert_eq!(stats.fragments_passed, 36);
+}
