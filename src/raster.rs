@@ -277,20 +277,64 @@ impl Planes {
     /// the low `32 + k` bits of a sum or product depend only on the low `32 + k` bits of its
     /// operands, so `G mod 2^64` (taken from the 128-bit product by `mul_shr_wrapping`) and
     /// `u64` wrapping arithmetic give bits `32..64` of `G·Δ + 2^31`: no `i128` at all.
+    ///
+    /// `shift` is [`Planes::shift`]; `setup` passes the constant 31 where it can, so that the
+    /// 128-bit product's bits are picked by constant shifts. The step shift `s + 1` (1 to 9)
+    /// is applied with 32-bit shifts by [`round_shl_hi`].
     #[inline(always)]
-    fn plane32(&self, a0: i64, a1: i64, a2: i64) -> (u32, u32, u32) {
+    fn plane32(&self, a0: i64, a1: i64, a2: i64, shift: u32) -> (u32, u32, u32) {
         let (nx, ny) = self.numerators(a0, a1, a2);
-        let gx = mul_shr_wrapping(nx, self.recip, self.shift);
-        let gy = mul_shr_wrapping(ny, self.recip, self.shift);
+        let gx = mul_shr_wrapping(nx, self.recip, shift);
+        let gy = mul_shr_wrapping(ny, self.recip, shift);
         let half = 1u64 << 31;
         let at = gx
             .wrapping_mul(self.ox as i64 as u64)
             .wrapping_add(gy.wrapping_mul(self.oy as i64 as u64))
             .wrapping_add(half);
         let c = (a0 as u32).wrapping_add((at >> 32) as u32);
-        let sx = ((gx << self.step_shift).wrapping_add(half) >> 32) as u32;
-        let sy = ((gy << self.step_shift).wrapping_add(half) >> 32) as u32;
+        let sx = round_shl_hi(gx, self.step_shift);
+        let sy = round_shl_hi(gy, self.step_shift);
         (c, sx, sy)
+    }
+
+    /// All lanes of `t`: depth from `(a0, a1, a2)`, the varyings from the vertices.
+    #[inline(always)]
+    fn lanes<const N: usize, D: DepthFormat>(
+        &self,
+        shift: u32,
+        v: [&ScreenVertex<N>; 3],
+        t: &mut Triangle<D::Lane, N>,
+    ) {
+        let [a, b, c] = v;
+        let (a0, a1, a2) = (
+            D::lane_from_q32(a.depth as u64),
+            D::lane_from_q32(b.depth as u64),
+            D::lane_from_q32(c.depth as u64),
+        );
+        if core::mem::size_of::<D::Lane>() <= 4 {
+            // The lane is at most 32 bits wide and `lane_from_i128` truncates modulo its
+            // width, so the low 32 bits of the exact plane decide it.
+            let (z, zx, zy) = self.plane32(a0, a1, a2, shift);
+            t.z = D::lane_from_i128(z as i128);
+            t.zx = D::lane_from_i128(zx as i128);
+            t.zy = D::lane_from_i128(zy as i128);
+        } else {
+            let (z, zx, zy) = self.plane_wide(a0, a1, a2);
+            t.z = D::lane_from_i128(z);
+            t.zx = D::lane_from_i128(zx);
+            t.zy = D::lane_from_i128(zy);
+        }
+        for i in 0..N {
+            let (c0, sx, sy) = self.plane32(
+                a.varyings[i] as i64,
+                b.varyings[i] as i64,
+                c.varyings[i] as i64,
+                shift,
+            );
+            t.v[i] = c0 as i32;
+            t.vx_[i] = sx as i32;
+            t.vy_[i] = sy as i32;
+        }
     }
 
     /// The same, exact in `i128`, for lanes wider than 32 bits ([`crate::Depth32`]).
@@ -308,6 +352,42 @@ impl Planes {
         let sy = ((gy << self.step_shift) + half) >> 32;
         (c, sx, sy)
     }
+}
+
+/// Bits `32..64` of `g·2^k + 2^31` for `1 <= k <= 9`, that is `round(g·2^k / 2^32) mod 2^32`,
+/// with 32-bit operations: with `g = h·2^32 + l`, they are `(h << k) | (l >> (32 - k))` plus
+/// the carry of `(l << k) + 2^31`, which is bit 31 of `l << k`.
+#[cfg_attr(
+    not(all(target_arch = "arm", not(target_has_atomic = "ptr"))),
+    inline(always)
+)]
+#[cfg_attr(
+    all(target_arch = "arm", not(target_has_atomic = "ptr")),
+    inline(never)
+)]
+fn round_shl_hi(g: u64, k: u32) -> u32 {
+    debug_assert!((1..=9).contains(&k));
+    let (h, l) = ((g >> 32) as u32, g as u32);
+    ((h << k) | (l >> (32 - k))).wrapping_add((l << k) >> 31)
+}
+
+/// What triangle bins need, exactly as [`setup`] decides it: whether the triangle is
+/// front-facing and its pixel rows `y0..y1`, or `None` when it has zero area after snapping or
+/// covers no pixel row of the screen (then setup reports it degenerate or empty; one that
+/// covers rows but no column is kept, and setup finds it empty).
+#[inline(always)]
+pub(crate) fn coarse<const N: usize>(
+    vp: &Viewport,
+    [a, b, c]: [&ScreenVertex<N>; 3],
+) -> Option<(bool, i32, i32)> {
+    let area = (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
+        - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64);
+    let s = vp.subpixel().get();
+    let (half, step, sh) = (1i32 << s, 1i32 << (s + 1), s + 1);
+    let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
+    let py0 = ((ymin - half + step - 1) >> sh).max(0);
+    let py1 = (((ymax - half) >> sh) + 1).min(vp.height() as i32);
+    (area != 0 && py0 < py1).then_some((area < 0, py0, py1))
 }
 
 /// Culls and sets up one triangle for rasterization, writing it into `t`.
@@ -387,33 +467,13 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
     (t.x0, t.y0, t.x1, t.y1) = (px0 as i16, py0 as i16, px1 as i16, py1 as i16);
     (t.vx, t.vy) = ([a.x, b.x, c.x], [a.y, b.y, c.y]);
     (t.sh, t.small) = (sh as u8, small);
-    let (a0, a1, a2) = (
-        D::lane_from_q32(a.depth as u64),
-        D::lane_from_q32(b.depth as u64),
-        D::lane_from_q32(c.depth as u64),
-    );
-    if core::mem::size_of::<D::Lane>() <= 4 {
-        // The lane is at most 32 bits wide and `lane_from_i128` truncates modulo its width,
-        // so the low 32 bits of the exact plane decide it.
-        let (z, zx, zy) = planes.plane32(a0, a1, a2);
-        t.z = D::lane_from_i128(z as i128);
-        t.zx = D::lane_from_i128(zx as i128);
-        t.zy = D::lane_from_i128(zy as i128);
+    if !SOFT_DIVIDE && shift == 31 {
+        // The common case with constant shifts (some 300 instructions fewer per triangle on
+        // the Cortex-M4). Not on the Cortex-M0: a second copy of the lane arithmetic would
+        // add some 50 bytes to this frame, which is on its deepest stack path.
+        planes.lanes::<N, D>(31, [a, b, c], t);
     } else {
-        let (z, zx, zy) = planes.plane_wide(a0, a1, a2);
-        t.z = D::lane_from_i128(z);
-        t.zx = D::lane_from_i128(zx);
-        t.zy = D::lane_from_i128(zy);
-    }
-    for i in 0..N {
-        let (c0, sx, sy) = planes.plane32(
-            a.varyings[i] as i64,
-            b.varyings[i] as i64,
-            c.varyings[i] as i64,
-        );
-        t.v[i] = c0 as i32;
-        t.vx_[i] = sx as i32;
-        t.vy_[i] = sy as i32;
+        planes.lanes::<N, D>(shift, [a, b, c], t);
     }
     Setup::Ready
 }
@@ -471,6 +531,218 @@ fn edge<E: EdgeInt>(a: (i32, i32), b: (i32, i32), ox: i32, oy: i32, sh: u32) -> 
     [e, E::mul(-dy, 1 << sh), E::mul(dx, 1 << sh)]
 }
 
+/// `v += d` lane by lane, wrapping.
+///
+/// The first four lanes are written out (with `N` a constant, the `get`s fold away and the
+/// lanes stay in registers even where the optimizer does not unroll loops, as at opt-level
+/// "s" in the firmware); the loop covers lanes beyond four.
+#[inline(always)]
+fn lanes_add<const N: usize>(v: &mut [i32; N], d: &[i32; N]) {
+    macro_rules! lane {
+        ($i:literal) => {
+            if let (Some(a), Some(b)) = (v.get_mut($i), d.get($i)) {
+                *a = a.wrapping_add(*b);
+            }
+        };
+    }
+    lane!(0);
+    lane!(1);
+    lane!(2);
+    lane!(3);
+    for i in 4..N {
+        v[i] = v[i].wrapping_add(d[i]);
+    }
+}
+
+/// `v += d·k` lane by lane, wrapping (unrolled like [`lanes_add`]).
+#[inline(always)]
+fn lanes_mul_add<const N: usize>(v: &mut [i32; N], d: &[i32; N], k: i32) {
+    macro_rules! lane {
+        ($i:literal) => {
+            if let (Some(a), Some(b)) = (v.get_mut($i), d.get($i)) {
+                *a = a.wrapping_add(b.wrapping_mul(k));
+            }
+        };
+    }
+    lane!(0);
+    lane!(1);
+    lane!(2);
+    lane!(3);
+    for i in 4..N {
+        v[i] = v[i].wrapping_add(d[i].wrapping_mul(k));
+    }
+}
+
+/// The per-pixel loop over one covered span: depth test, shading, writes; returns the number of
+/// fragments written. `z` and `v` are the lanes at the first pixel, `zx` and `vx` their steps.
+///
+/// Out of line: the row loop's state (edge functions, row-start lanes and their steps) then
+/// stays in the caller's frame, and this loop has the registers to itself.
+#[inline(never)]
+fn span<D, T, const WRITE: bool, const N: usize, C, F>(
+    cs: &mut [C],
+    ds: &mut [D::Stored],
+    z: D::Lane,
+    zx: D::Lane,
+    mut v: [i32; N],
+    vx: &[i32; N],
+    fs: &F,
+) -> u32
+where
+    D: DepthFormat,
+    T: DepthCompare,
+    F: FragmentShader<N, C>,
+{
+    let vx = *vx;
+    let n = cs.len().min(ds.len());
+    if !F::MAY_DISCARD && N > 0 {
+        // Depth first, up to the first fragment that fails the test, then shade that run:
+        // each loop keeps few values live (with no lanes, one loop is already tight). Pixels of a span are distinct, so the order of
+        // the depth writes and colour writes does not matter.
+        let mut run = 0;
+        let mut zz = z;
+        for d in ds[..n].iter_mut() {
+            let zs = D::store(zz);
+            if !T::pass(zs, *d) {
+                break;
+            }
+            if WRITE {
+                *d = zs;
+            }
+            zz = D::add(zz, zx);
+            run += 1;
+        }
+        shade_run::<N, C, F>(&mut cs[..run], v, &vx, fs);
+        if run == n {
+            return n as u32;
+        }
+        // The rest, from the fragment that failed, by the general loop below.
+        let rest = span_general::<D, T, WRITE, N, C, F>(
+            &mut cs[run + 1..n],
+            &mut ds[run + 1..n],
+            D::add(zz, zx),
+            zx,
+            {
+                lanes_mul_add(&mut v, &vx, run as i32 + 1);
+                v
+            },
+            &vx,
+            fs,
+        );
+        return run as u32 + rest;
+    }
+    span_general::<D, T, WRITE, N, C, F>(cs, ds, z, zx, v, &vx, fs)
+}
+
+/// Shades a run of pixels that all passed the depth test (for shaders that never discard) with
+/// [`FragmentShader::shade_span`]. Out of line: a loop of its own, with the lanes, their
+/// steps, the colour pointer and the shader's tables in registers.
+#[inline(never)]
+fn shade_run<const N: usize, C, F>(cs: &mut [C], v: [i32; N], vx: &[i32; N], fs: &F)
+where
+    F: FragmentShader<N, C>,
+{
+    fs.shade_span(cs, v.map(Scalar::from_bits), vx.map(Scalar::from_bits));
+}
+
+/// [`span`] as one plain loop (for spans without lanes, inlined into the row loop).
+#[inline(always)]
+fn span_simple<D, T, const WRITE: bool, const N: usize, C, F>(
+    cs: &mut [C],
+    ds: &mut [D::Stored],
+    mut z: D::Lane,
+    zx: D::Lane,
+    mut v: [i32; N],
+    vx: &[i32; N],
+    fs: &F,
+) -> u32
+where
+    D: DepthFormat,
+    T: DepthCompare,
+    F: FragmentShader<N, C>,
+{
+    let mut written = 0u32;
+    for (c, d) in cs.iter_mut().zip(ds.iter_mut()) {
+        let zs = D::store(z);
+        if T::pass(zs, *d) {
+            if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
+                *c = col;
+                if WRITE {
+                    *d = zs;
+                }
+                written += 1;
+            }
+        }
+        z = D::add(z, zx);
+        lanes_add(&mut v, vx);
+    }
+    written
+}
+
+/// [`span`] for shaders that may discard: depth test, shading and writes per pixel.
+#[inline(always)]
+fn span_general<D, T, const WRITE: bool, const N: usize, C, F>(
+    cs: &mut [C],
+    ds: &mut [D::Stored],
+    mut z: D::Lane,
+    zx: D::Lane,
+    mut v: [i32; N],
+    vx: &[i32; N],
+    fs: &F,
+) -> u32
+where
+    D: DepthFormat,
+    T: DepthCompare,
+    F: FragmentShader<N, C>,
+{
+    let vx = *vx;
+    let n = cs.len().min(ds.len());
+    let mut pixels = cs.iter_mut().zip(ds.iter_mut());
+    // While every fragment passes (the common case), the count is the position: this loop
+    // keeps no counter. From the first fragment that fails the depth test or is discarded,
+    // the second loop counts those.
+    loop {
+        let Some((c, d)) = pixels.next() else {
+            return n as u32;
+        };
+        let zs = D::store(z);
+        if !T::pass(zs, *d) {
+            break;
+        }
+        let Some(col) = fs.shade(&v.map(Scalar::from_bits)) else {
+            break;
+        };
+        *c = col;
+        if WRITE {
+            *d = zs;
+        }
+        z = D::add(z, zx);
+        lanes_add(&mut v, &vx);
+    }
+    // The fragment that left the loop above was dropped; step past it.
+    let mut dropped = 1u32;
+    z = D::add(z, zx);
+    lanes_add(&mut v, &vx);
+    for (c, d) in pixels {
+        let zs = D::store(z);
+        if T::pass(zs, *d) {
+            if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
+                *c = col;
+                if WRITE {
+                    *d = zs;
+                }
+            } else {
+                dropped += 1;
+            }
+        } else {
+            dropped += 1;
+        }
+        z = D::add(z, zx);
+        lanes_add(&mut v, &vx);
+    }
+    n as u32 - dropped
+}
+
 /// Rasterizes `t` into the tile: coverage, depth test (`T`, write when `WRITE`), shading.
 ///
 /// Edge functions are formed once at the tile-clipped box's first centre, in `E` (`i32` when
@@ -502,11 +774,8 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
     // Row-start values (at x = xs) of the lanes.
     let mut zr = D::mul_add(D::mul_add(t.z, t.zx, kx), t.zy, ky);
     let mut vr = t.v;
-    for ((r, dx), dy) in vr.iter_mut().zip(&t.vx_).zip(&t.vy_) {
-        *r = r
-            .wrapping_add(dx.wrapping_mul(kx))
-            .wrapping_add(dy.wrapping_mul(ky));
-    }
+    lanes_mul_add(&mut vr, &t.vx_, kx);
+    lanes_mul_add(&mut vr, &t.vy_, ky);
     // Edge functions at the centre of (xs, ys), which is inside the vertices' bounding box.
     let sh = t.sh as u32;
     let half = 1i32 << (sh - 1);
@@ -526,38 +795,25 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
             && lo < hi
         {
             tested += (hi - lo) as u32;
-            let mut z = D::mul_add(zr, t.zx, lo);
-            let mut v = [0i32; N];
-            for i in 0..N {
-                v[i] = vr[i].wrapping_add(t.vx_[i].wrapping_mul(lo));
-            }
+            let z = D::mul_add(zr, t.zx, lo);
+            let mut v = vr;
+            lanes_mul_add(&mut v, &t.vx_, lo);
             let (a, b) = (row + lo as usize, row + hi as usize);
             // The range is inside the tile by construction; `get_mut` keeps a logic error
             // from ever becoming a panic.
             if let (Some(cs), Some(ds)) = (tile.color.get_mut(a..b), tile.depth.get_mut(a..b)) {
-                for (c, d) in cs.iter_mut().zip(ds.iter_mut()) {
-                    let zs = D::store(z);
-                    if T::pass(zs, *d) {
-                        if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
-                            *c = col;
-                            if WRITE {
-                                *d = zs;
-                            }
-                            passed += 1;
-                        }
-                    }
-                    z = D::add(z, t.zx);
-                    for (vi, dx) in v.iter_mut().zip(&t.vx_) {
-                        *vi = vi.wrapping_add(*dx);
-                    }
-                }
+                passed += if N == 0 {
+                    // No lanes: the loop needs few registers, and a frame fewer matters on the
+                    // Cortex-M0.
+                    span_simple::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
+                } else {
+                    span::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
+                };
             }
         }
         (e0, e1, e2) = (e0.step(ey0), e1.step(ey1), e2.step(ey2));
         zr = D::add(zr, t.zy);
-        for (r, dy) in vr.iter_mut().zip(&t.vy_) {
-            *r = r.wrapping_add(*dy);
-        }
+        lanes_add(&mut vr, &t.vy_);
         row += stride;
     }
     counts.tested = counts.tested.saturating_add(tested);

@@ -50,8 +50,32 @@ pub trait VertexShader<const N: usize> {
 
 /// Turns interpolated varyings into a colour `C`, or `None` to discard the fragment.
 pub trait FragmentShader<const N: usize, C> {
+    /// Whether [`FragmentShader::shade`] can return `None` (discard). A shader that never
+    /// discards sets it to `false`: the rasterizer then depth-tests (and writes) a run of
+    /// pixels before shading the run, two tight loops instead of one. Such a shader must not
+    /// return `None`; if it does anyway, that pixel keeps its colour but its depth is written.
+    const MAY_DISCARD: bool = true;
+
     /// Shades one fragment. `varyings` are the lanes at the pixel centre.
     fn shade(&self, varyings: &[Scalar; N]) -> Option<C>;
+
+    /// Shades the run of fragments `out` of one span, whose lanes start at `varyings` and
+    /// step by `steps` per pixel (wrapping adds), writing every colour. The rasterizer calls it
+    /// only when [`FragmentShader::MAY_DISCARD`] is `false`, for pixels that passed the depth
+    /// test. The default calls [`FragmentShader::shade`] per pixel; a shader may override it
+    /// with a loop that gives the same colours faster.
+    #[inline(always)]
+    fn shade_span(&self, out: &mut [C], varyings: [Scalar; N], steps: [Scalar; N]) {
+        let mut v = varyings;
+        for c in out.iter_mut() {
+            if let Some(col) = self.shade(&v) {
+                *c = col;
+            }
+            for (l, d) in v.iter_mut().zip(steps.iter()) {
+                *l = l.wrapping_add(*d);
+            }
+        }
+    }
 }
 
 /// Vertex shader that only transforms positions by a model-view-projection matrix.
@@ -76,6 +100,8 @@ impl VertexShader<0> for TransformVs {
 pub struct ConstantColor<C>(pub C);
 
 impl<C: Copy> FragmentShader<0, C> for ConstantColor<C> {
+    const MAY_DISCARD: bool = false;
+
     #[inline(always)]
     fn shade(&self, _: &[Scalar; 0]) -> Option<C> {
         Some(self.0)
@@ -114,11 +140,13 @@ pub struct GouraudFs;
 /// Rounds a Q16.16 lane to the nearest integer and saturates it to `0..=255`.
 #[inline(always)]
 pub fn lane_to_u8(v: Scalar) -> u8 {
-    let r = (v.to_bits() + (1 << 15)) >> 16;
+    let r = v.to_bits().wrapping_add(1 << 15) >> 16;
     r.clamp(0, 255) as u8
 }
 
 impl<C: From<Rgb888>> FragmentShader<3, C> for GouraudFs {
+    const MAY_DISCARD: bool = false;
+
     #[inline(always)]
     fn shade(&self, v: &[Scalar; 3]) -> Option<C> {
         let half = 1 << 15;
@@ -137,5 +165,130 @@ impl<C: From<Rgb888>> FragmentShader<3, C> for GouraudFs {
             lane_to_u8(v[1]),
             lane_to_u8(v[2]),
         )))
+    }
+}
+
+/// Gouraud fragment shader specialised for [`Rgb565`] targets: the same bits as [`GouraudFs`]
+/// (tested for every channel value), cheaper per pixel.
+///
+/// [`GouraudFs`] rounds each lane to 8 bits and converts the [`Rgb888`] colour with
+/// embedded-graphics' integer conversion (a multiply, an add and a shift per channel, then
+/// packing). Here each rounded channel indexes a 256-byte table of its 5- or 6-bit value (512
+/// bytes of flash in all) and the fields are packed with two shifted ORs: on a Cortex-M4 the
+/// colour costs three `USAT`, three loads and two `ORR`s.
+///
+/// [`Rgb565`]: embedded_graphics_core::pixelcolor::Rgb565
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GouraudRgb565Fs;
+
+/// embedded-graphics-core's `convert_channel::<255, MAX>` (0.4): `round(v · MAX / 255)` as
+/// `(v · floor(MAX·2^24 / 255) + 2^23) >> 24`.
+const fn channel_table(max: u32) -> [u8; 256] {
+    let mut t = [0u8; 256];
+    let mut v = 0;
+    while v < 256 {
+        t[v as usize] = ((v * ((max << 24) / 255) + (1 << 23)) >> 24) as u8;
+        v += 1;
+    }
+    t
+}
+
+/// The 5-bit conversions, then the 6-bit ones: one table, so one base register in the pixel
+/// loop.
+static TO_565: [u8; 512] = {
+    let (five, six) = (channel_table(31), channel_table(63));
+    let mut t = [0u8; 512];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = five[i];
+        t[256 + i] = six[i];
+        i += 1;
+    }
+    t
+};
+
+impl FragmentShader<3, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRgb565Fs {
+    const MAY_DISCARD: bool = false;
+
+    #[inline(always)]
+    fn shade(&self, v: &[Scalar; 3]) -> Option<embedded_graphics_core::pixelcolor::Rgb565> {
+        use embedded_graphics_core::pixelcolor::raw::RawU16;
+        // `lane_to_u8` is what `GouraudFs` computes per channel on both of its paths.
+        let (r, g, b) = (lane_to_u8(v[0]), lane_to_u8(v[1]), lane_to_u8(v[2]));
+        let (r, g, b) = (
+            TO_565[r as usize] as u16,
+            TO_565[256 + g as usize] as u16,
+            TO_565[b as usize] as u16,
+        );
+        Some(RawU16::new(r << 11 | g << 5 | b).into())
+    }
+
+    /// The same colours as [`FragmentShader::shade`] per pixel, with the rounding offset
+    /// `2^15` added to the lanes once: `lane_to_u8(v) = clamp((v + 2^15) >> 16)` and the
+    /// lanes step with wrapping adds, so stepping `v + 2^15` gives the same sums.
+    #[inline(always)]
+    fn shade_span(
+        &self,
+        out: &mut [embedded_graphics_core::pixelcolor::Rgb565],
+        varyings: [Scalar; 3],
+        steps: [Scalar; 3],
+    ) {
+        use embedded_graphics_core::pixelcolor::raw::RawU16;
+        let [mut r, mut g, mut b] = varyings.map(|v| v.to_bits().wrapping_add(1 << 15));
+        let [dr, dg, db] = steps.map(Scalar::to_bits);
+        let channel = |v: i32| (v >> 16).clamp(0, 255) as usize;
+        for c in out.iter_mut() {
+            let raw = (TO_565[channel(r)] as u16) << 11
+                | (TO_565[256 + channel(g)] as u16) << 5
+                | TO_565[channel(b)] as u16;
+            *c = RawU16::new(raw).into();
+            (r, g, b) = (r.wrapping_add(dr), g.wrapping_add(dg), b.wrapping_add(db));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use embedded_graphics_core::pixelcolor::Rgb565;
+
+    #[test]
+    fn rgb565_tables_match_embedded_graphics() {
+        for v in 0..=255u8 {
+            for (r, g, b) in [
+                (v, 0, 0),
+                (0, v, 0),
+                (0, 0, v),
+                (v, v, v),
+                (v, 255 - v, v / 3),
+            ] {
+                let lanes = [r, g, b].map(|c| Scalar::from_bits((c as i32) << 16));
+                let want: Option<Rgb565> = GouraudFs.shade(&lanes);
+                assert_eq!(GouraudRgb565Fs.shade(&lanes), want, "{r} {g} {b}");
+                assert_eq!(want, Some(Rgb565::from(Rgb888::new(r, g, b))));
+            }
+        }
+    }
+
+    #[test]
+    fn rgb565_shader_rounds_and_saturates_like_gouraud() {
+        let mut x = 0x853c_49e6_748f_ea9bu64;
+        for i in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let lane = |k: u32| -> i32 {
+                let raw = (x >> (k * 21)) as i32;
+                if i % 2 == 0 {
+                    // Near the channel range, with rounding ties and both ends.
+                    (raw & 0x01ff_ffff) - (1 << 24)
+                } else {
+                    raw >> 1
+                }
+            };
+            let lanes = [lane(0), lane(1), lane(2)].map(Scalar::from_bits);
+            let want: Option<Rgb565> = GouraudFs.shade(&lanes);
+            assert_eq!(GouraudRgb565Fs.shade(&lanes), want, "{lanes:?}");
+        }
     }
 }

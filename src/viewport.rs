@@ -157,8 +157,13 @@ impl Viewport {
         // 1 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
         // |num + w| < 2^53: the high word of the exact 128-bit product (`mul_i64_u64`).
         let r = recip63(w as u32);
-        let sx = snap((x + w) * self.width as i64 * (1 << s) + w, w, r);
-        let sy = snap((w - y) * self.height as i64 * (1 << s) + w, w, r);
+        // W·2^s and H·2^s are below 2^20: 32-bit shifts.
+        let (wide, high) = (
+            ((self.width as u32) << s) as i64,
+            ((self.height as u32) << s) as i64,
+        );
+        let sx = snap((x + w) * wide + w, w, r);
+        let sy = snap((w - y) * high + w, w, r);
         let zc = z.clamp(-w, w);
         // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with 0 <= z + w <= 2w < 2^32, so the
         // product is below 2^95 and q = product >> 32 is below 2^63 before the clamp to 2^32.
@@ -183,8 +188,14 @@ impl Viewport {
 fn snap(t: i64, w: i64, r: u64) -> i64 {
     let (mut q, _) = mul_i64_u64(t, r);
     let d = 2 * w;
-    q += ((q + 1) * d <= t) as i64;
-    q -= (q * d > t) as i64;
+    // The remainder of the estimate, `t - q·d` (one product): `(q + 1)·d <= t` is `rem >= d`,
+    // and after that correction `q·d > t` is `rem < 0`.
+    let mut rem = t - q * d;
+    if rem >= d {
+        q += 1;
+        rem -= d;
+    }
+    q -= (rem < 0) as i64;
     q
 }
 

@@ -41,11 +41,13 @@ use cortex_m_semihosting::{debug, hprintln};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
-use fixel::pipeline::{OnTheFly, VertexSource};
+use fixel::pipeline::{BinnedMesh, OnTheFly, TriangleBin, VertexSource};
 use fixel::prelude::*;
 use fixel::scenes::{
-    s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_VERTICES,
+    s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_TRIANGLES,
+    SPHERE_VERTICES,
 };
+use fixel::shader::GouraudRgb565Fs;
 
 pub use clock::Clock;
 pub use sink::{FlushError, FrameSink, FrameSummary};
@@ -153,13 +155,13 @@ fn all_frames<const CHUNK: usize, const CACHED: bool>(
                 per_band::<CHUNK, 0, TransformVs, _>(&cx, variant, &flat, bufs)
             }
             (Geometry::PerBand, Variant::Gouraud) => {
-                per_band::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudFs, bufs)
+                per_band::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudRgb565Fs, bufs)
             }
             (Geometry::Cached, Variant::Flat) => {
                 cached::<CHUNK, 0, TransformVs, _>(&cx, variant, &flat, bufs)
             }
             (Geometry::Cached, Variant::Gouraud) => {
-                cached::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudFs, bufs)
+                cached::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudRgb565Fs, bufs)
             }
         };
     }
@@ -350,9 +352,9 @@ where
     bands::<CHUNK, N, _, _>(cx, file, before, &src, fs, bufs, u32::MAX)
 }
 
-/// [`Geometry::Cached`]: per frame, `ShadedMesh::shade` into a cache on this function's stack
-/// frame (one per variant, so the flat and Gouraud caches are never live together), timed as
-/// the geometry stage, then the bands.
+/// [`Geometry::Cached`]: per frame, `ShadedMesh::shade` into a cache and `BinnedMesh::bin`
+/// into triangle bins, both on this function's stack frame (one per variant, so the flat and
+/// Gouraud caches are never live together), timed as the geometry stage; then the bands.
 #[inline(never)]
 fn cached<const CHUNK: usize, const N: usize, VS, FS>(
     cx: &Context<'_>,
@@ -368,6 +370,7 @@ where
         return false;
     };
     let mut cache = [PostVertex::<N>::EMPTY; SPHERE_VERTICES];
+    let mut bins = [TriangleBin::EMPTY; SPHERE_TRIANGLES];
     let mut ok = true;
     for frame in FRAMES {
         let clock = cx.clock;
@@ -377,11 +380,14 @@ where
             true => ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).ok(),
             false => None,
         };
+        let binned = shaded
+            .as_ref()
+            .and_then(|shaded| BinnedMesh::bin(&vp, shaded, &mut bins).ok());
         let geometry = clock.now() - t0;
-        let outcome = match (shaded, open_frame_file(cx, variant, frame)) {
-            (Some(shaded), Some(file)) => {
+        let outcome = match (binned, open_frame_file(cx, variant, frame)) {
+            (Some(binned), Some(file)) => {
                 let g = clock.insns(geometry) as u32;
-                bands::<CHUNK, N, _, _>(cx, file, geometry as u32, &shaded, fs, bufs, g)
+                bands::<CHUNK, N, _, _>(cx, file, geometry as u32, &binned, fs, bufs, g)
             }
             _ => Outcome::default(),
         };

@@ -80,8 +80,10 @@ pub struct FrameSink<'c, const CHUNK: usize> {
     clock: &'c Clock,
     file: HostFile,
     hash: u64,
-    flush_ticks: u64,
-    tiles: u32,
+    /// Ticks inside `fill_contiguous`; a frame's fit a `u32` on both boards (the M0's whole
+    /// frame, 240 M instructions, is 3.8 M ticks).
+    flush_ticks: u32,
+    tiles: u16,
     pixels: u32,
     fault: Option<FlushError>,
 }
@@ -106,14 +108,14 @@ impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
 
     /// Ticks spent inside `fill_contiguous` so far.
     pub fn flush_ticks(&self) -> u64 {
-        self.flush_ticks
+        self.flush_ticks as u64
     }
 
     /// What the sink saw so far.
     pub fn summary(&self) -> FrameSummary {
         FrameSummary {
             hash: self.hash,
-            tiles: self.tiles,
+            tiles: self.tiles as u32,
             pixels: self.pixels,
             fault: self.fault,
         }
@@ -191,7 +193,7 @@ impl<'c, const CHUNK: usize> FrameSink<'c, CHUNK> {
             io_ok &= self.file.write_all(&buf[..fill]).is_ok();
         }
         self.hash = hash;
-        self.tiles += 1;
+        self.tiles = self.tiles.saturating_add(1);
         self.pixels += got;
         if got != n {
             return self.fail(FlushError::ShortIterator, Some(area), got);
@@ -227,7 +229,9 @@ impl<const CHUNK: usize> DrawTarget for FrameSink<'_, CHUNK> {
     {
         let t0 = self.clock.now();
         let result = self.stream(area, colors);
-        self.flush_ticks += self.clock.now() - t0;
+        self.flush_ticks = self
+            .flush_ticks
+            .saturating_add((self.clock.now() - t0).min(u32::MAX as u64) as u32);
         result
     }
 }
