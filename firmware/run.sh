@@ -57,6 +57,7 @@ mkdir -p target/fw-out
 FAILED=0
 MEM_ROWS=""
 INS_ROWS=""
+LOOP_ROWS=""
 for spec in "${IMAGES[@]}"; do
   read -r img target machine budget <<<"$spec"
   pkg=fixel-fw-$img
@@ -112,6 +113,10 @@ for spec in "${IMAGES[@]}"; do
       END { print cells " " first }' "$log")
     INS_ROWS+="| $img | $variant$row"$'\n'
   done < <(awk '$1 == "frame" { print $3 }' "$log" | awk '!seen[$0]++')
+
+  # pixel-loop VARIANT full N half N pixels N per-px X
+  LOOP_ROWS+=$(awk -v img="$img" '$1 == "pixel-loop" && $3 == "full" {
+    printf "| %s | %s | %s | %s | %s | **%s** |\n", img, $2, $4, $6, $8, $10 }' "$log")
 done
 
 opt=$(awk -v p="$PROFILE" '
@@ -130,4 +135,12 @@ echo
 echo "| image | variant | frame 0 | frame 50 | frame 100 | frame 150 | flush (f0) | total (f0) | geometry (f0) | shaded px (f0) | insns/shaded px (f0) | raster insns/shaded px (f0) |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 printf '%s' "$INS_ROWS"
+if [ -n "$LOOP_ROWS" ]; then
+  echo
+  echo "Pixel loops: a full-screen quad and its left half (same bands, triangles and rows), rendered like S2 into a counting sink; the difference of their instruction counts over the difference of their pixels is the cost per pixel of the raster inner loops alone."
+  echo
+  echo "| image | variant | full quad | half quad | pixel difference | insns per pixel |"
+  echo "|---|---|---:|---:|---:|---:|"
+  printf '%s\n' "$LOOP_ROWS"
+fi
 exit $FAILED

@@ -1,7 +1,7 @@
 //! The integer z-buffer: depth formats, depth tests and the depth precision formula.
 //!
 //! **Input.** Every projected vertex carries its window depth `d = (z/w + 1) / 2` as an
-//! unsigned Q0.32 value `q` in `[0, 2^32]` (computed once per vertex with one `u64` division;
+//! unsigned Q0.32 value `q` in `[0, 2^32]` (computed once per vertex from one reciprocal;
 //! `z` is clamped to `[-w, w]` first, which clipping guarantees up to one rounding unit).
 //!
 //! **Lanes.** Each format turns `q` into an interpolation lane (an affine function of the

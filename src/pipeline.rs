@@ -8,8 +8,13 @@
 //! not represent rejects the triangle); trivially reject when all three are outside one
 //! view-volume plane; when a vertex needs clipping (near, far, `w`, guard band), clip and
 //! fan-triangulate the polygon, else use the projected vertices as they are; skip pieces whose
-//! bounding box misses the tile; then cull, set up and rasterize. The depth test is chosen
-//! here, once per draw, so the raster loop is compiled for it and does not branch on it.
+//! bounding box misses the tile; then cull, set up and rasterize. The rasterizer is compiled
+//! for each depth test and edge-function width and chosen once per triangle, so its loops do
+//! not branch on either.
+//!
+//! A source can narrow the triangles a tile visits before any vertex is fetched
+//! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`] does so from
+//! per-frame triangle bins, still in mesh order.
 
 use crate::clip::clip_triangle;
 use crate::depth::{CmpAlways, CmpLess, CmpLessEqual, DepthFormat, DepthTest};
@@ -99,11 +104,12 @@ pub trait VertexSource<const N: usize> {
         f([&a, &b, &c])
     }
 
-    /// The triangles that can draw in pixel rows `y0..y1` are among `triangle_range(y0, y1)`
-    /// (every triangle by default; [`BinnedMesh`] narrows it per frame).
+    /// The triangles that can draw in pixel rows `y0..y1` with face culling `cull` are among
+    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`] narrows it
+    /// per frame).
     #[inline(always)]
-    fn triangle_range(&self, y0: i32, y1: i32) -> Range<usize> {
-        let _ = (y0, y1);
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        let _ = (y0, y1, cull);
         0..self.triangle_count()
     }
 
@@ -286,7 +292,8 @@ const BUCKETS: usize = 32;
 /// A vertex source with per-frame triangle bins: before the tiles are drawn, one pass over the
 /// triangles records, for each, the pixel rows it can cover and its facing ([`TriangleBin`],
 /// 4 bytes per triangle in caller storage), and for 32 horizontal screen buckets the range of
-/// triangles that reach them. Each tile then visits only the triangles of its buckets' range
+/// triangles of each facing that reach them. Each tile then visits only the triangles of its
+/// buckets' range for the facings its cull mode keeps
 /// and skips, from 4 bytes, those that cannot draw in it (other rows, or culled), before any
 /// vertex is fetched. Triangles are still drawn in mesh order, so the output is the same bits
 /// as drawing `src` directly.
@@ -313,8 +320,9 @@ const BUCKETS: usize = 32;
 pub struct BinnedMesh<'s, 'b, Src> {
     src: &'s Src,
     bins: &'b [TriangleBin],
-    /// Per bucket, `(first, end)` triangle indices (`first >= end`: none).
-    ranges: [(u32, u32); BUCKETS],
+    /// Per facing (front, back) and bucket, `(first, end)` triangle indices (`first >= end`:
+    /// none); a triangle that needs clipping is in both.
+    ranges: [[(u32, u32); BUCKETS]; 2],
     /// Rows per bucket, `2^bucket_shift`.
     bucket_shift: u32,
 }
@@ -342,7 +350,7 @@ impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
             .div_ceil(BUCKETS as u32)
             .next_power_of_two()
             .trailing_zeros();
-        let mut ranges = [(u32::MAX, 0u32); BUCKETS];
+        let mut ranges = [[(u32::MAX, 0u32); BUCKETS]; 2];
         let bins = &mut storage[..n];
         for (t, slot) in bins.iter_mut().enumerate() {
             let Some(idx) = src.triangle(t) else {
@@ -375,9 +383,19 @@ impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
             if *slot != TriangleBin::EMPTY {
                 let (y0, y1) = slot.rows();
                 let (b0, b1) = (y0 >> bucket_shift, (y1 - 1) >> bucket_shift);
-                for r in &mut ranges[b0 as usize..=(b1 as usize).min(BUCKETS - 1)] {
-                    r.0 = r.0.min(t as u32);
-                    r.1 = t as u32 + 1;
+                let buckets = b0 as usize..=(b1 as usize).min(BUCKETS - 1);
+                let widen = |ranges: &mut [(u32, u32); BUCKETS]| {
+                    for r in &mut ranges[buckets.clone()] {
+                        r.0 = r.0.min(t as u32);
+                        r.1 = t as u32 + 1;
+                    }
+                };
+                let [front, back] = &mut ranges;
+                if slot.0 & TriangleBin::FRONT != 0 {
+                    widen(front);
+                }
+                if slot.0 & TriangleBin::BACK != 0 {
+                    widen(back);
                 }
             }
         }
@@ -415,15 +433,21 @@ impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for BinnedMesh<'_, '_
     ) -> R {
         self.src.with_vertices(vp, idx, f)
     }
-    fn triangle_range(&self, y0: i32, y1: i32) -> Range<usize> {
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
         if y0 >= y1 || y0 < 0 {
             return 0..0;
         }
         let (b0, b1) = (y0 >> self.bucket_shift, (y1 - 1) >> self.bucket_shift);
+        let buckets = (b0 as usize).min(BUCKETS)..=(b1 as usize).min(BUCKETS - 1);
+        let kept = kept_facings(cull);
         let (mut first, mut end) = (u32::MAX, 0);
-        for r in &self.ranges[(b0 as usize).min(BUCKETS)..=(b1 as usize).min(BUCKETS - 1)] {
-            first = first.min(r.0);
-            end = end.max(r.1);
+        for (facing, bit) in [(0, TriangleBin::FRONT), (1, TriangleBin::BACK)] {
+            if kept & bit != 0 {
+                for r in &self.ranges[facing][buckets.clone()] {
+                    first = first.min(r.0);
+                    end = end.max(r.1);
+                }
+            }
         }
         first as usize..end as usize
     }
@@ -522,7 +546,7 @@ where
         counts: RasterCounts::default(),
     };
     let (y0, y1) = (cx.tile.y0, cx.tile.y1);
-    for t in src.triangle_range(y0, y1) {
+    for t in src.triangle_range(y0, y1, state.cull) {
         if src.skips(t, y0, y1, state.cull) {
             continue;
         }

@@ -18,17 +18,31 @@
 //! inside. A pixel is covered when its centre has `E > 0` for all three edges, or `E = 0` on
 //! an edge that is *top* (`dy = 0, dx > 0`) or *left* (`dy < 0`): the top-left rule, so a pixel
 //! centre on an edge shared by two triangles is drawn by exactly one of them. It is applied as
-//! a bias: non-top-left edges start at `E - 1` (all `E` are multiples of 4, so `E - 1 >= 0`
-//! exactly when `E > 0`) and the inner test is the sign bit of `E0 | E1 | E2`.
+//! a bias: non-top-left edges use `E - 1` (all `E` are multiples of 4, so `E - 1 >= 0`
+//! exactly when `E > 0`), and a centre is covered when all three biased values are `>= 0`.
 //!
 //! **No overflow.** With `|X|, |Y| < 2^23`: coordinate differences are below `2^24`, each
 //! product below `2^48`, so `E` at any pixel centre of the bounding box is below `2^49` and
 //! the per-pixel steps `-dy·2^(s+1)`, `dx·2^(s+1)` below `2^33`: `i64` always suffices.
 //! When the bounding box is smaller than `2^15` units in both directions (under 64 pixels at 8
-//! sub-pixel bits), `|E| < 2·2^15·2^15 = 2^31` at every visited centre and steps are below
-//! `2^24`: those triangles (nearly all of a typical mesh) run with `i32` edge functions.
-//! Stepping one pixel past the last one visited uses wrapping adds, which cannot panic and
-//! whose result is never used.
+//! sub-pixel bits), `|E| < 2·2^15·2^15 = 2^31` at every centre of the box and steps are below
+//! `2^24`: those triangles (nearly all of a typical mesh) run with `i32` edge functions,
+//! formed directly in `i32` from the snapped vertices. The rasterizer forms `E` exactly at the
+//! first centre of the tile-clipped box and steps it by rows; stepping past the last row uses
+//! wrapping adds, which cannot panic and whose result is never used.
+//!
+//! **Spans.** On a row, each biased edge value is affine in `x`, so its inside set is a
+//! half-line: an edge failing at the row's first pixel with `ex <= 0` fails on the whole row;
+//! one failing with `ex > 0` starts passing `ceil(-e / ex)` pixels later; one passing with
+//! `ex < 0` keeps passing for `floor(e / -ex) + 1` pixels. The covered span is the
+//! intersection of the three, found with three divisions per row (`UDIV` on a Cortex-M4; a
+//! 12-step loop where there is no divider, and for the rare `i64` rows, since the result is
+//! capped at the row length, at most 4096): the same pixels a test of every centre finds, and
+//! the pixel loops never test coverage. For shaders that never discard
+//! ([`FragmentShader::MAY_DISCARD`]) a span's depths are tested (and written) first, up to the
+//! first fragment that fails, and that run is then shaded by
+//! [`FragmentShader::shade_span`]; the rest of the span, if any, goes through the general
+//! per-pixel loop. Pixels of a span are distinct, so the order of the writes does not matter.
 //!
 //! # Plane equations (depth and varyings)
 //!
@@ -39,8 +53,9 @@
 //! - Lane values are below `2^38` in magnitude (depth: [`crate::depth`]; varyings: `2^30`),
 //!   so the numerators are below `2^38·2^24·2 = 2^63`: `i64`.
 //! - `1/A` is one reciprocal per triangle, `R = floor(2^Q / A)` with `Q = 63` when
-//!   `A < 2^31` (a `u64` division) and `Q = 94` otherwise (a rare `u128` division), so
-//!   `R < 2^64` and its relative error is below `2^-32` in both cases.
+//!   `A < 2^31` and `Q = 94` otherwise (rare), so `R < 2^64` and its relative error is below
+//!   `2^-32` in both cases. Both are exact integer quotients computed without a 64- or 128-bit
+//!   division routine ([`crate::math`]: `recip63`, `recip94`).
 //! - `G = num·R >> (Q - 32)` is the gradient with 32 extra fraction bits (`|num·R| < 2^127`).
 //!   The same `R` scales both gradients, so its error scales `a(p) - a0` as a whole: at a
 //!   covered pixel the error it causes is below `2^-32·|a1 - a0|`-ish, i.e. at most 1 lane unit.
@@ -51,6 +66,12 @@
 //!   invariance), and at a covered pixel it differs from the true plane by at most
 //!   `(i + j)/2 + 2` lane units (`< 2^14` for any admitted triangle). Pixels outside the
 //!   triangle may wrap; they are never shaded.
+//! - **32-bit lanes without `i128`.** Depth16 lanes and the varyings are 32 bits wide, so
+//!   only `C, Sx, Sy mod 2^32` matter. The low `32 + k` bits of a sum or product depend only
+//!   on the low `32 + k` bits of its operands, so `G mod 2^64` (bits `Q - 32 .. Q + 32` of the
+//!   exact 128-bit product `num·R`, from four `32 x 32 -> 64` multiplies) and wrapping `u64`
+//!   arithmetic give bits `32..64` of `G·Δ + 2^31` exactly: the same bits as the `i128`
+//!   formulas above, which wider lanes ([`crate::Depth32`]) still use.
 
 use crate::depth::{DepthCompare, DepthFormat};
 use crate::math::{
@@ -531,6 +552,28 @@ fn edge<E: EdgeInt>(a: (i32, i32), b: (i32, i32), ox: i32, oy: i32, sh: u32) -> 
     [e, E::mul(-dy, 1 << sh), E::mul(dx, 1 << sh)]
 }
 
+/// The lanes as [`Scalar`]s, unrolled like [`lanes_add`] (`map` is a loop through memory at
+/// opt-level "s").
+#[inline(always)]
+fn scalars<const N: usize>(v: [i32; N]) -> [Scalar; N] {
+    let mut out = [Scalar::ZERO; N];
+    macro_rules! lane {
+        ($i:literal) => {
+            if let (Some(o), Some(x)) = (out.get_mut($i), v.get($i)) {
+                *o = Scalar::from_bits(*x);
+            }
+        };
+    }
+    lane!(0);
+    lane!(1);
+    lane!(2);
+    lane!(3);
+    for i in 4..N {
+        out[i] = Scalar::from_bits(v[i]);
+    }
+    out
+}
+
 /// `v += d` lane by lane, wrapping.
 ///
 /// The first four lanes are written out (with `N` a constant, the `get`s fold away and the
@@ -573,8 +616,9 @@ fn lanes_mul_add<const N: usize>(v: &mut [i32; N], d: &[i32; N], k: i32) {
     }
 }
 
-/// The per-pixel loop over one covered span: depth test, shading, writes; returns the number of
-/// fragments written. `z` and `v` are the lanes at the first pixel, `zx` and `vx` their steps.
+/// The per-pixel loop over one covered span (lanes, a shader that may discard): depth test,
+/// shading, writes; returns the number of fragments written. `z` and `v` are the lanes at the
+/// first pixel, `zx` and `vx` their steps.
 ///
 /// Out of line: the row loop's state (edge functions, row-start lanes and their steps) then
 /// stays in the caller's frame, and this loop has the registers to itself.
@@ -584,7 +628,7 @@ fn span<D, T, const WRITE: bool, const N: usize, C, F>(
     ds: &mut [D::Stored],
     z: D::Lane,
     zx: D::Lane,
-    mut v: [i32; N],
+    v: [i32; N],
     vx: &[i32; N],
     fs: &F,
 ) -> u32
@@ -593,45 +637,56 @@ where
     T: DepthCompare,
     F: FragmentShader<N, C>,
 {
-    let vx = *vx;
-    let n = cs.len().min(ds.len());
-    if !F::MAY_DISCARD && N > 0 {
-        // Depth first, up to the first fragment that fails the test, then shade that run:
-        // each loop keeps few values live (with no lanes, one loop is already tight). Pixels of a span are distinct, so the order of
-        // the depth writes and colour writes does not matter.
-        let mut run = 0;
-        let mut zz = z;
-        for d in ds[..n].iter_mut() {
-            let zs = D::store(zz);
-            if !T::pass(zs, *d) {
-                break;
-            }
-            if WRITE {
-                *d = zs;
-            }
-            zz = D::add(zz, zx);
-            run += 1;
+    span_general::<D, T, WRITE, N, C, F>(cs, ds, z, zx, v, vx, fs)
+}
+
+/// Depth-tests (and writes, if `WRITE`) the span's pixels up to the first that fails; returns
+/// how many passed.
+#[inline(never)]
+fn depth_run<D, T, const WRITE: bool>(ds: &mut [D::Stored], mut z: D::Lane, zx: D::Lane) -> usize
+where
+    D: DepthFormat,
+    T: DepthCompare,
+{
+    let mut run = 0;
+    for d in ds.iter_mut() {
+        let zs = D::store(z);
+        if !T::pass(zs, *d) {
+            break;
         }
-        shade_run::<N, C, F>(&mut cs[..run], v, &vx, fs);
-        if run == n {
-            return n as u32;
+        if WRITE {
+            *d = zs;
         }
-        // The rest, from the fragment that failed, by the general loop below.
-        let rest = span_general::<D, T, WRITE, N, C, F>(
-            &mut cs[run + 1..n],
-            &mut ds[run + 1..n],
-            D::add(zz, zx),
-            zx,
-            {
-                lanes_mul_add(&mut v, &vx, run as i32 + 1);
-                v
-            },
-            &vx,
-            fs,
-        );
-        return run as u32 + rest;
+        z = D::add(z, zx);
+        run += 1;
     }
-    span_general::<D, T, WRITE, N, C, F>(cs, ds, z, zx, v, &vx, fs)
+    run
+}
+
+/// The rest of a span after [`depth_run`] stopped at pixel `run` (which failed the depth
+/// test): the general loop from the pixel after it. Rare in a mesh drawn front to back.
+#[cold]
+#[inline(never)]
+fn span_rest<D, T, const WRITE: bool, const N: usize, C, F>(
+    cs: &mut [C],
+    ds: &mut [D::Stored],
+    run: usize,
+    z: D::Lane,
+    mut v: [i32; N],
+    t: &Triangle<D::Lane, N>,
+    fs: &F,
+) -> u32
+where
+    D: DepthFormat,
+    T: DepthCompare,
+    F: FragmentShader<N, C>,
+{
+    let k = run as i32 + 1;
+    lanes_mul_add(&mut v, &t.vx_, k);
+    let (Some(cs), Some(ds)) = (cs.get_mut(run + 1..), ds.get_mut(run + 1..)) else {
+        return 0;
+    };
+    span_general::<D, T, WRITE, N, C, F>(cs, ds, D::mul_add(z, t.zx, k), t.zx, v, &t.vx_, fs)
 }
 
 /// Shades a run of pixels that all passed the depth test (for shaders that never discard) with
@@ -642,7 +697,7 @@ fn shade_run<const N: usize, C, F>(cs: &mut [C], v: [i32; N], vx: &[i32; N], fs:
 where
     F: FragmentShader<N, C>,
 {
-    fs.shade_span(cs, v.map(Scalar::from_bits), vx.map(Scalar::from_bits));
+    fs.shade_span(cs, scalars(v), scalars(*vx));
 }
 
 /// [`span`] as one plain loop (for spans without lanes, inlined into the row loop).
@@ -665,7 +720,7 @@ where
     for (c, d) in cs.iter_mut().zip(ds.iter_mut()) {
         let zs = D::store(z);
         if T::pass(zs, *d) {
-            if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
+            if let Some(col) = fs.shade(&scalars(v)) {
                 *c = col;
                 if WRITE {
                     *d = zs;
@@ -709,7 +764,7 @@ where
         if !T::pass(zs, *d) {
             break;
         }
-        let Some(col) = fs.shade(&v.map(Scalar::from_bits)) else {
+        let Some(col) = fs.shade(&scalars(v)) else {
             break;
         };
         *c = col;
@@ -726,7 +781,7 @@ where
     for (c, d) in pixels {
         let zs = D::store(z);
         if T::pass(zs, *d) {
-            if let Some(col) = fs.shade(&v.map(Scalar::from_bits)) {
+            if let Some(col) = fs.shade(&scalars(v)) {
                 *c = col;
                 if WRITE {
                     *d = zs;
@@ -806,6 +861,17 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
                     // No lanes: the loop needs few registers, and a frame fewer matters on the
                     // Cortex-M0.
                     span_simple::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
+                } else if !F::MAY_DISCARD {
+                    // Depth first, up to the first fragment that fails the test, then shade
+                    // that run: two small loops that keep their values in registers. Pixels
+                    // of a span are distinct, so the order of the writes does not matter.
+                    let run = depth_run::<D, T, WRITE>(ds, z, t.zx);
+                    shade_run::<N, C, F>(&mut cs[..run], v, &t.vx_, fs);
+                    if run == cs.len() {
+                        run as u32
+                    } else {
+                        run as u32 + span_rest::<D, T, WRITE, N, C, F>(cs, ds, run, z, v, t, fs)
+                    }
                 } else {
                     span::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
                 };

@@ -234,8 +234,14 @@ impl FragmentShader<3, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRg
         steps: [Scalar; 3],
     ) {
         use embedded_graphics_core::pixelcolor::raw::RawU16;
-        let [mut r, mut g, mut b] = varyings.map(|v| v.to_bits().wrapping_add(1 << 15));
-        let [dr, dg, db] = steps.map(Scalar::to_bits);
+        // Written out lane by lane: `map` is a loop through memory at opt-level "s".
+        let half = 1 << 15;
+        let (mut r, mut g, mut b) = (
+            varyings[0].to_bits().wrapping_add(half),
+            varyings[1].to_bits().wrapping_add(half),
+            varyings[2].to_bits().wrapping_add(half),
+        );
+        let (dr, dg, db) = (steps[0].to_bits(), steps[1].to_bits(), steps[2].to_bits());
         let channel = |v: i32| (v >> 16).clamp(0, 255) as usize;
         for c in out.iter_mut() {
             let raw = (TO_565[channel(r)] as u16) << 11

@@ -268,12 +268,13 @@ fn clear<C: Copy, S: Copy>(color: &mut [C], c: C, depth: &mut [S], d: S) {
     fill(depth, d);
 }
 
-/// Fills `buf` with `v` by doubling copies: after the first element, each step copies the
-/// filled prefix behind itself (`copy_from_slice` between the two halves of a split, a
-/// `memcpy`, word-wise once the prefix is a few words long). For 3-byte colours like `Rgb888`,
-/// a plain `fill` stores one element at a time and is several times slower; for a runtime
-/// 16-bit colour it is one halfword store per pixel (measured on the Cortex-M4: 172,000
-/// instructions per S2 frame against about 110,000 for the doubling copies).
+/// Fills `buf` with `v`. Two-byte values (Rgb565, 16-bit depth) are stored four per loop step
+/// (a constant becomes a `memset`); on the Cortex-M4 that is 1.5 instructions per pixel,
+/// against 3 for `slice::fill` with a runtime colour and 2.2 for doubling copies through the
+/// runtime's `memcpy`. Other sizes use doubling copies: after the first element, each step
+/// copies the filled prefix behind itself (`copy_from_slice` between the two halves of a
+/// split); for 3-byte colours like `Rgb888`, a plain `fill` stores one element at a time and
+/// is several times slower.
 fn fill<T: Copy>(buf: &mut [T], v: T) {
     if core::mem::size_of::<T>() == 2 {
         let mut chunks = buf.chunks_exact_mut(4);

@@ -173,7 +173,14 @@ impl Viewport {
             x: (2 * sx) as i32,
             y: (2 * sy) as i32,
             depth: q.min(u32::MAX as u64) as u32,
-            varyings: v.varyings.map(|l| l.to_bits()),
+            varyings: {
+                // Lane by lane (`map` is a loop through memory at opt-level "s").
+                let mut out = [0; N];
+                for (o, l) in out.iter_mut().zip(v.varyings.iter()) {
+                    *o = l.to_bits();
+                }
+                out
+            },
         }
     }
 }

@@ -37,7 +37,7 @@ pub mod stack;
 
 use core::panic::PanicInfo;
 
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::{debug, hprint, hprintln};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
@@ -165,7 +165,97 @@ fn all_frames<const CHUNK: usize, const CACHED: bool>(
             }
         };
     }
+    if CACHED {
+        for &variant in board.variants {
+            pixel_loop(&cx, variant, bufs);
+        }
+    }
     ok
+}
+
+/// Two quads of two triangles, one colour per corner: the full screen, and its left half.
+static QUAD_POSITIONS: [Vec3; 6] = [
+    Vec3::from_bits(-1 << 16, -1 << 16, 0),
+    Vec3::from_bits(1 << 16, -1 << 16, 0),
+    Vec3::from_bits(1 << 16, 1 << 16, 0),
+    Vec3::from_bits(-1 << 16, 1 << 16, 0),
+    Vec3::from_bits(0, -1 << 16, 0),
+    Vec3::from_bits(0, 1 << 16, 0),
+];
+static FULL_QUAD: [[u16; 3]; 2] = [[0, 1, 2], [0, 2, 3]];
+static HALF_QUAD: [[u16; 3]; 2] = [[0, 4, 5], [0, 5, 3]];
+static QUAD_COLORS: [embedded_graphics_core::pixelcolor::Rgb888; 6] = [
+    embedded_graphics_core::pixelcolor::Rgb888::new(255, 0, 0),
+    embedded_graphics_core::pixelcolor::Rgb888::new(0, 255, 0),
+    embedded_graphics_core::pixelcolor::Rgb888::new(0, 0, 255),
+    embedded_graphics_core::pixelcolor::Rgb888::new(255, 255, 255),
+    embedded_graphics_core::pixelcolor::Rgb888::new(128, 128, 0),
+    embedded_graphics_core::pixelcolor::Rgb888::new(128, 128, 255),
+];
+
+/// The pixel loops' cost, measured: the full-screen quad and its left half, rendered like S2
+/// (240x16 bands) into a sink that only counts. Both have the same bands, triangles and rows,
+/// so the difference of their instruction counts over the difference of their pixel counts is
+/// the cost of the per-pixel loops alone (span setup, row, triangle and band costs cancel).
+/// Prints `pixel-loop <variant> full N half N pixels N per-px X`.
+#[inline(never)]
+fn pixel_loop(cx: &Context<'_>, variant: Variant, bufs: &mut Bands<'_>) {
+    let full = quad_frame(cx, variant, bufs, &FULL_QUAD);
+    let half = quad_frame(cx, variant, bufs, &HALF_QUAD);
+    let (Some((fi, fp)), Some((hi, hp))) = (full, half) else {
+        hprintln!("pixel-loop {}: render failed", variant.name());
+        return;
+    };
+    hprint!(
+        "pixel-loop {} full {} half {} pixels {} per-px ",
+        variant.name(),
+        fi,
+        hi,
+        fp - hp
+    );
+    print_tenths(fi.saturating_sub(hi), fp - hp);
+    hprintln!();
+}
+
+/// Renders one quad frame; `(instructions, pixels written)`.
+fn quad_frame(
+    cx: &Context<'_>,
+    variant: Variant,
+    bufs: &mut Bands<'_>,
+    quad: &'static [[u16; 3]],
+) -> Option<(u32, u32)> {
+    let mesh = Mesh::new(&QUAD_POSITIONS, Indices::U16(quad))
+        .and_then(|m| m.with_colors(&QUAD_COLORS))
+        .ok()?;
+    let band = Size::new(S2_WIDTH, S2_BAND_HEIGHT);
+    let (color, depth) = (&mut *bufs.color, &mut *bufs.depth);
+    let mut r = Renderer::<Rgb565, Depth16>::new(s2_viewport()?, band, color, depth).ok()?;
+    let state = RenderState {
+        cull: CullMode::None,
+        ..RenderState::default()
+    };
+    let mut sink = sink::CountingSink::default();
+    let t0 = cx.clock.now();
+    let done = match variant {
+        Variant::Flat => {
+            let vs = TransformVs {
+                mvp: Mat4::IDENTITY,
+            };
+            let fs = ConstantColor(Rgb565::from(S1_FLAT_COLOR));
+            r.render(&mut sink, |tile| tile.draw(&mesh, &vs, &fs, &state))
+        }
+        Variant::Gouraud => {
+            let vs = GouraudVs {
+                mvp: Mat4::IDENTITY,
+            };
+            r.render(&mut sink, |tile| {
+                tile.draw(&mesh, &vs, &GouraudRgb565Fs, &state)
+            })
+        }
+    };
+    let insns = cx.clock.insns(cx.clock.now() - t0) as u32;
+    done.ok()?;
+    Some((insns, r.stats().fragments_passed))
 }
 
 #[inline(never)]
@@ -456,6 +546,14 @@ fn open_frame_file(cx: &Context<'_>, variant: Variant, frame: u32) -> Option<sem
             );
             None
         }
+    }
+}
+
+/// Prints `num / den` with one decimal (`n/a` when `den` is 0).
+fn print_tenths(num: u32, den: u32) {
+    match (num as u64 * 10 + den as u64 / 2).checked_div(den as u64) {
+        Some(t) => hprint!("{}.{}", (t / 10) as u32, (t % 10) as u32),
+        None => hprint!("n/a"),
     }
 }
 

@@ -235,3 +235,38 @@ impl<const CHUNK: usize> DrawTarget for FrameSink<'_, CHUNK> {
         result
     }
 }
+
+/// A `DrawTarget` that only counts the pixels it is given (for measurements of the renderer
+/// without the flush).
+#[derive(Default)]
+pub struct CountingSink {
+    /// Pixels flushed.
+    pub pixels: u32,
+}
+
+impl OriginDimensions for CountingSink {
+    fn size(&self) -> Size {
+        Size::new(WIDTH, HEIGHT)
+    }
+}
+
+impl DrawTarget for CountingSink {
+    type Color = Rgb565;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Pixel<Self::Color>>,
+    {
+        self.pixels += pixels.into_iter().count() as u32;
+        Ok(())
+    }
+
+    fn fill_contiguous<I>(&mut self, area: &Rectangle, _colors: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Self::Color>,
+    {
+        self.pixels += area.size.width * area.size.height;
+        Ok(())
+    }
+}
