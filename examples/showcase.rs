@@ -78,15 +78,27 @@ fn main() {
         let vp = Viewport::new(w, h, SubPixelBits::DEFAULT).expect("viewport");
         let mut color = vec![Rgb888::BLACK; (w * 32) as usize];
         let mut depth = vec![0u32; (w * 32) as usize];
-        let mut r = Renderer::<Rgb888, Depth32>::new(vp, Size::new(w, 32), &mut color, &mut depth).expect("renderer");
-        let proj = Mat4F::perspective(std::f32::consts::PI / 3.0, w as f32 / h as f32, 0.5, 100.0).expect("proj");
-        let view = Mat4F::look_at([0.0, 0.1, 1.45], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]).expect("view");
+        let mut r = Renderer::<Rgb888, Depth32>::new(vp, Size::new(w, 32), &mut color, &mut depth)
+            .expect("renderer");
+        let proj = Mat4F::perspective(std::f32::consts::PI / 3.0, w as f32 / h as f32, 0.5, 100.0)
+            .expect("proj");
+        let view =
+            Mat4F::look_at([0.0, 0.1, 1.45], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]).expect("view");
         let mvp = proj.mul(&view).to_fixed().expect("mvp");
         let mesh = sphere_mesh().expect("mesh");
-        let state = RenderState { cull: CullMode::None, ..RenderState::default() };
+        let state = RenderState {
+            cull: CullMode::None,
+            ..RenderState::default()
+        };
         let mut fb = FrameBuffer::new(w, h);
-        r.render(&mut fb, |t| t.draw(&mesh, &GouraudVs { mvp }, &GouraudFs, &state)).expect("render");
-        println!("near-plane view: {} triangles clipped", r.stats().triangles_clipped);
+        r.render(&mut fb, |t| {
+            t.draw(&mesh, &GouraudVs { mvp }, &GouraudFs, &state)
+        })
+        .expect("render");
+        println!(
+            "near-plane view: {} triangles clipped",
+            r.stats().triangles_clipped
+        );
         save(&dir, "sphere-near-plane-clip.png", &fb, &mut written);
     }
 

@@ -68,6 +68,11 @@ pub mod viewport;
 #[cfg(feature = "std")]
 pub mod host;
 
+/// The README's code blocks, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
 pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest};
 pub use pipeline::{DrawError, RenderState};
 pub use tile::{ConfigError, RenderError, Renderer, Tile};

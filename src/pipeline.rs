@@ -630,12 +630,25 @@ fn clipped<const N: usize, D, Src, F, C>(
         inc(&mut cx.stats.triangles_outside);
         return;
     }
-    let first = cx.vp.project(&poly[0]);
-    let mut prev = cx.vp.project(&poly[1]);
-    for v in poly.iter().skip(2) {
-        let cur = cx.vp.project(v);
-        piece_call::<N, D, F, C>(cx, &first, &prev, &cur);
-        prev = cur;
+    // Project once, then triangulate the snapped polygon by ear clipping (snapping can make
+    // it slightly non-convex, and a fan would then overlap itself).
+    let mut screen: heapless::Vec<ScreenVertex<N>, { crate::clip::MAX_POLYGON }> =
+        heapless::Vec::new();
+    let mut xy: heapless::Vec<(i32, i32), { crate::clip::MAX_POLYGON }> = heapless::Vec::new();
+    for v in poly.iter() {
+        let p = cx.vp.project(v);
+        let _ = xy.push((p.x, p.y));
+        let _ = screen.push(p);
+    }
+    for [a, b, c] in crate::clip::triangulate(&xy) {
+        let (Some(a), Some(b), Some(c)) = (
+            screen.get(a as usize),
+            screen.get(b as usize),
+            screen.get(c as usize),
+        ) else {
+            continue;
+        };
+        piece_call::<N, D, F, C>(cx, a, b, c);
     }
 }
 

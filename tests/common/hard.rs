@@ -316,7 +316,12 @@ pub fn snapped_polygon_is_simple(scr: Screen, tri: &[Clip; 3]) -> bool {
                 continue;
             }
             let (a, b, c, d) = (p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]);
-            let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
+            let (o1, o2, o3, o4) = (
+                orient(a, b, c),
+                orient(a, b, d),
+                orient(c, d, a),
+                orient(c, d, b),
+            );
             // A proper crossing (touching at a vertex, e.g. two vertices that snapped to the
             // same point, is not a self-intersection).
             if o1 * o2 < 0 && o3 * o4 < 0 {
