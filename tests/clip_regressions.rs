@@ -1,7 +1,6 @@
 //! Regression tests for the two clipper bugs the hard-case suite and the property tests found
-//! (both fail until `src/clip.rs` is fixed; the diagnosis and the suggested fix are in each
-//! test's doc). The other suites allow for them (`hard::clip_slack`, and the property tests skip
-//! folded polygons) so that they keep testing everything else.
+//! (both fixed in `src/clip.rs`; each test's doc gives the diagnosis). The other suites now hold
+//! the clipper to the exact invariants too: no slack outside requested planes, no folds.
 
 mod common;
 #[path = "common/hard.rs"]

@@ -325,10 +325,7 @@ fn clip_intersections_at_the_extremes_stay_between_their_endpoints() {
         for v in &poly {
             let b = v.position_bits().map(|c| c as i64);
             for (bit, d) in plane_distances(scr, &b) {
-                assert!(
-                    d >= -clip_slack(scr, bit),
-                    "{b:?} outside plane {bit}: {tri:?}"
-                );
+                assert!(d >= 0, "{b:?} outside plane {bit}: {tri:?}");
             }
             for lane in 0..2 {
                 let vals = tri.map(|t| t.1[lane]);

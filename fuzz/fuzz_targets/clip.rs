@@ -1,7 +1,7 @@
 //! `fixel::clip::clip_triangle` with arbitrary clip vertices, varyings, viewport and planes.
 //!
 //! Invariants: no panic; 0 or 3..=MAX_POLYGON vertices; every output vertex inside every
-//! requested plane (up to the pinned guard-plane slack); varyings between the input values;
+//! requested plane exactly, and inside the planes all inputs satisfy up to rounding; varyings between the input values;
 //! a triangle inside every requested plane comes back unchanged; when the planes are the ones
 //! the pipeline would request, the output is inside all clip planes and projects into the
 //! rasterizer's exact range (`|X|, |Y| < 2^23`).
@@ -54,13 +54,18 @@ fuzz_target!(|inp: Input| {
     for out in &poly {
         let p = out.position_bits();
         for (bit, d) in distances(&vp, p) {
-            // Planes all inputs satisfy hold for the output too (convexity, up to rounding).
-            let must = planes & bit != 0 || violated & bit == 0;
-            assert!(
-                !must || d >= -slack(&vp, bit),
-                "{p:?} outside plane {bit} by {}",
-                -d
-            );
+            // Requested planes hold exactly; planes that every input satisfies but that were
+            // not requested hold up to the rounding of each new vertex's components (half a
+            // unit each, times K for the guard planes).
+            if planes & bit != 0 {
+                assert!(d >= 0, "{p:?} outside requested plane {bit} by {}", -d);
+            } else if violated & bit == 0 {
+                assert!(
+                    d >= -rounding_slack(&vp, bit),
+                    "{p:?} outside unrequested plane {bit} by {}",
+                    -d
+                );
+            }
         }
         for k in 0..3 {
             let vals = v.map(|(_, a)| a[k]);

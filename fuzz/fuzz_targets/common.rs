@@ -1,5 +1,5 @@
 //! Shared by the fuzz targets: a recording "colour", a table vertex shader, the i128
-//! brute-force coverage reference and the clipper's known slack.
+//! brute-force coverage reference.
 #![allow(dead_code)]
 
 use embedded_graphics_core::pixelcolor::PixelColor;
@@ -68,9 +68,10 @@ pub fn distances(vp: &Viewport, p: [i32; 4]) -> [(u16, i64); 7] {
     ]
 }
 
-/// How far outside a plane a clipped vertex may be: the documented 0 plus the slack of the
-/// known bug `regression_clipped_vertex_lies_outside_an_earlier_guard_plane`.
-pub fn slack(vp: &Viewport, bit: u16) -> i64 {
+/// How far (raw units) a clipped vertex may lie outside a plane it was *not* clipped against
+/// but all inputs satisfy: each component of a new vertex is rounded by up to half a unit, so a
+/// distance `K·w ± x` moves by up to `(K + 1)/2`, `w ± z` by up to 1 (2 with margin).
+pub fn rounding_slack(vp: &Viewport, bit: u16) -> i64 {
     let (kx, ky) = vp.guard_band();
     match bit {
         Outcode::GUARD_LEFT | Outcode::GUARD_RIGHT => kx + 2,

@@ -239,13 +239,6 @@ pub fn plane_distances(scr: Screen, p: &Clip) -> [(u16, i64); 7] {
     ]
 }
 
-/// How far (raw units) a clipped vertex may lie outside a requested plane: none (the clip
-/// module clamps every output vertex onto every requested plane; this was a bug, pinned by
-/// `regression_clipped_vertex_lies_outside_an_earlier_guard_plane`).
-pub fn clip_slack(_scr: Screen, _bit: u16) -> i64 {
-    0
-}
-
 /// The screen triangles the pipeline rasterizes for `tri` (clipped by the library's
 /// `clip_triangle` when a vertex needs it, fan-triangulated from the first vertex, projected by
 /// the library), after checking every clipped vertex is inside the planes it was clipped
@@ -271,9 +264,8 @@ pub fn pipeline_pieces<const N: usize>(
     for v in &poly {
         let b = v.position_bits().map(|c| c as i64);
         for (bit, d) in plane_distances(scr, &b) {
-            let slack = clip_slack(scr, bit);
             assert!(
-                planes & bit == 0 || d >= -slack,
+                planes & bit == 0 || d >= 0,
                 "clipped vertex {b:?} outside plane {bit} by {}",
                 -d
             );
