@@ -55,13 +55,17 @@
 extern crate std;
 
 pub mod clip;
+pub mod cubemap;
 pub mod depth;
+pub mod light;
 pub mod math;
 pub mod mesh;
+pub mod perspective;
 pub mod pipeline;
 pub mod raster;
 pub mod scenes;
 pub mod shader;
+pub mod texture;
 pub mod tile;
 pub mod viewport;
 

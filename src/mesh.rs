@@ -6,7 +6,7 @@
 //! [`Mesh::triangle_count`] / [`Mesh::vertex_count`], and the pipeline indexes without checks
 //! that could panic (it still uses `get` so that a logic error can never become a panic).
 
-use crate::math::Vec3;
+use crate::math::{Scalar, Vec3};
 use embedded_graphics_core::pixelcolor::Rgb888;
 
 /// A triangle index buffer: triples of `u16` or `u32` vertex indices.
@@ -63,6 +63,11 @@ pub enum MeshError {
     },
     /// More vertices than a `u32` index can name.
     TooManyVertices,
+    /// A texture coordinate outside `±2^14` periods.
+    UvOutOfRange {
+        /// The offending vertex.
+        vertex: usize,
+    },
 }
 
 /// One vertex's attributes as the vertex shader sees them.
@@ -74,6 +79,9 @@ pub struct VertexAttributes {
     pub color: Option<Rgb888>,
     /// Per-vertex normal, if the mesh has normals.
     pub normal: Option<Vec3>,
+    /// Per-vertex texture coordinate `[u, v]` in texture periods (`1.0` = one whole texture;
+    /// `v = 0` is the first row of the image), if the mesh has them.
+    pub uv: Option<[Scalar; 2]>,
 }
 
 /// A validated indexed triangle mesh over borrowed data.
@@ -101,6 +109,7 @@ pub struct Mesh<'a> {
     positions: &'a [Vec3],
     colors: Option<&'a [Rgb888]>,
     normals: Option<&'a [Vec3]>,
+    uvs: Option<&'a [[Scalar; 2]]>,
     indices: Indices<'a>,
 }
 
@@ -130,6 +139,7 @@ impl<'a> Mesh<'a> {
             positions,
             colors: None,
             normals: None,
+            uvs: None,
             indices,
         })
     }
@@ -153,6 +163,39 @@ impl<'a> Mesh<'a> {
         }
         self.normals = Some(normals);
         Ok(self)
+    }
+
+    /// Adds per-vertex texture coordinates (one per position, each within
+    /// `±2^`[`crate::shader::VARYING_LIMIT_BITS`] periods, so that `-1000.25` is fine).
+    ///
+    /// ```
+    /// use fixel::math::{Scalar, Vec3};
+    /// use fixel::mesh::{Indices, Mesh, MeshError};
+    /// static POS: [Vec3; 3] = [Vec3::from_bits(0, 0, 0), Vec3::from_bits(1 << 16, 0, 0), Vec3::from_bits(0, 1 << 16, 0)];
+    /// static TRI: [[u16; 3]; 1] = [[0, 1, 2]];
+    /// static UV: [[Scalar; 2]; 3] = [[Scalar::ZERO; 2], [Scalar::ONE, Scalar::ZERO], [Scalar::ZERO, Scalar::ONE]];
+    /// let mesh = Mesh::new(&POS, Indices::U16(&TRI)).unwrap().with_uvs(&UV).unwrap();
+    /// assert_eq!(mesh.vertex(1).unwrap().uv, Some([Scalar::ONE, Scalar::ZERO]));
+    /// assert_eq!(Mesh::new(&POS, Indices::U16(&TRI)).unwrap().with_uvs(&UV[..2]).unwrap_err(), MeshError::AttributeLength);
+    /// ```
+    pub fn with_uvs(mut self, uvs: &'a [[Scalar; 2]]) -> Result<Self, MeshError> {
+        if uvs.len() != self.positions.len() {
+            return Err(MeshError::AttributeLength);
+        }
+        let lim = 1i32 << (16 + crate::shader::VARYING_LIMIT_BITS);
+        if let Some(vertex) = uvs
+            .iter()
+            .position(|uv| uv.iter().any(|c| !(-lim..=lim).contains(&c.to_bits())))
+        {
+            return Err(MeshError::UvOutOfRange { vertex });
+        }
+        self.uvs = Some(uvs);
+        Ok(self)
+    }
+
+    /// Per-vertex normals, if any.
+    pub fn normals(&self) -> Option<&'a [Vec3]> {
+        self.normals
     }
 
     /// Number of vertices.
@@ -189,6 +232,7 @@ impl<'a> Mesh<'a> {
             position: *self.positions.get(i)?,
             color: self.colors.and_then(|c| c.get(i).copied()),
             normal: self.normals.and_then(|n| n.get(i).copied()),
+            uv: self.uvs.and_then(|n| n.get(i).copied()),
         })
     }
 }

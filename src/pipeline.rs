@@ -683,6 +683,30 @@ fn piece<const N: usize, D, F, C>(
     if !touches(v, cx.tile, cx.vp.subpixel().get()) {
         return;
     }
+    if F::PREPARES {
+        // A compile-time branch: shaders without a per-triangle step never get here.
+        let mut lanes = [a.varyings, b.varyings, c.varyings];
+        cx.fs.prepare(&mut lanes);
+        let [la, lb, lc] = lanes;
+        let (a, b, c) = (
+            ScreenVertex { varyings: la, ..*a },
+            ScreenVertex { varyings: lb, ..*b },
+            ScreenVertex { varyings: lc, ..*c },
+        );
+        return setup_raster::<N, D, F, C>(cx, [&a, &b, &c]);
+    }
+    setup_raster::<N, D, F, C>(cx, v)
+}
+
+/// Culling, setup and rasterization of one piece that touches the tile.
+#[inline(always)]
+fn setup_raster<const N: usize, D, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    v: [&ScreenVertex<N>; 3],
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
     let mut tri = Triangle::new(D::lane_from_i128(0));
     match setup::<N, D>(cx.vp, cx.state.cull, v, &mut tri) {
         Setup::Degenerate => inc(&mut cx.stats.triangles_degenerate),

@@ -56,6 +56,22 @@ pub trait FragmentShader<const N: usize, C> {
     /// return `None`; if it does anyway, that pixel keeps its colour but its depth is written.
     const MAY_DISCARD: bool = true;
 
+    /// Whether [`FragmentShader::prepare`] does anything. When `false` (the default) the
+    /// pipeline never calls it and never copies a triangle's lanes for it.
+    const PREPARES: bool = false;
+
+    /// Per-triangle preparation: runs once for every triangle (or clipped piece) about to be
+    /// set up, after clipping and projection, on the raw Q16.16 lanes of its three vertices,
+    /// and may rewrite them (only for this triangle). Uses: rebasing texture coordinates by
+    /// whole periods ([`crate::texture`]), perspective correction ([`PerspectiveFs`]),
+    /// one colour per face ([`crate::light`]). Called only when
+    /// [`FragmentShader::PREPARES`] is `true`; the lanes it leaves must satisfy the varying
+    /// limit ([`VARYING_LIMIT_BITS`]).
+    #[inline(always)]
+    fn prepare(&self, lanes: &mut [[i32; N]; 3]) {
+        let _ = lanes;
+    }
+
     /// Shades one fragment. `varyings` are the lanes at the pixel centre.
     fn shade(&self, varyings: &[Scalar; N]) -> Option<C>;
 

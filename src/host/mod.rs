@@ -1,6 +1,11 @@
 //! Host-side harness (feature `std`): a frame buffer that any renderer can flush into,
 //! PNG output and input for golden images, and a strict test target.
 
+
+pub mod assets;
+pub mod metrics;
+pub mod reference;
+
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};

@@ -1,0 +1,1 @@
+//! Cube maps: six square faces sampled by a direction (reflection, sky).

@@ -1,0 +1,1 @@
+//! Loading PNG textures and OBJ meshes, and baking them into constant data for flash.

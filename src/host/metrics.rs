@@ -1,0 +1,1 @@
+//! Image error metrics against a reference: coverage mismatches, colour error, PSNR.

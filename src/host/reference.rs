@@ -1,0 +1,1 @@
+//! An exact `f64` reference renderer: the ground truth for error measurements.

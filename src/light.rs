@@ -1,0 +1,1 @@
+//! Fixed-point lighting: ambient, Lambert diffuse and Blinn-Phong specular.

@@ -1,0 +1,1 @@
+//! Textures over borrowed texel data: formats, wrap modes, nearest and bilinear filtering.
