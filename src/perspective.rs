@@ -161,7 +161,8 @@ pub fn recip60(q: u32) -> (u64, u32) {
 /// The perspective-corrected value of one lane: `aq · 2^30 / q`, saturated to `±2^30`.
 #[inline(always)]
 fn correct(aq: i32, r: u64, k: u32) -> i32 {
-    let v = (aq as i64 * r as i64) >> k;
+    // Rounded: `k <= 30`, and `|aq·r| < 2^60` leaves room for the half.
+    let v = (aq as i64 * r as i64 + ((1i64 << k) >> 1)) >> k;
     v.clamp(-(1 << 30), 1 << 30) as i32
 }
 
