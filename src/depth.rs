@@ -40,6 +40,9 @@ pub trait DepthFormat: Copy + 'static {
     const CLEAR: Self::Stored;
     /// Bytes per pixel.
     const BYTES: usize;
+    /// Whether the format has a depth buffer to test against ([`NoDepth`] does not: every
+    /// fragment passes).
+    const TESTS: bool = true;
     /// Turns a vertex's Q0.32 window depth `q` (`0..=2^32`) into a lane value.
     fn lane_from_q32(q: u64) -> i64;
     /// Truncates an exact plane value to the lane width (modular).
@@ -115,6 +118,49 @@ impl DepthFormat for Depth32 {
     fn store(v: u64) -> u32 {
         (v >> 6) as u32
     }
+}
+
+/// No depth buffer at all: zero bytes per pixel (the painter's algorithm, where the draw order
+/// decides visibility; see [`crate::sort`]).
+///
+/// The stored value is `()`, so a depth "buffer" is a slice of `()` that takes no memory (for
+/// example `&mut [(); 240 * 16]`), every fragment passes whatever [`DepthState`] says, and the
+/// depth lane is not stepped.
+///
+/// ```
+/// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
+/// use fixel::prelude::*;
+/// use fixel::NoDepth;
+/// let vp = Viewport::new(32, 32, SubPixelBits::DEFAULT).unwrap();
+/// let mut color = [Rgb888::BLACK; 32 * 8];
+/// let mut depth = [(); 32 * 8];
+/// assert_eq!(core::mem::size_of_val(&depth), 0);
+/// let mut r = Renderer::<Rgb888, NoDepth>::new(vp, Size::new(32, 8), &mut color, &mut depth).unwrap();
+/// let mut fb = fixel::host::FrameBuffer::<Rgb888>::new(32, 32);
+/// r.render(&mut fb, |_| Ok(())).unwrap();
+/// assert_eq!(r.stats().buffer_bytes, 32 * 8 * core::mem::size_of::<Rgb888>()); // colour only
+/// ```
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoDepth;
+
+impl DepthFormat for NoDepth {
+    type Stored = ();
+    type Lane = ();
+    const CLEAR: () = ();
+    const BYTES: usize = 0;
+    const TESTS: bool = false;
+    #[inline(always)]
+    fn lane_from_q32(_: u64) -> i64 {
+        0
+    }
+    #[inline(always)]
+    fn lane_from_i128(_: i128) {}
+    #[inline(always)]
+    fn add(_: (), _: ()) {}
+    #[inline(always)]
+    fn mul_add(_: (), _: (), _: i32) {}
+    #[inline(always)]
+    fn store(_: ()) {}
 }
 
 /// When a fragment passes the depth test.

@@ -77,7 +77,7 @@ pub mod host;
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
-pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest};
+pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
 pub use pipeline::{DrawError, RenderState};
 pub use tile::{ConfigError, RenderError, Renderer, Tile};
 

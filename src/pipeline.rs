@@ -741,6 +741,9 @@ fn raster<const N: usize, D, F, C>(
             }
         };
     }
+    if !D::TESTS {
+        return go!(CmpAlways, false);
+    }
     match (depth.test, depth.write) {
         (DepthTest::Less, true) => go!(CmpLess, true),
         (DepthTest::Less, false) => go!(CmpLess, false),

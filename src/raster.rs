@@ -700,6 +700,21 @@ where
     fs.shade_span(cs, scalars(v), scalars(*vx));
 }
 
+/// The colour of one fragment: [`FragmentShader::shade`], or
+/// [`FragmentShader::shade_over`] the pixel's colour for shaders that blend (a compile-time
+/// choice).
+#[inline(always)]
+fn fragment<const N: usize, C, F>(fs: &F, v: &[i32; N], dst: &C) -> Option<C>
+where
+    F: FragmentShader<N, C>,
+{
+    if F::READS_TARGET {
+        fs.shade_over(&scalars(*v), dst)
+    } else {
+        fs.shade(&scalars(*v))
+    }
+}
+
 /// [`span`] as one plain loop (for spans without lanes, inlined into the row loop).
 #[inline(always)]
 fn span_simple<D, T, const WRITE: bool, const N: usize, C, F>(
@@ -720,7 +735,7 @@ where
     for (c, d) in cs.iter_mut().zip(ds.iter_mut()) {
         let zs = D::store(z);
         if T::pass(zs, *d) {
-            if let Some(col) = fs.shade(&scalars(v)) {
+            if let Some(col) = fragment(fs, &v, c) {
                 *c = col;
                 if WRITE {
                     *d = zs;
@@ -764,7 +779,7 @@ where
         if !T::pass(zs, *d) {
             break;
         }
-        let Some(col) = fs.shade(&scalars(v)) else {
+        let Some(col) = fragment(fs, &v, c) else {
             break;
         };
         *c = col;
@@ -781,7 +796,7 @@ where
     for (c, d) in pixels {
         let zs = D::store(z);
         if T::pass(zs, *d) {
-            if let Some(col) = fs.shade(&scalars(v)) {
+            if let Some(col) = fragment(fs, &v, c) {
                 *c = col;
                 if WRITE {
                     *d = zs;
@@ -861,7 +876,7 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
                     // No lanes: the loop needs few registers, and a frame fewer matters on the
                     // Cortex-M0.
                     span_simple::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
-                } else if !F::MAY_DISCARD {
+                } else if !F::MAY_DISCARD && !F::READS_TARGET {
                     // Depth first, up to the first fragment that fails the test, then shade
                     // that run: two small loops that keep their values in registers. Pixels
                     // of a span are distinct, so the order of the writes does not matter.

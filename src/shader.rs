@@ -75,6 +75,21 @@ pub trait FragmentShader<const N: usize, C> {
     /// Shades one fragment. `varyings` are the lanes at the pixel centre.
     fn shade(&self, varyings: &[Scalar; N]) -> Option<C>;
 
+    /// Whether the shader reads the colour already in the tile ([`FragmentShader::shade_over`]):
+    /// blending. When `true` the rasterizer calls `shade_over` instead of `shade`, one pixel at
+    /// a time (a blending shader must keep [`FragmentShader::MAY_DISCARD`] `true`). When
+    /// `false` (the default) the destination is never read.
+    const READS_TARGET: bool = false;
+
+    /// Shades one fragment over the colour `dst` already at that pixel; the result replaces
+    /// it. Called only when [`FragmentShader::READS_TARGET`] is `true`; the default ignores
+    /// `dst`.
+    #[inline(always)]
+    fn shade_over(&self, varyings: &[Scalar; N], dst: &C) -> Option<C> {
+        let _ = dst;
+        self.shade(varyings)
+    }
+
     /// Shades the run of fragments `out` of one span, whose lanes start at `varyings` and
     /// step by `steps` per pixel (wrapping adds), writing every colour. The rasterizer calls it
     /// only when [`FragmentShader::MAY_DISCARD`] is `false`, for pixels that passed the depth

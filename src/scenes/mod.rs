@@ -11,6 +11,7 @@
 //!   `normal·0.5 + 0.5` (the model-space normal, so the colours turn with the sphere), each
 //!   channel `round(255·c)`.
 //! - **S2 `sphere-240`**: S1 at 240x240, Rgb565, 16-bit depth, 240x16 bands ([`render_s2_frame`]).
+//! - **S3 `effects`**: floor, torus, mirror ball, glass pane, one shadow-casting light ([`s3`]).
 
 use crate::math::{Mat4, Mat4F, MatrixError, Vec3};
 use crate::mesh::{Indices, Mesh};
@@ -25,9 +26,11 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::pixelcolor::Rgb888;
 
+pub mod s3;
+
 // ---- const-evaluable trigonometry (f64, |error| < 1e-15 on the ranges used) ----
 
-const fn sin_cos_f64(x: f64) -> (f64, f64) {
+pub(crate) const fn sin_cos_f64(x: f64) -> (f64, f64) {
     // Reduce to r in [-pi/4, pi/4] and quadrant q.
     let k = x * core::f64::consts::FRAC_2_PI;
     let kf = if k >= 0.0 {
@@ -60,7 +63,7 @@ const fn sin_cos_f64(x: f64) -> (f64, f64) {
     }
 }
 
-const fn q16(v: f64) -> i32 {
+pub(crate) const fn q16(v: f64) -> i32 {
     let s = v * 65536.0;
     if s >= 0.0 {
         (s + 0.5) as i32

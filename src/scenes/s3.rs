@@ -1,0 +1,414 @@
+//! Benchmark scene S3 `effects` (shared/SCENES.md): every effect of the pipeline in one view.
+//!
+//! All geometry is in **world space** (the model matrix of every object is the identity), as
+//! `const`-generated `static`s (flash on a microcontroller):
+//!
+//! | object | vertices | triangles | attributes | material |
+//! |---|---:|---:|---|---|
+//! | floor: 6x6 at `y = -1`, 8x8 cells | 81 | 128 | normal `+y`, uv `0..4` | checker texture, repeat |
+//! | torus: `R = 0.6`, `r = 0.25`, 48x24, centre `(-0.4, -0.35, 0)` | 1152 | 2304 | normal | Phong, (200, 60, 40), exponent 32 |
+//! | mirror ball: UV sphere `r = 0.5`, 24x24, centre `(1, -0.5, -0.3)` | 554 | 1104 | normal | cube-map reflection |
+//! | glass pane: 1x1 quad | 4 | 2 | normal, uv `0..1` | alpha 128 texture, transparent border |
+//!
+//! - **Torus**: vertex `24·i + j` at `φ = 2π·i/48` around the ring (in the `xz`-plane) and
+//!   `θ = 2π·j/24` around the tube: `C + ((R + r cos θ) cos φ, r sin θ, (R + r cos θ) sin φ)`,
+//!   normal `(cos θ cos φ, sin θ, cos θ sin φ)`.
+//! - **Pane**: SCENES.md puts it at `x = -1.3`, `y` from -1 to 0, `z` from 0.4 to 1.4,
+//!   "rotated to face the camera". We rotate the quad about its vertical centre line
+//!   (`x = -1.3, z = 0.9`) so that its normal points at the eye's horizontal position:
+//!   `n = normalize(1.3, 0, 2.6)`; it keeps its 1x1 size and `y` range.
+//! - **Camera**: eye `(0, 1.2, 3.5)` looking at `(0, -0.2, 0)`, up `+y`, vertical fov 60
+//!   degrees, near 0.1, far 20, 320x240.
+//! - **Light**: directional, travelling along `normalize(-1, -2, -1)`, white, ambient 0.15;
+//!   shadows through a 256x256 16-bit shadow map.
+//! - **Textures**: the floor checker is 64x64 Rgb565 texels of 8x8-texel squares
+//!   ([`CHECKER_LIGHT`], [`CHECKER_DARK`]), repeated 4 times across; the pane texture is 32x32
+//!   RGBA: [`PANE_COLOR`] with alpha 128, and a 4-texel border of alpha 0.
+//!
+//! Every triangle is counter-clockwise seen from its front (tested).
+
+use super::{q16, sin_cos_f64, uv_sphere_indices, uv_sphere_positions};
+use crate::math::{Scalar, Vec3};
+use embedded_graphics_core::pixelcolor::Rgb888;
+
+/// Output width.
+pub const WIDTH: u32 = 320;
+/// Output height.
+pub const HEIGHT: u32 = 240;
+/// Eye position.
+pub const EYE: [f32; 3] = [0.0, 1.2, 3.5];
+/// Look-at target.
+pub const TARGET: [f32; 3] = [0.0, -0.2, 0.0];
+/// Vertical field of view in degrees.
+pub const FOV_DEGREES: f32 = 60.0;
+/// Near plane.
+pub const NEAR: f32 = 0.1;
+/// Far plane.
+pub const FAR: f32 = 20.0;
+/// The direction the light travels (not normalised).
+pub const LIGHT_DIRECTION: [f32; 3] = [-1.0, -2.0, -1.0];
+/// Ambient light.
+pub const AMBIENT: f32 = 0.15;
+/// Shadow-map size (square).
+pub const SHADOW_MAP_SIZE: u32 = 256;
+
+/// Floor: vertices.
+pub const FLOOR_VERTICES: usize = 81;
+/// Floor: triangles.
+pub const FLOOR_TRIANGLES: usize = 128;
+/// Torus: vertices.
+pub const TORUS_VERTICES: usize = 48 * 24;
+/// Torus: triangles.
+pub const TORUS_TRIANGLES: usize = 48 * 24 * 2;
+/// Ball: vertices.
+pub const BALL_VERTICES: usize = 2 + 23 * 24;
+/// Ball: triangles.
+pub const BALL_TRIANGLES: usize = 24 * 2 + 22 * 24 * 2;
+
+/// Torus colour.
+pub const TORUS_COLOR: Rgb888 = Rgb888::new(200, 60, 40);
+/// Torus specular exponent.
+pub const TORUS_SHININESS: u32 = 32;
+/// Ball centre.
+pub const BALL_CENTER: [f32; 3] = [1.0, -0.5, -0.3];
+/// Ball radius.
+pub const BALL_RADIUS: f32 = 0.5;
+/// The checker's light squares.
+pub const CHECKER_LIGHT: [u8; 3] = [230, 230, 230];
+/// The checker's dark squares.
+pub const CHECKER_DARK: [u8; 3] = [90, 90, 100];
+/// The pane's colour (alpha 128 inside the border).
+pub const PANE_COLOR: [u8; 3] = [140, 200, 255];
+/// Checker texture size (square).
+pub const CHECKER_SIZE: usize = 64;
+/// Pane texture size (square).
+pub const PANE_SIZE: usize = 32;
+
+const fn v3(x: f64, y: f64, z: f64) -> Vec3 {
+    Vec3::from_bits(q16(x), q16(y), q16(z))
+}
+
+const fn floor_positions() -> [Vec3; FLOOR_VERTICES] {
+    let mut out = [Vec3::from_bits(0, 0, 0); FLOOR_VERTICES];
+    let mut k = 0;
+    while k < 9 {
+        let mut i = 0;
+        while i < 9 {
+            out[k * 9 + i] = v3(-3.0 + 0.75 * i as f64, -1.0, -3.0 + 0.75 * k as f64);
+            i += 1;
+        }
+        k += 1;
+    }
+    out
+}
+
+const fn floor_uvs() -> [[Scalar; 2]; FLOOR_VERTICES] {
+    let mut out = [[Scalar::ZERO; 2]; FLOOR_VERTICES];
+    let mut k = 0;
+    while k < 9 {
+        let mut i = 0;
+        while i < 9 {
+            out[k * 9 + i] = [
+                Scalar::from_bits(q16(0.5 * i as f64)),
+                Scalar::from_bits(q16(0.5 * k as f64)),
+            ];
+            i += 1;
+        }
+        k += 1;
+    }
+    out
+}
+
+const fn floor_indices() -> [[u16; 3]; FLOOR_TRIANGLES] {
+    let mut out = [[0u16; 3]; FLOOR_TRIANGLES];
+    let mut t = 0;
+    let mut k = 0;
+    while k < 8 {
+        let mut i = 0;
+        while i < 8 {
+            let a = (k * 9 + i) as u16;
+            let (b, c, d) = (a + 9, a + 1, a + 10);
+            // Counter-clockwise seen from +y: (x, z) -> (x, z + 1) -> (x + 1, z).
+            out[t] = [a, b, c];
+            out[t + 1] = [b, d, c];
+            t += 2;
+            i += 1;
+        }
+        k += 1;
+    }
+    out
+}
+
+const fn torus_attributes(normal: bool) -> [Vec3; TORUS_VERTICES] {
+    let (big, small) = (0.6, 0.25);
+    let (cx, cy, cz) = (-0.4, -0.35, 0.0);
+    let mut out = [Vec3::from_bits(0, 0, 0); TORUS_VERTICES];
+    let mut i = 0;
+    while i < 48 {
+        let (sp, cp) = sin_cos_f64(2.0 * core::f64::consts::PI * i as f64 / 48.0);
+        let mut j = 0;
+        while j < 24 {
+            let (st, ct) = sin_cos_f64(2.0 * core::f64::consts::PI * j as f64 / 24.0);
+            out[i * 24 + j] = if normal {
+                v3(ct * cp, st, ct * sp)
+            } else {
+                let ring = big + small * ct;
+                v3(cx + ring * cp, cy + small * st, cz + ring * sp)
+            };
+            j += 1;
+        }
+        i += 1;
+    }
+    out
+}
+
+const fn tv(i: usize, j: usize) -> u16 {
+    ((i % 48) * 24 + (j % 24)) as u16
+}
+
+const fn torus_indices() -> [[u16; 3]; TORUS_TRIANGLES] {
+    let mut out = [[0u16; 3]; TORUS_TRIANGLES];
+    let mut t = 0;
+    let mut i = 0;
+    while i < 48 {
+        let mut j = 0;
+        while j < 24 {
+            // Counter-clockwise from outside: (i, j) -> (i, j + 1) -> (i + 1, j).
+            out[t] = [tv(i, j), tv(i, j + 1), tv(i + 1, j)];
+            out[t + 1] = [tv(i, j + 1), tv(i + 1, j + 1), tv(i + 1, j)];
+            t += 2;
+            j += 1;
+        }
+        i += 1;
+    }
+    out
+}
+
+const fn ball_positions() -> [Vec3; BALL_VERTICES] {
+    let unit = uv_sphere_positions::<24, 24, BALL_VERTICES>(1.0);
+    let mut out = [Vec3::from_bits(0, 0, 0); BALL_VERTICES];
+    let mut i = 0;
+    while i < BALL_VERTICES {
+        let p = unit[i];
+        out[i] = Vec3::from_bits(
+            q16(1.0) + (p.x.to_bits() + 1) / 2,
+            q16(-0.5) + (p.y.to_bits() + 1) / 2,
+            q16(-0.3) + (p.z.to_bits() + 1) / 2,
+        );
+        i += 1;
+    }
+    out
+}
+
+/// Pane corner `k` (0 bottom-left, 1 bottom-right, 2 top-right, 3 top-left seen from the
+/// front).
+const fn pane_corner(k: usize) -> Vec3 {
+    let len = 1.3 * 1.3 + 2.6 * 2.6;
+    // sqrt by Newton in const f64 (converges to the last bit in these steps).
+    let mut s = 3.0;
+    let mut i = 0;
+    while i < 8 {
+        s = 0.5 * (s + len / s);
+        i += 1;
+    }
+    let (nx, nz) = (1.3 / s, 2.6 / s);
+    // right = (n.z, 0, -n.x), up = +y.
+    let (rx, rz) = (nz, -nx);
+    let (h, v) = match k {
+        0 => (-0.5, -0.5),
+        1 => (0.5, -0.5),
+        2 => (0.5, 0.5),
+        _ => (-0.5, 0.5),
+    };
+    v3(-1.3 + h * rx, -0.5 + v, 0.9 + h * rz)
+}
+
+const fn pane_normal() -> Vec3 {
+    // normalize(1.3, 0, 2.6) = (1, 0, 2)/sqrt(5).
+    let inv = 0.447_213_595_499_957_9;
+    v3(inv, 0.0, 2.0 * inv)
+}
+
+/// Floor positions.
+pub static FLOOR_POSITIONS: [Vec3; FLOOR_VERTICES] = floor_positions();
+/// Floor normals (all `+y`).
+pub static FLOOR_NORMALS: [Vec3; FLOOR_VERTICES] = [v3(0.0, 1.0, 0.0); FLOOR_VERTICES];
+/// Floor texture coordinates, `0..4` periods in both directions.
+pub static FLOOR_UVS: [[Scalar; 2]; FLOOR_VERTICES] = floor_uvs();
+/// Floor triangles.
+pub static FLOOR_INDICES: [[u16; 3]; FLOOR_TRIANGLES] = floor_indices();
+/// Torus positions.
+pub static TORUS_POSITIONS: [Vec3; TORUS_VERTICES] = torus_attributes(false);
+/// Torus normals.
+pub static TORUS_NORMALS: [Vec3; TORUS_VERTICES] = torus_attributes(true);
+/// Torus triangles.
+pub static TORUS_INDICES: [[u16; 3]; TORUS_TRIANGLES] = torus_indices();
+/// Ball positions.
+pub static BALL_POSITIONS: [Vec3; BALL_VERTICES] = ball_positions();
+/// Ball normals (the unit sphere).
+pub static BALL_NORMALS: [Vec3; BALL_VERTICES] = uv_sphere_positions::<24, 24, BALL_VERTICES>(1.0);
+/// Ball triangles.
+pub static BALL_INDICES: [[u16; 3]; BALL_TRIANGLES] = uv_sphere_indices::<24, 24, BALL_TRIANGLES>();
+/// Pane positions.
+pub static PANE_POSITIONS: [Vec3; 4] = [
+    pane_corner(0),
+    pane_corner(1),
+    pane_corner(2),
+    pane_corner(3),
+];
+/// Pane normals.
+pub static PANE_NORMALS: [Vec3; 4] = [pane_normal(); 4];
+/// Pane texture coordinates (`v = 0` at the top).
+pub static PANE_UVS: [[Scalar; 2]; 4] = [
+    [Scalar::ZERO, Scalar::ONE],
+    [Scalar::ONE, Scalar::ONE],
+    [Scalar::ONE, Scalar::ZERO],
+    [Scalar::ZERO, Scalar::ZERO],
+];
+/// Pane triangles.
+pub static PANE_INDICES: [[u16; 3]; 2] = [[0, 1, 2], [0, 2, 3]];
+
+const fn ch(v: u8, max: u32) -> u16 {
+    ((v as u32 * ((max << 24) / 255) + (1 << 23)) >> 24) as u16
+}
+
+/// `Rgb565::from(c)` of embedded-graphics-core 0.4, as raw bits, in `const`.
+pub const fn rgb565(c: [u8; 3]) -> u16 {
+    // embedded-graphics-core 0.4's conversion: round(v·MAX/255) as (v·floor(MAX·2^24/255) + 2^23) >> 24.
+    ch(c[0], 31) << 11 | ch(c[1], 63) << 5 | ch(c[2], 31)
+}
+
+const fn checker() -> [u16; CHECKER_SIZE * CHECKER_SIZE] {
+    let mut out = [0u16; CHECKER_SIZE * CHECKER_SIZE];
+    let (light, dark) = (rgb565(CHECKER_LIGHT), rgb565(CHECKER_DARK));
+    let mut i = 0;
+    while i < CHECKER_SIZE * CHECKER_SIZE {
+        let (x, y) = (i % CHECKER_SIZE, i / CHECKER_SIZE);
+        out[i] = if (x / 8 + y / 8) % 2 == 0 {
+            light
+        } else {
+            dark
+        };
+        i += 1;
+    }
+    out
+}
+
+const fn pane_texels() -> [u8; PANE_SIZE * PANE_SIZE * 4] {
+    let mut out = [0u8; PANE_SIZE * PANE_SIZE * 4];
+    let mut i = 0;
+    while i < PANE_SIZE * PANE_SIZE {
+        let (x, y) = (i % PANE_SIZE, i / PANE_SIZE);
+        let border = x < 4 || y < 4 || x >= PANE_SIZE - 4 || y >= PANE_SIZE - 4;
+        out[4 * i] = PANE_COLOR[0];
+        out[4 * i + 1] = PANE_COLOR[1];
+        out[4 * i + 2] = PANE_COLOR[2];
+        out[4 * i + 3] = if border { 0 } else { 128 };
+        i += 1;
+    }
+    out
+}
+
+/// The floor checker, Rgb565 raw texels (row-major, row 0 first).
+pub static CHECKER_TEXELS: [u16; CHECKER_SIZE * CHECKER_SIZE] = checker();
+/// The pane texture, RGBA8888 bytes (row-major).
+pub static PANE_TEXELS: [u8; PANE_SIZE * PANE_SIZE * 4] = pane_texels();
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use embedded_graphics_core::pixelcolor::raw::RawData;
+
+    fn f(v: Vec3) -> [f64; 3] {
+        [v.x, v.y, v.z].map(|c| c.to_num::<f64>())
+    }
+
+    /// `(b - a) x (c - a) · n > 0` for every triangle, with `n` the mean vertex normal.
+    fn all_ccw(pos: &[Vec3], nrm: &[Vec3], idx: &[[u16; 3]]) {
+        for (t, tri) in idx.iter().enumerate() {
+            let [a, b, c] = tri.map(|i| f(pos[i as usize]));
+            let n = tri.iter().fold([0.0; 3], |s, &i| {
+                let n = f(nrm[i as usize]);
+                [s[0] + n[0], s[1] + n[1], s[2] + n[2]]
+            });
+            let (u, v) = (
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            let x = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            assert!(
+                x[0] * n[0] + x[1] * n[1] + x[2] * n[2] > 0.0,
+                "triangle {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_triangle_faces_its_normals() {
+        all_ccw(&FLOOR_POSITIONS, &FLOOR_NORMALS, &FLOOR_INDICES);
+        all_ccw(&TORUS_POSITIONS, &TORUS_NORMALS, &TORUS_INDICES);
+        all_ccw(&BALL_POSITIONS, &BALL_NORMALS, &BALL_INDICES);
+        all_ccw(&PANE_POSITIONS, &PANE_NORMALS, &PANE_INDICES);
+    }
+
+    #[test]
+    fn geometry_matches_scenes_md() {
+        // Floor corners and uv range.
+        assert_eq!(f(FLOOR_POSITIONS[0]), [-3.0, -1.0, -3.0]);
+        assert_eq!(f(FLOOR_POSITIONS[80]), [3.0, -1.0, 3.0]);
+        assert_eq!(FLOOR_UVS[80], [Scalar::from_num(4), Scalar::from_num(4)]);
+        // Torus: outermost point at phi = 0, theta = 0; top of the tube at theta = pi/2.
+        let p = f(TORUS_POSITIONS[0]);
+        assert!((p[0] - 0.45).abs() < 1e-4 && (p[1] + 0.35).abs() < 1e-4);
+        let p = f(TORUS_POSITIONS[6]);
+        assert!((p[1] + 0.1).abs() < 1e-4, "{p:?}");
+        // Ball: poles at centre ± r.
+        assert_eq!(
+            f(BALL_POSITIONS[0]),
+            [1.0, 0.0, -0.3f64].map(|c| (c * 65536.0f64).round() / 65536.0)
+        );
+        // Pane: centre, size and facing.
+        let (p0, p2) = (f(PANE_POSITIONS[0]), f(PANE_POSITIONS[2]));
+        let c = [
+            (p0[0] + p2[0]) / 2.0,
+            (p0[1] + p2[1]) / 2.0,
+            (p0[2] + p2[2]) / 2.0,
+        ];
+        assert!(
+            (c[0] + 1.3).abs() < 1e-4 && (c[1] + 0.5).abs() < 1e-4 && (c[2] - 0.9).abs() < 1e-4
+        );
+        let w = f(PANE_POSITIONS[1]);
+        let width = ((w[0] - p0[0]).powi(2) + (w[2] - p0[2]).powi(2)).sqrt();
+        assert!((width - 1.0).abs() < 1e-4, "{width}");
+        assert_eq!((p0[1], p2[1]), (-1.0, 0.0));
+    }
+
+    #[test]
+    fn textures_have_the_stated_texels() {
+        assert_eq!(CHECKER_TEXELS[0], rgb565(CHECKER_LIGHT));
+        assert_eq!(CHECKER_TEXELS[8], rgb565(CHECKER_DARK));
+        assert_eq!(CHECKER_TEXELS[8 * 64 + 8], rgb565(CHECKER_LIGHT));
+        assert_eq!(
+            rgb565([255, 128, 0]),
+            embedded_graphics_core::pixelcolor::raw::RawU16::from(
+                embedded_graphics_core::pixelcolor::Rgb565::from(Rgb888::new(255, 128, 0))
+            )
+            .into_inner()
+        );
+        let alpha = |x: usize, y: usize| PANE_TEXELS[4 * (y * PANE_SIZE + x) + 3];
+        assert_eq!(
+            (
+                alpha(0, 0),
+                alpha(3, 16),
+                alpha(4, 4),
+                alpha(27, 27),
+                alpha(28, 5)
+            ),
+            (0, 0, 128, 128, 0)
+        );
+    }
+}
