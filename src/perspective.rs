@@ -147,11 +147,13 @@ pub fn with_clip_w<const N: usize>(mut v: ClipVertex<N>) -> ClipVertex<N> {
 #[inline(always)]
 pub fn recip60(q: u32) -> (u64, u32) {
     let q = q.clamp(1, (1 << 31) - 1);
-    let lz = q.leading_zeros(); // 1..=31
-    let m = (q << (lz - 1)) as u64; // [2^30, 2^31)
-    // d in [2^15, 2^16): r0 = 2^32 / d ≈ 2^47 / m, relative error below 2^-14.
+    // lz in 1..=31, m in [2^30, 2^31).
+    let lz = q.leading_zeros();
+    let m = (q << (lz - 1)) as u64;
+    // d in [2^15, 2^16): r0 = 2^32 / d ≈ 2^47 / m, relative error below 2^-14; shifted, it
+    // approximates 2^60 / m and is below 2^31.
     let d = (m >> 15) as u32;
-    let r0 = ((u32::MAX / d) as u64) << 13; // ≈ 2^60 / m, < 2^31
+    let r0 = ((u32::MAX / d) as u64) << 13;
     // Newton: r1 = r0 + r0·(2^60 - m·r0) / 2^60. m·r0 < 2^62; |e| < 2^47 after the shift.
     let e = ((1i64 << 60) - (m * r0) as i64) >> 16;
     let r1 = r0 as i64 + ((r0 as i64 * e) >> 44);
@@ -293,7 +295,15 @@ mod tests {
         }
         assert!(worst < 1.0 / (1u64 << 27) as f64, "{worst:e}");
         // The ends of the range.
-        for q in [1, 2, 3, (1 << 30) - 1, 1 << 30, (1 << 31) - 2, (1 << 31) - 1] {
+        for q in [
+            1,
+            2,
+            3,
+            (1 << 30) - 1,
+            1 << 30,
+            (1 << 31) - 2,
+            (1 << 31) - 1,
+        ] {
             let (r, k) = recip60(q);
             let exact = (1u64 << 30) as f64 / q as f64;
             let got = r as f64 / (1u64 << k) as f64;

@@ -1,7 +1,6 @@
 //! Host-side harness (feature `std`): a frame buffer that any renderer can flush into,
 //! PNG output and input for golden images, and a strict test target.
 
-
 pub mod assets;
 pub mod metrics;
 pub mod reference;
