@@ -27,22 +27,26 @@
 //! **Per triangle** ([`FragmentShader::prepare`]): with `w_min` the smallest of the three `w`
 //! (each clamped to `[1, 2^30]` raw; clipping guarantees `w >= 2^-16`, i.e. 1 raw unit),
 //! `q_i = round(2^30 · w_min / w_i)`, in `[1, 2^30]`: a Q2.30 number in `(0, 1]`. Each attribute
-//! lane becomes `a_i · q_i / 2^30` (rounded; `|a_i| < 2^30` and `q_i <= 2^30`, so the `i64`
-//! product is below `2^60` and the result keeps `|·| < 2^30`: the varying limit holds). Any
-//! common factor in `q` cancels in `(a q) / q`, so normalising by `w_min` costs nothing and
-//! keeps `q` as large as the format allows.
+//! lane becomes `(a q)_i = round(a_i · q_i · 2^h / 2^30)` with `h` = `HEADROOM` bits
+//! ([`PerspectiveFs`]): the shader promises `|a_i| < 2^(30 - h)` raw, so the `i64` product is
+//! below `2^60` and the result keeps `|·| < 2^30` (the varying limit); a lane beyond the
+//! promise saturates at `±2^30` instead of wrapping. Any common factor in `q` cancels in
+//! `(a q) / q`, so normalising by `w_min` costs nothing and keeps `q` as large as the format
+//! allows.
 //!
-//! **Per pixel**: `a = (a q)_p · 2^30 / q_p`. `q_p` (at least 1, at most `2^30` plus the
+//! **Per pixel**: `a = (a q)_p · 2^(30 - h) / q_p`. `q_p` (at least 1, at most `2^30` plus the
 //! interpolation error, so below `2^31`) is normalised to `m = q_p · 2^(lz - 1)` in
 //! `[2^30, 2^31)`, and `r ≈ 2^60 / m` comes from one 32-bit division (16 correct bits) and one
 //! Newton step ([`recip60`]: relative error below `2^-27`, tested). Then
-//! `a = (a q)_p · r >> (31 - lz)`: `|(a q)_p| < 2^30` and `r <= 2^30`, so the product is below
-//! `2^60`; the result is saturated to `±2^30`.
+//! `a = (a q)_p · r >> (31 - lz + h)` (rounded): `|(a q)_p| <= 2^30` and `r <= 2^30`, so the
+//! product is at most `2^60`; the result is saturated to `±2^30`.
 //!
-//! **Error.** The lanes `a q` and `q` are interpolated with at most a few raw units of error
-//! ([`crate::raster`]); dividing by `q_p / 2^30 = w_min / w_p` scales that error by
-//! `w_p / w_min`. For the grazing floor of the showcase (`w` from 1.6 to 9) that is at most a
-//! few hundred raw units, well under `2^-8` of a texture period (see `tests/perspective.rs`).
+//! **Error.** The lanes `a q` and `q` are interpolated with an error of a few raw units, up to
+//! `(i + j)/2 + 2` for a pixel `i + j` steps from the box origin ([`crate::raster`]); dividing
+//! by `q_p / 2^30 = w_min / w_p` scales that error by `w_p / w_min`, and the headroom divides
+//! it by `2^h`. On the grazing quad of `tests/perspective.rs` (`w` from 1 to 30, 160 pixels
+//! wide) the exact mode stays within 0.05 texel of a 64-texel texture at every pixel; without
+//! headroom (`h = 0`) it was 0.6 texel.
 
 use crate::math::Scalar;
 use crate::shader::{ClipVertex, FragmentShader};
@@ -92,6 +96,12 @@ impl<const LOG2: u32> PerspectiveMode for Subdivided<LOG2> {
 /// A fragment shader with perspective-correct varyings (module docs: the last lane carries
 /// clip `w`).
 ///
+/// `HEADROOM` (default 8) is a contract on the attribute lanes: `|a| < 2^(14 - HEADROOM)`
+/// (below 64 with the default, e.g. texture coordinates in periods after rebasing), so that
+/// `a·q` can be kept with `HEADROOM` more bits than `a` (module docs, "Error"). Lanes beyond it
+/// saturate instead of wrapping. Shaders with larger lanes (colours up to 255) use a smaller
+/// `HEADROOM`, e.g. 5.
+///
 /// ```
 /// use fixel::perspective::{Exact, PerspectiveFs};
 /// use fixel::shader::FragmentShader;
@@ -105,23 +115,24 @@ impl<const LOG2: u32> PerspectiveMode for Subdivided<LOG2> {
 ///         Some(Gray8::new(v[0].to_num::<i32>().clamp(0, 255) as u8))
 ///     }
 /// }
-/// let fs = PerspectiveFs::<_, Exact>::new(Lane0);
+/// // HEADROOM 0: lane 0 goes up to 200, beyond the default contract (|a| < 64).
+/// let fs = PerspectiveFs::<_, Exact, 0>::new(Lane0);
 /// // Two vertices of an edge: a = 0 at w = 1, a = 200 at w = 4; lane 1 holds w.
 /// let mut lanes = [[0, 1 << 16], [200 << 16, 4 << 16], [0, 1 << 16]];
 /// fs.prepare(&mut lanes);
-/// assert_eq!(lanes[1], [50 << 16, 1 << 28]); // a·q and q = w_min / w
+/// assert_eq!(lanes[1], [50 << 16, 1 << 28]); // a·q and q = w_min / w (Q2.30)
 /// // Half-way across the screen, a/w and 1/w are averaged: the true value is 40, not 100.
 /// let mid = [(lanes[0][0] + lanes[1][0]) / 2, (lanes[0][1] + lanes[1][1]) / 2];
 /// assert_eq!(fs.shade(&mid.map(Scalar::from_bits)), Some(Gray8::new(40)));
 /// ```
 #[derive(Debug, Clone, Copy, Default)]
-pub struct PerspectiveFs<F, M> {
+pub struct PerspectiveFs<F, M, const HEADROOM: u32 = 8> {
     /// The shader that receives the corrected lanes.
     pub inner: F,
     mode: PhantomData<M>,
 }
 
-impl<F, M: PerspectiveMode> PerspectiveFs<F, M> {
+impl<F, M: PerspectiveMode, const HEADROOM: u32> PerspectiveFs<F, M, HEADROOM> {
     /// Wraps `inner`.
     pub const fn new(inner: F) -> Self {
         PerspectiveFs {
@@ -160,28 +171,29 @@ pub fn recip60(q: u32) -> (u64, u32) {
     (r1.max(1) as u64, 31 - lz)
 }
 
-/// The perspective-corrected value of one lane: `aq · 2^30 / q`, saturated to `±2^30`.
+/// The perspective-corrected value of one lane: `aq · 2^(30 - h) / q`, saturated to `±2^30`.
 #[inline(always)]
 fn correct(aq: i32, r: u64, k: u32) -> i32 {
-    // Rounded: `k <= 30`, and `|aq·r| < 2^60` leaves room for the half.
+    // Rounded: `k <= 30 + h <= 46`, and `|aq·r| <= 2^60` leaves room for the half.
     let v = (aq as i64 * r as i64 + ((1i64 << k) >> 1)) >> k;
     v.clamp(-(1 << 30), 1 << 30) as i32
 }
 
-/// All attribute lanes of `v` corrected; the last lane is left as it is.
+/// All attribute lanes of `v` corrected (`h` = headroom bits); the last lane is left as it is.
 #[inline(always)]
-fn corrected<const N: usize>(v: &[i32; N]) -> [i32; N] {
+fn corrected<const N: usize>(v: &[i32; N], h: u32) -> [i32; N] {
     let Some(&q) = v.last() else { return *v };
     let (r, k) = recip60(q.max(1) as u32);
     let mut out = *v;
     let n = N - 1;
     for l in out.iter_mut().take(n) {
-        *l = correct(*l, r, k);
+        *l = correct(*l, r, k + h);
     }
     out
 }
 
-impl<const N: usize, C, F, M> FragmentShader<N, C> for PerspectiveFs<F, M>
+impl<const N: usize, C, F, M, const HEADROOM: u32> FragmentShader<N, C>
+    for PerspectiveFs<F, M, HEADROOM>
 where
     F: FragmentShader<N, C>,
     M: PerspectiveMode,
@@ -198,13 +210,19 @@ where
             return;
         }
         let n = N - 1;
+        let h = const {
+            assert!(HEADROOM <= 16, "PerspectiveFs: HEADROOM <= 16");
+            HEADROOM
+        };
         let w = lanes.map(|l| l[n].clamp(1, 1 << 30) as i64);
         let w_min = w[0].min(w[1]).min(w[2]);
         for (l, w) in lanes.iter_mut().zip(w) {
             // q = round(2^30 · w_min / w) in [1, 2^30]: w_min <= w.
             let q = (((w_min << 31) / w + 1) >> 1).max(1);
             for a in l.iter_mut().take(n) {
-                *a = ((*a as i64 * q + (1 << 29)) >> 30) as i32;
+                // a·q·2^h / 2^30, saturated: a lane beyond the headroom contract cannot wrap.
+                let aq = (*a as i64 * q + (1 << (29 - h))) >> (30 - h);
+                *a = aq.clamp(-(1 << 30), 1 << 30) as i32;
             }
             l[n] = q as i32;
         }
@@ -215,7 +233,7 @@ where
         if !M::CORRECT {
             return self.inner.shade(varyings);
         }
-        let v = corrected(&varyings.map(|s| s.to_bits()));
+        let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
         self.inner.shade(&v.map(Scalar::from_bits))
     }
 
@@ -228,7 +246,8 @@ where
             let mut v = varyings.map(|s| s.to_bits());
             let d = steps.map(|s| s.to_bits());
             for c in out.iter_mut() {
-                if let Some(col) = self.inner.shade(&corrected(&v).map(Scalar::from_bits)) {
+                let c2 = corrected(&v, HEADROOM);
+                if let Some(col) = self.inner.shade(&c2.map(Scalar::from_bits)) {
                     *c = col;
                 }
                 for (l, d) in v.iter_mut().zip(d.iter()) {
@@ -242,7 +261,7 @@ where
         let seg = 1usize << M::SPAN_LOG2;
         let d = steps.map(|s| s.to_bits());
         let mut start = varyings.map(|s| s.to_bits());
-        let mut a = corrected(&start);
+        let mut a = corrected(&start, HEADROOM);
         let mut rest = out;
         while !rest.is_empty() {
             let len = rest.len().min(seg);
@@ -254,7 +273,7 @@ where
             for (e, d) in end.iter_mut().zip(d.iter()) {
                 *e = e.wrapping_add(d.wrapping_mul(far as i32));
             }
-            let b = corrected(&end);
+            let b = corrected(&end, HEADROOM);
             let mut step = [0i32; N];
             if far > 0 {
                 for ((s, x), y) in step.iter_mut().zip(a.iter()).zip(b.iter()) {
