@@ -65,6 +65,7 @@ pub mod pipeline;
 pub mod raster;
 pub mod scenes;
 pub mod shader;
+pub mod sort;
 pub mod texture;
 pub mod tile;
 pub mod viewport;
