@@ -2,10 +2,15 @@
 //!
 //! `cargo run --release --features std --example showcase`
 
+use embedded_graphics_core::draw_target::DrawTarget;
+use embedded_graphics_core::geometry::Point;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
+use embedded_graphics_core::Pixel;
 use fixel::host::FrameBuffer;
 use fixel::prelude::*;
+use fixel::scene::{Camera, DepthMode, Effects, FilterMode, PerspectiveChoice, Scene, Shading};
+use fixel::scenes::s3;
 use fixel::scenes::{s1_mvp, sphere_mesh, SphereShading, S1_FLAT_COLOR};
 use std::path::{Path, PathBuf};
 
@@ -118,7 +123,196 @@ fn main() {
     .expect("s2");
     save(&dir, "s2-gouraud-0000.png", &fb, &mut written);
 
+    effects_showcase(&dir, &mut written);
+
     for p in &written {
         println!("wrote {}", p.display());
     }
+}
+
+/// Renders a scene on the host with the buffers its plan asks for.
+fn scene_frame(scene: &Scene<'_>) -> FrameBuffer<Rgb888> {
+    fixel::host::render_scene::<Rgb888>(scene)
+        .expect("render scene")
+        .frame
+}
+
+/// Frames side by side, left to right.
+fn hstack(frames: &[FrameBuffer<Rgb888>]) -> FrameBuffer<Rgb888> {
+    let h = frames.iter().map(|f| f.height()).max().unwrap_or(0);
+    let w = frames.iter().map(|f| f.width()).sum();
+    let mut out = FrameBuffer::new(w, h);
+    let mut x0 = 0i32;
+    for f in frames {
+        let pixels = (0..f.height()).flat_map(|y| {
+            (0..f.width()).map(move |x| {
+                Pixel(
+                    Point::new(x0 + x as i32, y as i32),
+                    f.get(x, y).unwrap_or(Rgb888::BLACK),
+                )
+            })
+        });
+        out.draw_iter(pixels).expect("frame buffer");
+        x0 += f.width() as i32;
+    }
+    out
+}
+
+/// Issue 5 and 6 views: the lit torus, the grazing floor in the three perspective modes,
+/// filtering, S3 with every effect and with each effect off, and the painter's algorithm.
+fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
+    let full = s3::scene(Effects::ALL).expect("s3");
+    let base = full.scene();
+
+    // The torus lit three ways.
+    let frames: Vec<_> = [Shading::Phong, Shading::Gouraud, Shading::Flat]
+        .iter()
+        .map(|&shading| {
+            let mut o = full.objects[1];
+            o.material.shading = shading;
+            let objects = [o];
+            scene_frame(&Scene {
+                objects: &objects,
+                ..base
+            })
+        })
+        .collect();
+    save(
+        dir,
+        "torus-phong-gouraud-flat.png",
+        &hstack(&frames),
+        written,
+    );
+
+    // The floor at a grazing angle: affine, exact every 16 pixels, exact.
+    let mut floor = full.objects[0];
+    floor.receives_shadow = false;
+    let floors = [floor];
+    let grazing = Camera {
+        eye: [0.0, -0.8, 2.9],
+        target: [0.4, -1.0, -3.0],
+        ..base.camera
+    };
+    let frames: Vec<_> = [
+        PerspectiveChoice::Affine,
+        PerspectiveChoice::Every16,
+        PerspectiveChoice::Exact,
+    ]
+    .iter()
+    .map(|&p| {
+        let mut scene = Scene {
+            objects: &floors,
+            camera: grazing,
+            ..base
+        };
+        scene.settings.perspective = p;
+        scene_frame(&scene)
+    })
+    .collect();
+    save(
+        dir,
+        "floor-affine-every16-exact.png",
+        &hstack(&frames),
+        written,
+    );
+
+    // Magnified texels: nearest and bilinear.
+    let close = Camera {
+        eye: [0.3, -0.88, 0.5],
+        target: [0.25, -1.0, 0.0],
+        ..base.camera
+    };
+    let frames: Vec<_> = [FilterMode::Nearest, FilterMode::Bilinear]
+        .iter()
+        .map(|&f| {
+            let mut scene = Scene {
+                objects: &floors,
+                camera: close,
+                ..base
+            };
+            scene.settings.filter = f;
+            scene_frame(&scene)
+        })
+        .collect();
+    save(dir, "floor-nearest-bilinear.png", &hstack(&frames), written);
+
+    // S3 with every effect, the dynamic environment map, and each effect off.
+    let variants: [(&str, Effects, bool); 8] = [
+        ("s3-all.png", Effects::ALL, false),
+        ("s3-dynamic-reflection.png", Effects::ALL, true),
+        (
+            "s3-no-shadow.png",
+            Effects {
+                shadows: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "s3-no-reflection.png",
+            Effects {
+                reflections: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "s3-no-transparency.png",
+            Effects {
+                transparency: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "s3-no-texture.png",
+            Effects {
+                textures: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "s3-no-phong.png",
+            Effects {
+                phong: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        ("s3-none.png", Effects::NONE, false),
+    ];
+    for (name, fx, dynamic) in variants {
+        let s = s3::scene_with(fx, dynamic).expect("s3");
+        let out = fixel::host::render_scene::<Rgb888>(&s.scene()).expect("render");
+        println!(
+            "{name}: {} bytes of buffers, {} shadow texels, {} cube faces, {} sort entries",
+            out.plan.memory.total(),
+            out.stats.shadow_texels_written,
+            out.stats.cube_faces_rendered,
+            out.stats.sort_entries
+        );
+        save(dir, name, &out.frame, written);
+    }
+
+    // The painter's algorithm (no depth buffer) next to the z-buffer, on S3 without its
+    // transparency: objects ordered by their centres, triangles within each by depth. The
+    // torus overlaps itself in cycles, which no triangle order can draw right.
+    let s = s3::scene(Effects {
+        transparency: false,
+        ..Effects::ALL
+    })
+    .expect("s3");
+    let z = scene_frame(&s.scene());
+    let mut painter = s.scene();
+    painter.settings.depth = DepthMode::Painter;
+    let p = scene_frame(&painter);
+    let wrong = z
+        .pixels()
+        .iter()
+        .zip(p.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    println!("painter's algorithm: {wrong} pixels differ from the z-buffer image");
+    save(dir, "s3-zbuffer-vs-painter.png", &hstack(&[z, p]), written);
 }

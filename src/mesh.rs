@@ -193,6 +193,16 @@ impl<'a> Mesh<'a> {
         Ok(self)
     }
 
+    /// Whether the mesh has vertex colours.
+    pub fn has_colors(&self) -> bool {
+        self.colors.is_some()
+    }
+
+    /// Whether the mesh has texture coordinates.
+    pub fn has_uvs(&self) -> bool {
+        self.uvs.is_some()
+    }
+
     /// Per-vertex normals, if any.
     pub fn normals(&self) -> Option<&'a [Vec3]> {
         self.normals

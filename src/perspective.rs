@@ -200,6 +200,7 @@ where
 {
     const MAY_DISCARD: bool = F::MAY_DISCARD;
     const PREPARES: bool = M::CORRECT || F::PREPARES;
+    const READS_TARGET: bool = F::READS_TARGET;
 
     #[inline(always)]
     fn prepare(&self, lanes: &mut [[i32; N]; 3]) {
@@ -235,6 +236,15 @@ where
         }
         let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
         self.inner.shade(&v.map(Scalar::from_bits))
+    }
+
+    #[inline(always)]
+    fn shade_over(&self, varyings: &[Scalar; N], dst: &C) -> Option<C> {
+        if !M::CORRECT {
+            return self.inner.shade_over(varyings, dst);
+        }
+        let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
+        self.inner.shade_over(&v.map(Scalar::from_bits), dst)
     }
 
     #[inline(always)]

@@ -285,3 +285,70 @@ impl<C> OriginDimensions for StrictTarget<C> {
         Size::new(self.frame.width, self.frame.height)
     }
 }
+
+/// A scene rendered on the host: the frame, the plan it ran and what it did.
+#[derive(Debug, Clone)]
+pub struct RenderedScene<C> {
+    /// The frame.
+    pub frame: FrameBuffer<C>,
+    /// The plan that ran.
+    pub plan: crate::scene::Plan,
+    /// What each effect did.
+    pub stats: crate::scene::SceneStats,
+}
+
+/// Plans `scene`, allocates exactly the buffers the plan asks for and renders one frame.
+///
+/// ```
+/// use embedded_graphics_core::pixelcolor::Rgb888;
+/// let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
+/// let out = fixel::host::render_scene::<Rgb888>(&s3.scene()).unwrap();
+/// assert_eq!(out.stats.cube_faces_rendered, 0); // the static sky: no environment pass
+/// assert!(out.stats.frame.fragments_passed > 10_000);
+/// ```
+pub fn render_scene<C>(
+    scene: &crate::scene::Scene<'_>,
+) -> Result<RenderedScene<C>, crate::scene::SceneRenderError<core::convert::Infallible>>
+where
+    C: embedded_graphics_core::pixelcolor::PixelColor + Default + From<Rgb888> + crate::sort::Blend,
+{
+    use embedded_graphics_core::pixelcolor::Rgb565;
+    let plan = crate::scene::Plan::new(scene, core::mem::size_of::<C>())?;
+    let s = &scene.settings;
+    let n = plan.tile_pixels;
+    let mut color = vec![C::default(); n];
+    let mut depth16 = vec![
+        0u16;
+        if s.depth == crate::scene::DepthMode::Z16 {
+            n
+        } else {
+            0
+        }
+    ];
+    let mut depth32 = vec![
+        0u32;
+        if s.depth == crate::scene::DepthMode::Z32 {
+            n
+        } else {
+            0
+        }
+    ];
+    let mut shadow = vec![0u16; plan.shadow_texels];
+    let mut environment = vec![0u16; plan.environment_texels];
+    let mut environment_band = vec![Rgb565::default(); plan.environment_band_texels];
+    let mut environment_depth = vec![0u16; plan.environment_band_texels];
+    let mut sort = vec![crate::sort::SortEntry::EMPTY; plan.sort_entries];
+    let mut buffers = crate::scene::SceneBuffers {
+        color: &mut color,
+        depth16: &mut depth16,
+        depth32: &mut depth32,
+        shadow: &mut shadow,
+        environment: &mut environment,
+        environment_band: &mut environment_band,
+        environment_depth: &mut environment_depth,
+        sort: &mut sort,
+    };
+    let mut frame = FrameBuffer::new(s.width, s.height);
+    let stats = crate::scene::render(scene, &plan, &mut buffers, &mut frame)?;
+    Ok(RenderedScene { frame, plan, stats })
+}

@@ -412,3 +412,191 @@ mod tests {
         );
     }
 }
+
+// ---- the scene description ----
+
+use crate::cubemap::{fill_sky, CubeMap, SkyFaces, SKY_SIZE};
+use crate::mesh::{Indices, Mesh, MeshError};
+use crate::raster::CullMode;
+use crate::scene::{
+    Camera, Effects, Light, LightSource, Material, Object, Opacity, Reflection, Scene,
+    SceneTexture, Settings, Shading, TextureBinding, WrapMode,
+};
+use crate::texture::{format, Texture};
+
+/// The static sky cube map's faces (48 KB of flash).
+pub static SKY_FACES: SkyFaces = {
+    let mut f = [[0u16; (SKY_SIZE * SKY_SIZE) as usize]; 6];
+    if fill_sky(&mut f, SKY_SIZE).is_err() {
+        panic!("the sky size is valid");
+    }
+    f
+};
+
+/// The static sky cube map.
+pub static SKY: CubeMap<'static, format::Rgb565> = match CubeMap::rgb565(&SKY_FACES, SKY_SIZE) {
+    Ok(c) => c,
+    Err(_) => panic!("six square faces of one size"),
+};
+
+/// The floor checker texture.
+pub static CHECKER: Texture<'static, format::Rgb565> =
+    match Texture::rgb565(CHECKER_SIZE as u32, CHECKER_SIZE as u32, &CHECKER_TEXELS) {
+        Ok(t) => t,
+        Err(_) => panic!("a valid texture"),
+    };
+
+/// The pane texture.
+pub static PANE: Texture<'static, format::Rgba8888> =
+    match Texture::rgba8888(PANE_SIZE as u32, PANE_SIZE as u32, &PANE_TEXELS) {
+        Ok(t) => t,
+        Err(_) => panic!("a valid texture"),
+    };
+
+/// Background colour of S3.
+pub const CLEAR: Rgb888 = Rgb888::new(90, 110, 160);
+
+/// The ball's colour when reflections are off.
+pub const BALL_COLOR: Rgb888 = Rgb888::new(190, 190, 200);
+
+/// S3 as a [`Scene`]: four objects, one light. Build it with [`scene`], then call
+/// [`S3::scene`].
+#[derive(Debug, Clone, Copy)]
+pub struct S3 {
+    /// Floor, torus, ball, pane.
+    pub objects: [Object<'static>; 4],
+    /// The light.
+    pub lights: [Light; 1],
+    /// Settings (320x240 in one tile, every knob at its default, `effects` as asked).
+    pub settings: Settings,
+}
+
+impl S3 {
+    /// The scene, borrowing this description.
+    pub fn scene(&self) -> Scene<'_> {
+        Scene {
+            objects: &self.objects,
+            lights: &self.lights,
+            ambient: AMBIENT,
+            camera: Camera {
+                eye: EYE,
+                target: TARGET,
+                up: [0.0, 1.0, 0.0],
+                fov_y_degrees: FOV_DEGREES,
+                near: NEAR,
+                far: FAR,
+            },
+            clear: CLEAR,
+            settings: self.settings,
+        }
+    }
+}
+
+/// S3 with the static sky reflected in the ball, the effects in `effects` on.
+///
+/// ```
+/// use fixel::scene::{Effects, Plan};
+/// let s3 = fixel::scenes::s3::scene(Effects::ALL).unwrap();
+/// let plan = Plan::new(&s3.scene(), 2).unwrap();
+/// assert_eq!(plan.draws.len(), 4);
+/// ```
+pub fn scene(effects: Effects) -> Result<S3, MeshError> {
+    scene_with(effects, false)
+}
+
+/// S3 with the ball reflecting a dynamic environment map when `dynamic` (SCENES.md's dynamic
+/// variant), else the static sky.
+pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
+    let floor = Mesh::new(&FLOOR_POSITIONS, Indices::U16(&FLOOR_INDICES))?
+        .with_normals(&FLOOR_NORMALS)?
+        .with_uvs(&FLOOR_UVS)?;
+    let torus =
+        Mesh::new(&TORUS_POSITIONS, Indices::U16(&TORUS_INDICES))?.with_normals(&TORUS_NORMALS)?;
+    let ball =
+        Mesh::new(&BALL_POSITIONS, Indices::U16(&BALL_INDICES))?.with_normals(&BALL_NORMALS)?;
+    let pane = Mesh::new(&PANE_POSITIONS, Indices::U16(&PANE_INDICES))?
+        .with_normals(&PANE_NORMALS)?
+        .with_uvs(&PANE_UVS)?;
+    let object = |mesh: Mesh<'static>, material: Material<'static>| Object {
+        mesh,
+        model: crate::math::Mat4F::IDENTITY,
+        material,
+        cull: CullMode::Back,
+        casts_shadow: true,
+        receives_shadow: false,
+    };
+    let mut settings = Settings::new(WIDTH, HEIGHT);
+    settings.effects = effects;
+    settings.shadow_map_size = SHADOW_MAP_SIZE;
+    settings.environment_size = SKY_SIZE;
+    Ok(S3 {
+        objects: [
+            Object {
+                casts_shadow: false,
+                receives_shadow: true,
+                ..object(
+                    floor,
+                    Material {
+                        shading: Shading::Gouraud,
+                        texture: Some(TextureBinding {
+                            texture: SceneTexture::Rgb565(CHECKER),
+                            wrap_u: WrapMode::Repeat,
+                            wrap_v: WrapMode::Repeat,
+                        }),
+                        ..Material::default()
+                    },
+                )
+            },
+            object(
+                torus,
+                Material {
+                    shading: Shading::Phong,
+                    color: TORUS_COLOR,
+                    specular: 128,
+                    shininess: TORUS_SHININESS,
+                    ..Material::default()
+                },
+            ),
+            object(
+                ball,
+                Material {
+                    shading: Shading::Phong,
+                    color: BALL_COLOR,
+                    specular: 128,
+                    shininess: 32,
+                    reflection: if dynamic {
+                        Reflection::Dynamic
+                    } else {
+                        Reflection::Static(&SKY)
+                    },
+                    ..Material::default()
+                },
+            ),
+            Object {
+                cull: CullMode::None,
+                casts_shadow: false,
+                ..object(
+                    pane,
+                    Material {
+                        shading: Shading::Unlit,
+                        texture: Some(TextureBinding {
+                            texture: SceneTexture::Rgba8888(PANE),
+                            wrap_u: WrapMode::Clamp,
+                            wrap_v: WrapMode::Clamp,
+                        }),
+                        opacity: Opacity::Blend,
+                        ..Material::default()
+                    },
+                )
+            },
+        ],
+        lights: [Light {
+            source: LightSource::Directional {
+                direction: LIGHT_DIRECTION,
+            },
+            color: Rgb888::new(255, 255, 255),
+            casts_shadow: true,
+        }],
+        settings,
+    })
+}

@@ -1,0 +1,176 @@
+//! Benchmark scene S3 (shared/SCENES.md) at 320x240 Rgb888, one full-screen tile:
+//!
+//! - `s3_parts`: the torus alone, Phong vs Gouraud vs flat; the floor alone in the three
+//!   perspective modes with nearest and bilinear filtering (issue 5);
+//! - `s3_effects`: the whole scene with every effect, and with each effect off (issue 6).
+//!
+//! Buffers are allocated once, as the plan asks; each iteration renders one frame (clear
+//! included) into a frame buffer. `cargo bench --bench s3`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
+use fixel::host::FrameBuffer;
+use fixel::scene::{
+    render, Effects, FilterMode, Object, PerspectiveChoice, Plan, Scene, SceneBuffers, Shading,
+};
+use fixel::scenes::s3;
+use fixel::sort::SortEntry;
+use std::hint::black_box;
+
+/// Owned buffers for one scene's plan.
+struct Buffers {
+    color: Vec<Rgb888>,
+    depth16: Vec<u16>,
+    depth32: Vec<u32>,
+    shadow: Vec<u16>,
+    environment: Vec<u16>,
+    band: Vec<Rgb565>,
+    band_depth: Vec<u16>,
+    sort: Vec<SortEntry>,
+}
+
+impl Buffers {
+    fn new(plan: &Plan) -> Buffers {
+        let n = plan.tile_pixels;
+        Buffers {
+            color: vec![Rgb888::default(); n],
+            depth16: vec![0; n],
+            depth32: vec![0; n],
+            shadow: vec![0; plan.shadow_texels],
+            environment: vec![0; plan.environment_texels],
+            band: vec![Rgb565::default(); plan.environment_band_texels],
+            band_depth: vec![0; plan.environment_band_texels],
+            sort: vec![SortEntry::EMPTY; plan.sort_entries],
+        }
+    }
+
+    fn frame(&mut self, scene: &Scene<'_>, plan: &Plan, fb: &mut FrameBuffer<Rgb888>) {
+        let mut b = SceneBuffers {
+            color: &mut self.color,
+            depth16: &mut self.depth16,
+            depth32: &mut self.depth32,
+            shadow: &mut self.shadow,
+            environment: &mut self.environment,
+            environment_band: &mut self.band,
+            environment_depth: &mut self.band_depth,
+            sort: &mut self.sort,
+        };
+        render(scene, plan, &mut b, fb).expect("render");
+    }
+}
+
+fn run(c: &mut Criterion, group: &str, cases: Vec<(String, Scene<'_>)>) {
+    let mut g = c.benchmark_group(group);
+    g.sample_size(30);
+    for (name, scene) in cases {
+        let plan = Plan::new(&scene, core::mem::size_of::<Rgb888>()).expect("plan");
+        eprintln!("{group}/{name}: buffers {} bytes", plan.memory.total());
+        let mut bufs = Buffers::new(&plan);
+        let mut fb = FrameBuffer::new(scene.settings.width, scene.settings.height);
+        g.bench_with_input(BenchmarkId::from_parameter(&name), &scene, |b, scene| {
+            b.iter(|| {
+                bufs.frame(black_box(scene), &plan, &mut fb);
+            })
+        });
+    }
+    g.finish();
+}
+
+fn parts(c: &mut Criterion) {
+    let full = s3::scene(Effects::ALL).expect("s3");
+    let base = full.scene();
+    let mut torus: Vec<(Shading, [Object<'static>; 1])> = Vec::new();
+    for shading in [Shading::Phong, Shading::Gouraud, Shading::Flat] {
+        let mut o = full.objects[1];
+        o.material.shading = shading;
+        o.casts_shadow = false;
+        torus.push((shading, [o]));
+    }
+    let mut cases = Vec::new();
+    for (shading, objects) in &torus {
+        let scene = Scene { objects, ..base };
+        cases.push((format!("torus-{shading:?}").to_lowercase(), scene));
+    }
+    let mut floor = full.objects[0];
+    floor.receives_shadow = false;
+    let floors = [floor];
+    for (pname, p) in [
+        ("affine", PerspectiveChoice::Affine),
+        ("every16", PerspectiveChoice::Every16),
+        ("exact", PerspectiveChoice::Exact),
+    ] {
+        for (fname, f) in [
+            ("nearest", FilterMode::Nearest),
+            ("bilinear", FilterMode::Bilinear),
+        ] {
+            let mut scene = Scene {
+                objects: &floors,
+                ..base
+            };
+            scene.settings.perspective = p;
+            scene.settings.filter = f;
+            cases.push((format!("floor-{pname}-{fname}"), scene));
+        }
+    }
+    run(c, "s3_parts", cases);
+}
+
+fn effects(c: &mut Criterion) {
+    let variants: Vec<(&str, Effects, bool)> = vec![
+        ("all", Effects::ALL, false),
+        ("all-dynamic-reflection", Effects::ALL, true),
+        (
+            "no-shadow",
+            Effects {
+                shadows: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "no-reflection",
+            Effects {
+                reflections: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "no-transparency",
+            Effects {
+                transparency: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "no-texture",
+            Effects {
+                textures: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        (
+            "no-phong",
+            Effects {
+                phong: false,
+                ..Effects::ALL
+            },
+            false,
+        ),
+        ("none", Effects::NONE, false),
+    ];
+    let built: Vec<(&str, s3::S3)> = variants
+        .iter()
+        .map(|(n, fx, dynamic)| (*n, s3::scene_with(*fx, *dynamic).expect("s3")))
+        .collect();
+    let cases = built
+        .iter()
+        .map(|(n, s)| (n.to_string(), s.scene()))
+        .collect();
+    run(c, "s3_effects", cases);
+}
+
+criterion_group!(benches, parts, effects);
+criterion_main!(benches);

@@ -1,0 +1,545 @@
+//! Scene description and render plan: a scene says what it contains, the plan says what will
+//! run and what memory it needs, and only that runs.
+//!
+//! **Input:** a [`Scene`] over borrowed data (meshes, materials, lights, camera, settings; no
+//! allocation, usable from flash). **Output:** a [`Plan`] from [`Plan::new`]: the passes that
+//! will run, the varyings each draw interpolates and the bytes of every buffer, all before a
+//! single pixel is drawn; [`render`] then runs exactly those passes with caller-provided
+//! buffers of those sizes ([`SceneBuffers`]).
+//!
+//! # What a scene pays for
+//!
+//! | the scene has | the plan adds | memory |
+//! |---|---|---|
+//! | an object that casts a shadow, one that receives it, a light with `casts_shadow` | a shadow pass for that light; 3 light-space lanes on receivers | `size² · 2` bytes per shadowing light |
+//! | a material with [`Reflection::Dynamic`] | an environment pass (6 faces) for that object | `6 · size² · 2` bytes of faces, plus a colour and a depth band of `size x 16` |
+//! | a material with a texture | 2 texture-coordinate lanes on that draw | none (texels are borrowed) |
+//! | an object with [`Opacity::Blend`] | a transparent pass, back to front | 8 bytes per triangle of the largest blended object |
+//! | [`DepthMode::Painter`] | a back-to-front sort of every opaque triangle, no depth buffer | 8 bytes per triangle of the largest object, 0 for depth |
+//!
+//! A draw that needs no texture interpolates no texture coordinates, one that receives no
+//! shadow carries no light-space lanes, a scene without transparency sorts nothing, and a scene
+//! without shadows or dynamic reflections has no shadow map and no environment map: their
+//! buffers have length zero in the plan, and the counters in [`SceneStats`] stay at zero.
+//!
+//! # Effect switches
+//!
+//! [`Effects`] turns effects off without editing the scene (the benchmark variants of S3):
+//! no shadows (no shadow pass, no light-space lanes), no reflections (reflective materials use
+//! their colour with the material's shading), no transparency (blended materials are drawn
+//! opaque, their alpha test still cuts), no textures (the material colour instead of the texture), no
+//! Phong (Phong materials are shaded Gouraud). With every switch off S3 is a plain Gouraud scene.
+
+mod plan;
+mod render;
+
+pub use plan::*;
+pub use render::*;
+
+use crate::light::LightError;
+use crate::math::{FloatError, Mat4F};
+use crate::mesh::Mesh;
+use crate::raster::CullMode;
+use crate::texture::{format, Rgba8, Texture};
+use crate::viewport::SubPixelBits;
+use embedded_graphics_core::pixelcolor::Rgb888;
+
+/// At most this many objects in a scene.
+pub const MAX_OBJECTS: usize = 16;
+/// At most this many lights in a scene (the lighting stage's bounded count).
+pub const MAX_LIGHTS: usize = crate::light::MAX_LIGHTS;
+
+/// How a surface is lit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Shading {
+    /// No lighting: the base colour as it is.
+    Unlit,
+    /// One lighting evaluation per triangle, from the face normal.
+    Flat,
+    /// Lighting per vertex, interpolated.
+    #[default]
+    Gouraud,
+    /// Normal and position interpolated, lighting per fragment.
+    Phong,
+}
+
+/// How a surface covers what is behind it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Opacity {
+    /// Opaque: depth-tested and written.
+    #[default]
+    Opaque,
+    /// Alpha test: fragments whose alpha (texture alpha × material alpha) is below 128 are
+    /// discarded; the rest are opaque. No sorting needed.
+    Cutout,
+    /// Alpha blending, drawn after every opaque surface, back to front, depth test on and
+    /// depth write off. Fragments with alpha below 128... are blended like the rest; combine
+    /// with a zero-alpha border for a cut-out edge.
+    Blend,
+}
+
+/// Where a reflective surface gets its colour.
+#[derive(Debug, Clone, Copy, Default)]
+pub enum Reflection<'a> {
+    /// Not reflective.
+    #[default]
+    None,
+    /// A static cube map (six faces, for example from flash).
+    Static(&'a crate::cubemap::CubeMap<'a, format::Rgb565>),
+    /// An environment map rendered every frame from the object's centre: six 90-degree views
+    /// of the rest of the scene ([`Settings::environment_size`] texels square).
+    Dynamic,
+}
+
+/// Texture filtering.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FilterMode {
+    /// Nearest texel.
+    #[default]
+    Nearest,
+    /// Bilinear between four texels.
+    Bilinear,
+}
+
+/// Texture coordinate wrapping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WrapMode {
+    /// Repeat.
+    #[default]
+    Repeat,
+    /// Clamp to the edge texel.
+    Clamp,
+    /// Mirrored repeat.
+    Mirror,
+}
+
+/// A texture of any supported format, as a material parameter.
+#[derive(Debug, Clone, Copy)]
+pub enum SceneTexture<'a> {
+    /// Rgb565 texels.
+    Rgb565(Texture<'a, format::Rgb565>),
+    /// Rgb888 texels.
+    Rgb888(Texture<'a, format::Rgb888>),
+    /// 8-bit grey.
+    Gray8(Texture<'a, format::Gray8>),
+    /// RGBA, 8 bits per channel.
+    Rgba8888(Texture<'a, format::Rgba8888>),
+    /// ARGB, 4 bits per channel.
+    Argb4444(Texture<'a, format::Argb4444>),
+    /// 8-bit palette indices.
+    Palette8(Texture<'a, format::Palette8>),
+}
+
+/// A texture with its sampling state.
+#[derive(Debug, Clone, Copy)]
+pub struct TextureBinding<'a> {
+    /// The texels.
+    pub texture: SceneTexture<'a>,
+    /// Wrap mode in `u`.
+    pub wrap_u: WrapMode,
+    /// Wrap mode in `v`.
+    pub wrap_v: WrapMode,
+}
+
+/// What a surface looks like.
+#[derive(Debug, Clone, Copy)]
+pub struct Material<'a> {
+    /// Lighting model.
+    pub shading: Shading,
+    /// Base colour (multiplied by the texture when there is one).
+    pub color: Rgb888,
+    /// Material alpha (multiplied by the texture's).
+    pub alpha: u8,
+    /// Diffuse colour map.
+    pub texture: Option<TextureBinding<'a>>,
+    /// Specular strength, `0..=255` (0: no specular term).
+    pub specular: u8,
+    /// Blinn-Phong exponent.
+    pub shininess: u32,
+    /// Opacity.
+    pub opacity: Opacity,
+    /// Reflection.
+    pub reflection: Reflection<'a>,
+    /// Use the mesh's vertex colours as the base colour (unlit materials only: the colours
+    /// are interpolated as the classic Gouraud colour lanes, as in S1's `gouraud` variant).
+    pub vertex_colors: bool,
+}
+
+impl Default for Material<'_> {
+    fn default() -> Self {
+        Material {
+            shading: Shading::Gouraud,
+            color: Rgb888::new(255, 255, 255),
+            alpha: 255,
+            texture: None,
+            specular: 0,
+            shininess: 16,
+            opacity: Opacity::Opaque,
+            reflection: Reflection::None,
+            vertex_colors: false,
+        }
+    }
+}
+
+/// One mesh with its material, in world space after `model`.
+#[derive(Debug, Clone, Copy)]
+pub struct Object<'a> {
+    /// The mesh (normals are required for lit shading; see
+    /// [`crate::light::vertex_normals`] for meshes without them).
+    pub mesh: Mesh<'a>,
+    /// Model matrix (rotation, uniform scale and translation).
+    pub model: Mat4F,
+    /// Material.
+    pub material: Material<'a>,
+    /// Which faces are drawn.
+    pub cull: CullMode,
+    /// Whether the object is drawn into shadow maps.
+    pub casts_shadow: bool,
+    /// Whether shadow maps darken it.
+    pub receives_shadow: bool,
+}
+
+/// A light source.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightSource {
+    /// A directional light travelling along `direction` (not necessarily normalised).
+    Directional {
+        /// The direction light travels.
+        direction: [f32; 3],
+    },
+    /// A point light.
+    Point {
+        /// Its world position.
+        position: [f32; 3],
+    },
+}
+
+/// A light.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Directional or point.
+    pub source: LightSource,
+    /// Its colour.
+    pub color: Rgb888,
+    /// Whether it casts shadows (directional lights only: an orthographic shadow map).
+    pub casts_shadow: bool,
+}
+
+/// A perspective camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: [f32; 3],
+    /// Look-at point.
+    pub target: [f32; 3],
+    /// Up vector.
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees.
+    pub fov_y_degrees: f32,
+    /// Near plane distance.
+    pub near: f32,
+    /// Far plane distance.
+    pub far: f32,
+}
+
+/// The depth buffer, or none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DepthMode {
+    /// 16-bit z-buffer.
+    #[default]
+    Z16,
+    /// 32-bit z-buffer.
+    Z32,
+    /// No z-buffer: triangles sorted back to front (the painter's algorithm).
+    Painter,
+}
+
+/// Perspective correction of varyings ([`crate::perspective`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PerspectiveChoice {
+    /// Screen-space linear.
+    Affine,
+    /// Exact every 16 pixels of a span.
+    Every16,
+    /// Exact every 8 pixels of a span.
+    Every8,
+    /// Exact at every pixel.
+    #[default]
+    Exact,
+}
+
+/// Precision of the perspective-corrected attribute lanes `a/w` ([`crate::perspective`]'s
+/// headroom): a real difference in the stored fixed-point format, so a knob of its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AttributePrecision {
+    /// `a/w` kept as Q16.16, the format of the lanes (`HEADROOM = 0`).
+    Q16,
+    /// `a/w` kept with 5 more fraction bits, Q11.21 (`HEADROOM = 5`), the default.
+    #[default]
+    Q21,
+}
+
+/// Shadow-map filtering.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowFilter {
+    /// One comparison.
+    None,
+    /// Percentage-closer filtering over 2x2 texels.
+    #[default]
+    Pcf2x2,
+    /// Percentage-closer filtering over 3x3 texels.
+    Pcf3x3,
+}
+
+/// Effect switches ([module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Effects {
+    /// Shadow maps.
+    pub shadows: bool,
+    /// Reflections (static and dynamic cube maps).
+    pub reflections: bool,
+    /// Alpha blending (cut-outs are unaffected).
+    pub transparency: bool,
+    /// Textures.
+    pub textures: bool,
+    /// Phong shading (else Gouraud).
+    pub phong: bool,
+}
+
+impl Effects {
+    /// Every effect on.
+    pub const ALL: Effects = Effects {
+        shadows: true,
+        reflections: true,
+        transparency: true,
+        textures: true,
+        phong: true,
+    };
+    /// Every effect off.
+    pub const NONE: Effects = Effects {
+        shadows: false,
+        reflections: false,
+        transparency: false,
+        textures: false,
+        phong: false,
+    };
+}
+
+impl Default for Effects {
+    fn default() -> Self {
+        Effects::ALL
+    }
+}
+
+/// Render settings: resolution, tiles and the accuracy knobs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Settings {
+    /// Output width in pixels.
+    pub width: u32,
+    /// Output height in pixels.
+    pub height: u32,
+    /// Tile width.
+    pub tile_width: u32,
+    /// Tile height.
+    pub tile_height: u32,
+    /// Sub-pixel precision.
+    pub subpixel: SubPixelBits,
+    /// Depth buffer.
+    pub depth: DepthMode,
+    /// Perspective correction.
+    pub perspective: PerspectiveChoice,
+    /// Precision of perspective-corrected lanes (with [`PerspectiveChoice::Exact`]; the
+    /// other modes always use [`AttributePrecision::Q21`]).
+    pub precision: AttributePrecision,
+    /// Texture filter.
+    pub filter: FilterMode,
+    /// Shadow-map size (square, texels).
+    pub shadow_map_size: u32,
+    /// Shadow filter.
+    pub shadow_filter: ShadowFilter,
+    /// Environment-map face size (square, texels).
+    pub environment_size: u32,
+    /// Effect switches.
+    pub effects: Effects,
+}
+
+impl Settings {
+    /// `width x height` in one full-screen tile, with the defaults of every knob.
+    pub const fn new(width: u32, height: u32) -> Settings {
+        Settings {
+            width,
+            height,
+            tile_width: width,
+            tile_height: height,
+            subpixel: SubPixelBits::DEFAULT,
+            depth: DepthMode::Z16,
+            perspective: PerspectiveChoice::Exact,
+            precision: AttributePrecision::Q21,
+            filter: FilterMode::Bilinear,
+            shadow_map_size: 256,
+            shadow_filter: ShadowFilter::Pcf2x2,
+            environment_size: 64,
+            effects: Effects::ALL,
+        }
+    }
+}
+
+/// A scene: objects, lights, camera and settings, all borrowed.
+#[derive(Debug, Clone, Copy)]
+pub struct Scene<'a> {
+    /// The objects, drawn in this order within a pass.
+    pub objects: &'a [Object<'a>],
+    /// The lights.
+    pub lights: &'a [Light],
+    /// Ambient light intensity, `0..=4` (S3: 0.15).
+    pub ambient: f32,
+    /// The camera.
+    pub camera: Camera,
+    /// Background colour.
+    pub clear: Rgb888,
+    /// Settings.
+    pub settings: Settings,
+}
+
+/// Why a scene cannot be planned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SceneError {
+    /// More objects than [`MAX_OBJECTS`].
+    TooManyObjects {
+        /// Objects in the scene.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// More lights than [`MAX_LIGHTS`].
+    TooManyLights {
+        /// Lights in the scene.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// Width, height, tile or map sizes out of range (zero, tile larger than the screen,
+    /// screen or map larger than 4096).
+    BadSize {
+        /// Which size.
+        what: &'static str,
+        /// Its value.
+        value: u32,
+    },
+    /// A camera value is NaN, infinite or degenerate.
+    Camera(crate::math::MatrixError),
+    /// A light is invalid (zero or non-finite direction).
+    Light(LightError),
+    /// A float input is invalid.
+    Float(FloatError),
+    /// A lit material on a mesh without normals (object index).
+    MissingNormals(usize),
+    /// A textured material on a mesh without texture coordinates (object index).
+    MissingUvs(usize),
+    /// A vertex-colour material on a mesh without colours (object index).
+    MissingColors(usize),
+    /// The shadow map could not be set up.
+    Shadow(crate::shadow::ShadowError),
+}
+
+impl From<crate::math::MatrixError> for SceneError {
+    fn from(e: crate::math::MatrixError) -> Self {
+        SceneError::Camera(e)
+    }
+}
+
+impl From<LightError> for SceneError {
+    fn from(e: LightError) -> Self {
+        SceneError::Light(e)
+    }
+}
+
+impl From<FloatError> for SceneError {
+    fn from(e: FloatError) -> Self {
+        SceneError::Float(e)
+    }
+}
+
+impl SceneTexture<'_> {
+    /// The texel at `(u, v)` with the binding's wrap modes and `filter`.
+    #[inline]
+    pub fn sample(
+        &self,
+        filter: FilterMode,
+        wrap_u: WrapMode,
+        wrap_v: WrapMode,
+        u: crate::math::Scalar,
+        v: crate::math::Scalar,
+    ) -> Rgba8 {
+        macro_rules! by_format {
+            ($t:expr) => {
+                sample_any($t, filter, wrap_u, wrap_v, u, v)
+            };
+        }
+        match self {
+            SceneTexture::Rgb565(t) => by_format!(t),
+            SceneTexture::Rgb888(t) => by_format!(t),
+            SceneTexture::Gray8(t) => by_format!(t),
+            SceneTexture::Rgba8888(t) => by_format!(t),
+            SceneTexture::Argb4444(t) => by_format!(t),
+            SceneTexture::Palette8(t) => by_format!(t),
+        }
+    }
+
+    /// Width and height in texels.
+    pub fn size(&self) -> (u32, u32) {
+        match self {
+            SceneTexture::Rgb565(t) => (t.width(), t.height()),
+            SceneTexture::Rgb888(t) => (t.width(), t.height()),
+            SceneTexture::Gray8(t) => (t.width(), t.height()),
+            SceneTexture::Rgba8888(t) => (t.width(), t.height()),
+            SceneTexture::Argb4444(t) => (t.width(), t.height()),
+            SceneTexture::Palette8(t) => (t.width(), t.height()),
+        }
+    }
+}
+
+/// One sample with runtime-chosen filter and wraps: a match per sample (the scene layer's
+/// price for materials chosen at run time; the core's shaders choose them by type).
+#[inline]
+fn sample_any<F: crate::texture::TexelFormat>(
+    t: &Texture<'_, F>,
+    filter: FilterMode,
+    wrap_u: WrapMode,
+    wrap_v: WrapMode,
+    u: crate::math::Scalar,
+    v: crate::math::Scalar,
+) -> Rgba8 {
+    use crate::texture::{Bilinear, ClampToEdge, MirroredRepeat, Nearest, Repeat};
+    macro_rules! go {
+        ($fi:ty) => {
+            match (wrap_u, wrap_v) {
+                (WrapMode::Repeat, WrapMode::Repeat) => t.sample::<$fi, Repeat, Repeat>(u, v),
+                (WrapMode::Repeat, WrapMode::Clamp) => t.sample::<$fi, Repeat, ClampToEdge>(u, v),
+                (WrapMode::Repeat, WrapMode::Mirror) => {
+                    t.sample::<$fi, Repeat, MirroredRepeat>(u, v)
+                }
+                (WrapMode::Clamp, WrapMode::Repeat) => t.sample::<$fi, ClampToEdge, Repeat>(u, v),
+                (WrapMode::Clamp, WrapMode::Clamp) => {
+                    t.sample::<$fi, ClampToEdge, ClampToEdge>(u, v)
+                }
+                (WrapMode::Clamp, WrapMode::Mirror) => {
+                    t.sample::<$fi, ClampToEdge, MirroredRepeat>(u, v)
+                }
+                (WrapMode::Mirror, WrapMode::Repeat) => {
+                    t.sample::<$fi, MirroredRepeat, Repeat>(u, v)
+                }
+                (WrapMode::Mirror, WrapMode::Clamp) => {
+                    t.sample::<$fi, MirroredRepeat, ClampToEdge>(u, v)
+                }
+                (WrapMode::Mirror, WrapMode::Mirror) => {
+                    t.sample::<$fi, MirroredRepeat, MirroredRepeat>(u, v)
+                }
+            }
+        };
+    }
+    match filter {
+        FilterMode::Nearest => go!(Nearest),
+        FilterMode::Bilinear => go!(Bilinear),
+    }
+}

@@ -1,0 +1,1231 @@
+//! Running a plan: the passes, the shaders each draw gets, and the caller's buffers.
+//!
+//! # Shaders per draw
+//!
+//! Each draw's [`DrawPlan`] picks its shaders once per draw; the pixel loops are
+//! monomorphised for the lane class (7 or 13 lanes), the perspective mode and
+//! opaque-or-not, and only branch (predictably, per draw) on the options inside `Surface`:
+//!
+//! | plan | vertex shader | fragment shader | lanes |
+//! |---|---|---|---|
+//! | unlit, untextured | [`TransformVs`] | [`ConstantColor`] | 0 |
+//! | unlit, vertex colours | [`GouraudVs`] | [`GouraudFs`] | 3 |
+//! | flat, plain | [`FlatLitVs`] | [`FlatLitFs`] | 3 |
+//! | Gouraud, plain | [`GouraudLitVs`] | [`GouraudFs`] | 3 |
+//! | anything else | `SurfaceVs` | `SurfaceFs` in [`PerspectiveFs`] | light 6 or normal+position 6, uv 2, light-space 3, `n·l` 1, `w` 1 |
+//!
+//! "Plain" is untextured, unshadowed and opaque. In the general shader the lighting lanes
+//! carry, for flat and Gouraud, the white-base light `255·(A + Σ kd·L·n·l)` and the specular
+//! light per channel (so that a texel or the shadow can scale them per pixel); for Phong and
+//! reflection, the world normal and position. A fragment's colour is
+//! `ambient + vis·(lit - ambient)` with `vis` the shadow visibility (`0..=255`, 255 = lit).
+//!
+//! # Environment faces
+//!
+//! Face `f` of a dynamic environment map is rendered from the object's centre with a matrix
+//! built from the cube-map table of [`crate::cubemap`]: clip `x = sc`, `y = -tc`, `w = |ma|`,
+//! so that screen `(x, y)` is exactly the face's `(s, t)` and sampling reads back what was
+//! rendered. Those maps are mirror images of a camera's view on some faces; the cull mode is
+//! flipped where the matrix mirrors.
+//!
+//! # Sorting
+//!
+//! Sorted draws (painter's mode, transparency) are sorted per tile, one object at a time, into
+//! [`SceneBuffers::sort`]: the entries needed are those of the largest sorted object, and a
+//! frame of `T` tiles sorts `T` times. Objects themselves are ordered back to front by the eye
+//! distance of their centre, so objects that interleave in depth are drawn in one order.
+
+use super::{
+    AttributePrecision, DepthMode, DrawPlan, FilterMode, LightingKind, Object, Opacity, Pass,
+    PerspectiveChoice, Plan, Reflection, Scene, SceneError, SceneTexture, WrapMode,
+};
+use crate::cubemap::{CubeMap, Face};
+use crate::depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
+use crate::light::{
+    normalize, FlatLitFs, FlatLitVs, GouraudLitVs, Intensity, Light as LitLight, Lighting, Lights,
+    Material as LitMaterial, Transforms,
+};
+use crate::math::{Mat4, Mat4F, Scalar, Vec3};
+use crate::mesh::VertexAttributes;
+use crate::perspective::{Affine, Exact, PerspectiveFs, PerspectiveMode, Subdivided};
+use crate::pipeline::{DrawError, OnTheFly, RenderState};
+use crate::raster::CullMode;
+use crate::shader::{
+    ClipVertex, ConstantColor, FragmentShader, GouraudFs, GouraudVs, TransformVs, VertexShader,
+};
+use crate::shadow::{LightSpace, ShadowMap};
+use crate::sort::{Blend, DepthKey, SortEntry, SortedMesh};
+use crate::texture::{format, Bilinear, Nearest, Rgba8, Texture};
+use crate::tile::{Renderer, Tile};
+use crate::viewport::Viewport;
+use crate::Stats;
+use embedded_graphics_core::draw_target::DrawTarget;
+use embedded_graphics_core::geometry::{OriginDimensions, Size};
+use embedded_graphics_core::pixelcolor::raw::{RawData, RawU16};
+use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
+use embedded_graphics_core::prelude::PixelColor;
+use embedded_graphics_core::primitives::Rectangle;
+use embedded_graphics_core::Pixel;
+
+/// Lights a scene's shaders hold (the scene's [`super::MAX_LIGHTS`]).
+const K: usize = super::MAX_LIGHTS;
+
+/// Headroom bits of the general shader's perspective correction: lanes up to `2^24` raw
+/// (light of 256 colour units; positions within ±512 units).
+const HEADROOM: u32 = 5;
+
+/// The caller-provided buffers of a frame, each at least as long as the [`Plan`] says
+/// (slices the plan does not need may be empty).
+pub struct SceneBuffers<'b, C> {
+    /// Colour tile: [`Plan::tile_pixels`].
+    pub color: &'b mut [C],
+    /// 16-bit depth tile ([`DepthMode::Z16`]): [`Plan::tile_pixels`].
+    pub depth16: &'b mut [u16],
+    /// 32-bit depth tile ([`DepthMode::Z32`]): [`Plan::tile_pixels`].
+    pub depth32: &'b mut [u32],
+    /// Shadow map: [`Plan::shadow_texels`].
+    pub shadow: &'b mut [u16],
+    /// Environment faces, raw Rgb565: [`Plan::environment_texels`].
+    pub environment: &'b mut [u16],
+    /// Colour band for rendering environment faces: [`Plan::environment_band_texels`].
+    pub environment_band: &'b mut [Rgb565],
+    /// Depth band for rendering environment faces: [`Plan::environment_band_texels`].
+    pub environment_depth: &'b mut [u16],
+    /// Sort entries: [`Plan::sort_entries`].
+    pub sort: &'b mut [SortEntry],
+}
+
+/// What a frame did, per effect: a disabled effect shows zero work here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SceneStats {
+    /// The colour passes' counters (summed over tiles).
+    pub frame: Stats,
+    /// Shadow-map texels written.
+    pub shadow_texels_written: u32,
+    /// Cube-map faces rendered (dynamic reflections).
+    pub cube_faces_rendered: u32,
+    /// Sort entries filled (painter's mode and transparency), summed over tiles.
+    pub sort_entries: u32,
+    /// Passes run.
+    pub passes: u32,
+}
+
+/// Why a frame could not be rendered.
+#[derive(Debug)]
+pub enum SceneRenderError<E> {
+    /// The scene is invalid (as [`Plan::new`] would say).
+    Scene(SceneError),
+    /// A buffer is shorter than the plan needs.
+    BufferTooSmall {
+        /// Which buffer.
+        what: &'static str,
+        /// Elements needed.
+        needed: usize,
+        /// Elements given.
+        given: usize,
+    },
+    /// A draw failed.
+    Draw(DrawError),
+    /// The renderer refused the tile configuration.
+    Config(crate::tile::ConfigError),
+    /// A mesh was invalid.
+    Mesh(crate::mesh::MeshError),
+    /// The display failed.
+    Target(E),
+}
+
+/// The tile renderer's errors as a scene's, with `target` for the display's own.
+fn render_error<E, F>(
+    e: crate::tile::RenderError<F>,
+    target: impl FnOnce(F) -> SceneRenderError<E>,
+) -> SceneRenderError<E> {
+    use crate::tile::RenderError as R;
+    match e {
+        R::Config(c) => SceneRenderError::Config(c),
+        R::Matrix(m) => SceneRenderError::Scene(SceneError::Camera(m)),
+        R::Mesh(m) => SceneRenderError::Mesh(m),
+        R::Draw(d) => SceneRenderError::Draw(d),
+        R::Target(t) => target(t),
+    }
+}
+
+impl<E> From<SceneError> for SceneRenderError<E> {
+    fn from(e: SceneError) -> Self {
+        SceneRenderError::Scene(e)
+    }
+}
+
+impl<E> From<DrawError> for SceneRenderError<E> {
+    fn from(e: DrawError) -> Self {
+        SceneRenderError::Draw(e)
+    }
+}
+
+/// The camera's `projection · view` for a `width x height` target, in `f32` (the product
+/// order of [`crate::scenes::s1_mvp`], so that a scene and its Rust version get the same
+/// bits).
+pub(crate) fn camera_matrices(
+    scene: &Scene<'_>,
+    width: u32,
+    height: u32,
+) -> Result<Mat4F, SceneError> {
+    let c = &scene.camera;
+    let fov = c.fov_y_degrees * (core::f32::consts::PI / 180.0);
+    let proj = Mat4F::perspective(fov, width as f32 / height as f32, c.near, c.far)?;
+    let view = Mat4F::look_at(c.eye, c.target, c.up)?;
+    Ok(proj.mul(&view))
+}
+
+/// The scene's lights in the lighting stage's form.
+fn scene_lights(scene: &Scene<'_>) -> Result<Lights<K>, SceneError> {
+    let a = Intensity::from_f32(scene.ambient)?;
+    let mut lights = Lights::<K>::new([a; 3]);
+    for l in scene.lights {
+        let c = [l.color.r(), l.color.g(), l.color.b()].map(|c| c as f32 / 255.0);
+        let light = match l.source {
+            super::LightSource::Directional { direction } => LitLight::directional(direction, c)?,
+            super::LightSource::Point { position } => LitLight::point(position, c)?,
+        };
+        lights.push(light)?;
+    }
+    Ok(lights)
+}
+
+/// A dynamic or static environment as the fragment shader samples it.
+type EnvMap<'s> = CubeMap<'s, format::Rgb565>;
+
+/// Everything the general shaders of one draw need (per draw, per view).
+#[derive(Clone, Copy)]
+pub(crate) struct Surface<'s> {
+    kind: LightingKind,
+    base: Rgb888,
+    alpha: u8,
+    texture: Option<(SceneTexture<'s>, WrapMode, WrapMode)>,
+    filter: FilterMode,
+    uv: usize,
+    light_space: usize,
+    /// Lane of `n·l` (flat and Gouraud draws that receive a shadow).
+    n_dot_l: usize,
+    lighting: Lighting<K>,
+    /// `A_c` raw Q16.16 intensity (the same for the three channels).
+    ambient: u32,
+    shadow: Option<ShadowView<'s>>,
+    env: Option<EnvMap<'s>>,
+    eye: [i32; 3],
+    transforms: Transforms,
+    cutout: bool,
+    blend: bool,
+}
+
+/// The shadow map as the shaders see it: the map, the light and the filter.
+#[derive(Clone, Copy)]
+pub(crate) struct ShadowView<'s> {
+    map: crate::shadow::ShadowView<'s>,
+    light: LightSpace,
+    filter: super::ShadowFilter,
+}
+
+impl ShadowView<'_> {
+    /// The light-space lanes of a model-space position (the world point the pass saw).
+    #[inline]
+    fn light_space(&self, model: &Mat4, p: Vec3) -> Option<[i32; 3]> {
+        let w = LightSpace::world_position(model, p)?;
+        Some(self.light.lanes(w).map(|s| s.to_bits()))
+    }
+
+    /// Visibility `0..=255` at light-space lanes `ls` for a surface with `n·l` (Q16.16).
+    #[inline]
+    fn visibility(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
+        use crate::shadow::{Nearest as One, Pcf2x2, Pcf3x3};
+        let ls = ls.map(Scalar::from_bits);
+        (match self.filter {
+            super::ShadowFilter::None => self.map.visibility::<One>(&ls, n_dot_l),
+            super::ShadowFilter::Pcf2x2 => self.map.visibility::<Pcf2x2>(&ls, n_dot_l),
+            super::ShadowFilter::Pcf3x3 => self.map.visibility::<Pcf3x3>(&ls, n_dot_l),
+        }) as u32
+    }
+
+    /// `n·l` for a unit normal, Q16.16.
+    #[inline]
+    fn n_dot_l(&self, n: crate::light::Unit3) -> Scalar {
+        let l = self.light.toward_light();
+        let n = n.to_bits();
+        // Q2.30 · Q16.16: products below 2^47, the sum below 2^49.
+        let d = (n[0] as i64 * l.x.to_bits() as i64
+            + n[1] as i64 * l.y.to_bits() as i64
+            + n[2] as i64 * l.z.to_bits() as i64)
+            >> 30;
+        Scalar::from_bits(d as i32)
+    }
+}
+
+#[inline(always)]
+fn lane(v: &[i32], i: usize) -> i32 {
+    v.get(i).copied().unwrap_or(0)
+}
+
+#[inline(always)]
+fn set(v: &mut [i32], i: usize, x: i32) {
+    if let Some(l) = v.get_mut(i) {
+        *l = x;
+    }
+}
+
+fn rgb(t: Rgba8) -> Rgb888 {
+    Rgb888::new(t.r, t.g, t.b)
+}
+
+/// `round(a·b / 255)` for `a, b <= 255`.
+#[inline(always)]
+fn mul255(a: u32, b: u32) -> u32 {
+    let t = a * b + 128;
+    (t + (t >> 8)) >> 8
+}
+
+impl Surface<'_> {
+    /// The base colour and alpha at a fragment.
+    #[inline(always)]
+    fn base_at(&self, v: &[i32]) -> (Rgb888, u8) {
+        match self.texture {
+            Some((t, wu, wv)) => {
+                let u = Scalar::from_bits(lane(v, self.uv));
+                let w = Scalar::from_bits(lane(v, self.uv + 1));
+                let tx = t.sample(self.filter, wu, wv, u, w);
+                let base = if self.base == Rgb888::WHITE {
+                    rgb(tx)
+                } else {
+                    Rgb888::new(
+                        mul255(tx.r as u32, self.base.r() as u32) as u8,
+                        mul255(tx.g as u32, self.base.g() as u32) as u8,
+                        mul255(tx.b as u32, self.base.b() as u32) as u8,
+                    )
+                };
+                (base, mul255(tx.a as u32, self.alpha as u32) as u8)
+            }
+            None => (self.base, self.alpha),
+        }
+    }
+
+    /// The lit colour at a fragment and its alpha.
+    #[inline(always)]
+    fn color_at(&self, v: &[i32]) -> (Rgb888, u8) {
+        let (base, alpha) = self.base_at(v);
+        let vis = match &self.shadow {
+            Some(sh) => {
+                let n_dot_l = match self.kind {
+                    LightingKind::Phong => {
+                        sh.n_dot_l(normalize([lane(v, 0), lane(v, 1), lane(v, 2)]))
+                    }
+                    _ => Scalar::from_bits(lane(v, self.n_dot_l)),
+                };
+                sh.visibility(
+                    [
+                        lane(v, self.light_space),
+                        lane(v, self.light_space + 1),
+                        lane(v, self.light_space + 2),
+                    ],
+                    n_dot_l,
+                )
+            }
+            None => 255,
+        };
+        let b = [base.r(), base.g(), base.b()].map(|c| c as u32);
+        let out = match self.kind {
+            LightingKind::Unlit => return (base, alpha),
+            LightingKind::Flat | LightingKind::Gouraud => {
+                // Lanes 0..3: white-base light (Q16.16 colour units, ambient included);
+                // 3..6: specular light.
+                let amb = 255 * self.ambient; // Q16.16 colour units
+                let mut o = [0i64; 3];
+                for (c, o) in o.iter_mut().enumerate() {
+                    let d = lane(v, c) as i64;
+                    let s = lane(v, 3 + c).max(0) as i64;
+                    let lit = amb as i64 + (vis as i64 * (d - amb as i64)) / 255;
+                    // base·lit/255 + vis·s/255, Q16.16 colour units.
+                    *o = (b[c] as i64 * lit.max(0)) / 255 + (vis as i64 * s) / 255;
+                }
+                o
+            }
+            LightingKind::Phong => {
+                let n = normalize([lane(v, 0), lane(v, 1), lane(v, 2)]);
+                let p = [lane(v, 3), lane(v, 4), lane(v, 5)];
+                let full = self.lighting.evaluate(base, 255, n, p);
+                let mut o = [0i64; 3];
+                for (c, o) in o.iter_mut().enumerate() {
+                    let amb = (b[c] * self.ambient) as i64; // Q16.16 colour units
+                    *o = amb + (vis as i64 * (full[c] as i64 - amb)) / 255;
+                }
+                o
+            }
+            LightingKind::Reflect => {
+                let r = reflect(
+                    [lane(v, 0), lane(v, 1), lane(v, 2)],
+                    [lane(v, 3), lane(v, 4), lane(v, 5)],
+                    self.eye,
+                );
+                let c = match &self.env {
+                    Some(env) => match self.filter {
+                        FilterMode::Nearest => env.sample::<Nearest>(r),
+                        FilterMode::Bilinear => env.sample::<Bilinear>(r),
+                    },
+                    None => Rgba8::opaque(base.r(), base.g(), base.b()),
+                };
+                return (rgb(c), alpha);
+            }
+        };
+        let ch = |q: i64| ((q + (1 << 15)) >> 16).clamp(0, 255) as u8;
+        (Rgb888::new(ch(out[0]), ch(out[1]), ch(out[2])), alpha)
+    }
+}
+
+/// The reflection vector `r = 2(v·n)n - v` for the (unnormalised) normal `n` at world
+/// position `p` seen from `eye`, as a Q16.16 direction (any length).
+#[inline]
+fn reflect(n: [i32; 3], p: [i32; 3], eye: [i32; 3]) -> Vec3 {
+    let n = normalize(n).to_bits();
+    let view = Unit3Ext::diff(eye, p);
+    // Q2.30 · Q2.30: three products below 2^60, the sum below 2^62.
+    let d = (n[0] as i64 * view[0] as i64
+        + n[1] as i64 * view[1] as i64
+        + n[2] as i64 * view[2] as i64)
+        >> 30;
+    // r = 2d·n - v in Q2.30 (|r| <= 3·2^30), then to Q16.16.
+    let r = |k: usize| (((2 * d * n[k] as i64) >> 30) - view[k] as i64) >> 14;
+    Vec3::from_bits(r(0) as i32, r(1) as i32, r(2) as i32)
+}
+
+struct Unit3Ext;
+impl Unit3Ext {
+    /// `normalize(a - b)` for two positions within `±2^30` raw, as Q2.30 components.
+    #[inline(always)]
+    fn diff(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
+        let d = [0, 1, 2].map(|k| (a[k] as i64 - b[k] as i64).clamp(-(1 << 30), 1 << 30) as i32);
+        normalize(d).to_bits()
+    }
+}
+
+/// The general vertex shader of [`Surface`] draws.
+pub(crate) struct SurfaceVs<'s, const N: usize>(&'s Surface<'s>);
+
+impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
+    #[inline]
+    fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<N>> {
+        let s = self.0;
+        let position = s.transforms.mvp().transform_point(v.position)?;
+        let mut lanes = [0i32; N];
+        let p = s.transforms.world_position(v.position)?;
+        match s.kind {
+            LightingKind::Unlit => {}
+            LightingKind::Flat => {
+                for (k, c) in p.iter().enumerate() {
+                    set(&mut lanes, k, *c);
+                }
+            }
+            LightingKind::Gouraud => {
+                let n = s.transforms.world_normal(v.normal?);
+                let d = s.lighting.evaluate(Rgb888::WHITE, 0, n, p);
+                let sp = s.lighting.evaluate(Rgb888::BLACK, 255, n, p);
+                for k in 0..3 {
+                    set(&mut lanes, k, d[k] as i32);
+                    set(&mut lanes, 3 + k, sp[k] as i32);
+                }
+            }
+            LightingKind::Phong | LightingKind::Reflect => {
+                let n = s.transforms.world_normal(v.normal?).to_vec3();
+                let n = [n.x, n.y, n.z].map(|c| c.to_bits());
+                for k in 0..3 {
+                    set(&mut lanes, k, n[k]);
+                    set(&mut lanes, 3 + k, p[k]);
+                }
+            }
+        }
+        if s.texture.is_some() {
+            let uv = v.uv?;
+            set(&mut lanes, s.uv, uv[0].to_bits());
+            set(&mut lanes, s.uv + 1, uv[1].to_bits());
+        }
+        if let Some(sh) = &s.shadow {
+            let ls = sh.light_space(&s.transforms.model(), v.position)?;
+            for (k, c) in ls.iter().enumerate() {
+                set(&mut lanes, s.light_space + k, *c);
+            }
+            if s.kind == LightingKind::Gouraud {
+                let n = s.transforms.world_normal(v.normal?);
+                set(&mut lanes, s.n_dot_l, sh.n_dot_l(n).to_bits());
+            }
+        }
+        if let Some(w) = lanes.last_mut() {
+            *w = position.w.to_bits();
+        }
+        Some(ClipVertex {
+            position,
+            varyings: lanes.map(Scalar::from_bits),
+        })
+    }
+}
+
+/// The general fragment shader of [`Surface`] draws; `OPAQUE` draws never discard and never
+/// read the tile.
+pub(crate) struct SurfaceFs<'s, const N: usize, const OPAQUE: bool>(&'s Surface<'s>);
+
+impl<const N: usize, const OPAQUE: bool> SurfaceFs<'_, N, OPAQUE> {
+    #[inline(always)]
+    fn lanes(v: &[Scalar; N]) -> [i32; N] {
+        v.map(|s| s.to_bits())
+    }
+}
+
+impl<const N: usize, const OPAQUE: bool, C> FragmentShader<N, C> for SurfaceFs<'_, N, OPAQUE>
+where
+    C: From<Rgb888> + Blend,
+{
+    const MAY_DISCARD: bool = !OPAQUE;
+    const READS_TARGET: bool = !OPAQUE;
+    const PREPARES: bool = true;
+
+    #[inline]
+    fn prepare(&self, lanes: &mut [[i32; N]; 3]) {
+        let s = self.0;
+        if s.kind == LightingKind::Flat {
+            // Light the face once: the white-base and specular light at its centroid, written
+            // to all three vertices.
+            let p = lanes.map(|l| [lane(&l, 0), lane(&l, 1), lane(&l, 2)]);
+            let n = crate::light::face_normal(p[0], p[1], p[2]);
+            let third = |k: usize| {
+                let sum = p[0][k] as i64 + p[1][k] as i64 + p[2][k] as i64;
+                (sum / 3) as i32
+            };
+            let c = [third(0), third(1), third(2)];
+            let d = s.lighting.evaluate(Rgb888::WHITE, 0, n, c);
+            let sp = s.lighting.evaluate(Rgb888::BLACK, 255, n, c);
+            let nl = s.shadow.map(|sh| sh.n_dot_l(n).to_bits());
+            for l in lanes.iter_mut() {
+                for k in 0..3 {
+                    set(l, k, d[k] as i32);
+                    set(l, 3 + k, sp[k] as i32);
+                }
+                if let Some(nl) = nl {
+                    set(l, s.n_dot_l, nl);
+                }
+            }
+        }
+        if let Some((_, wu, wv)) = s.texture {
+            rebase(wu, lanes, s.uv);
+            rebase(wv, lanes, s.uv + 1);
+        }
+    }
+
+    #[inline]
+    fn shade(&self, v: &[Scalar; N]) -> Option<C> {
+        let (c, a) = self.0.color_at(&Self::lanes(v));
+        if !OPAQUE && self.0.cutout && a < 128 {
+            return None;
+        }
+        Some(C::from(c))
+    }
+
+    #[inline]
+    fn shade_over(&self, v: &[Scalar; N], dst: &C) -> Option<C> {
+        let (c, a) = self.0.color_at(&Self::lanes(v));
+        if self.0.cutout && a < 128 {
+            return None;
+        }
+        if self.0.blend {
+            Some(C::from(c).blend_over(*dst, a))
+        } else {
+            Some(C::from(c))
+        }
+    }
+}
+
+/// Rebases texture-coordinate lane `l` by whole periods (see [`crate::texture`]).
+#[inline]
+fn rebase<const N: usize>(w: WrapMode, lanes: &mut [[i32; N]; 3], l: usize) {
+    use crate::texture::{rebase_lane, ClampToEdge, MirroredRepeat, Repeat};
+    if l >= N {
+        return;
+    }
+    match w {
+        WrapMode::Repeat => rebase_lane::<Repeat, N>(lanes, l),
+        WrapMode::Clamp => rebase_lane::<ClampToEdge, N>(lanes, l),
+        WrapMode::Mirror => rebase_lane::<MirroredRepeat, N>(lanes, l),
+    }
+}
+
+/// One view of the scene: a camera (or light, or cube face) and its viewport.
+#[derive(Clone, Copy)]
+struct View {
+    vp: Mat4F,
+    eye: [f32; 3],
+    /// Flip every cull mode (a mirroring projection).
+    mirror: bool,
+}
+
+/// A draw ready to go: its plan and shaders' state for one view.
+struct Prepared<'s> {
+    plan: DrawPlan,
+    object: &'s Object<'s>,
+    surface: Surface<'s>,
+    state: RenderState,
+    /// Eye distance of the object's centre along the view direction, for object ordering.
+    depth: f32,
+}
+
+fn flip(c: CullMode) -> CullMode {
+    match c {
+        CullMode::None => CullMode::None,
+        CullMode::Back => CullMode::Front,
+        CullMode::Front => CullMode::Back,
+    }
+}
+
+/// The centre of an object's bounding box in world space.
+fn object_centre(o: &Object<'_>) -> [f32; 3] {
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for p in o.mesh.positions() {
+        let p = [p.x, p.y, p.z].map(|c| c.to_num::<f32>());
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if lo[0] > hi[0] {
+        return [0.0; 3];
+    }
+    let c = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
+    let m = &o.model.0;
+    [0, 1, 2].map(|r| m[r][0] * c[0] + m[r][1] * c[1] + m[r][2] * c[2] + m[r][3])
+}
+
+fn prepare<'s>(
+    scene: &Scene<'s>,
+    plan: &DrawPlan,
+    view: &View,
+    lights: &Lights<K>,
+    shadow: Option<ShadowView<'s>>,
+    env: Option<EnvMap<'s>>,
+) -> Result<Prepared<'s>, SceneError> {
+    let o = &scene.objects[plan.object];
+    let m = &o.material;
+    let transforms = Transforms::new(&o.model, &view.vp)?;
+    let eye = Vec3::from_f32(view.eye[0], view.eye[1], view.eye[2])?;
+    let lit = LitMaterial::new(
+        m.color,
+        1.0,
+        m.specular as f32 / 255.0,
+        m.shininess.clamp(1, 255) as u8,
+    )?;
+    let lighting = Lighting::new(lights, &lit, eye)?;
+    let l = &plan.lanes;
+    let uv = (l.color + l.light + l.normal_position) as usize;
+    let surface = Surface {
+        kind: plan.lighting,
+        base: m.color,
+        alpha: m.alpha,
+        texture: if plan.textured {
+            m.texture.map(|t| (t.texture, t.wrap_u, t.wrap_v))
+        } else {
+            None
+        },
+        filter: scene.settings.filter,
+        uv,
+        light_space: uv + l.uv as usize,
+        n_dot_l: uv + (l.uv + l.light_space) as usize,
+        lighting,
+        ambient: Intensity::from_f32(scene.ambient)?.to_bits(),
+        shadow: if plan.shadow_light.is_some() {
+            shadow
+        } else {
+            None
+        },
+        env: match (plan.lighting, m.reflection) {
+            (LightingKind::Reflect, Reflection::Static(c)) => Some(*c),
+            (LightingKind::Reflect, Reflection::Dynamic) => env,
+            _ => None,
+        },
+        eye: [eye.x, eye.y, eye.z].map(|c| c.to_bits()),
+        transforms,
+        cutout: plan.opacity != Opacity::Opaque,
+        blend: plan.opacity == Opacity::Blend,
+    };
+    let depth = match plan.opacity {
+        Opacity::Blend => DepthState {
+            test: DepthTest::Less,
+            write: false,
+        },
+        _ => DepthState::default(),
+    };
+    let cull = if view.mirror { flip(o.cull) } else { o.cull };
+    let c = object_centre(o);
+    let e = view.eye;
+    let dist = (c[0] - e[0]) * (c[0] - e[0])
+        + (c[1] - e[1]) * (c[1] - e[1])
+        + (c[2] - e[2]) * (c[2] - e[2]);
+    Ok(Prepared {
+        plan: *plan,
+        object: o,
+        surface,
+        state: RenderState { cull, depth },
+        depth: dist,
+    })
+}
+
+/// Draws `mesh` with `vs`/`fs` into `tile`, through a per-tile back-to-front sort when
+/// `sort` is given; returns the sort entries used.
+fn go<const N: usize, C, D, VS, FS>(
+    tile: &mut Tile<'_, C, D>,
+    vp: &Viewport,
+    mesh: &crate::mesh::Mesh<'_>,
+    vs: &VS,
+    fs: &FS,
+    state: &RenderState,
+    sort: Option<&mut [SortEntry]>,
+) -> Result<u32, DrawError>
+where
+    D: DepthFormat,
+    VS: VertexShader<N>,
+    FS: FragmentShader<N, C>,
+{
+    let src = OnTheFly { mesh, shader: vs };
+    match sort {
+        None => {
+            tile.draw_source(&src, fs, state)?;
+            Ok(0)
+        }
+        Some(entries) => {
+            let sorted = SortedMesh::sort(vp, &src, state.cull, DepthKey::Centroid, entries)?;
+            tile.draw_source(&sorted, fs, state)?;
+            Ok(sorted.stats().sorted)
+        }
+    }
+}
+
+/// The general shader with perspective mode `M` and headroom `H`.
+fn general<const N: usize, M, const H: u32, C, D>(
+    tile: &mut Tile<'_, C, D>,
+    vp: &Viewport,
+    d: &Prepared<'_>,
+    sort: Option<&mut [SortEntry]>,
+) -> Result<u32, DrawError>
+where
+    M: PerspectiveMode,
+    D: DepthFormat,
+    C: From<Rgb888> + Blend,
+{
+    let vs = SurfaceVs::<N>(&d.surface);
+    let mesh = &d.object.mesh;
+    if d.plan.opacity == Opacity::Opaque {
+        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<N, true>(&d.surface));
+        go::<N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+    } else {
+        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<N, false>(&d.surface));
+        go::<N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+    }
+}
+
+fn general_n<const N: usize, C, D>(
+    tile: &mut Tile<'_, C, D>,
+    vp: &Viewport,
+    d: &Prepared<'_>,
+    persp: (PerspectiveChoice, AttributePrecision),
+    sort: Option<&mut [SortEntry]>,
+) -> Result<u32, DrawError>
+where
+    D: DepthFormat,
+    C: From<Rgb888> + Blend,
+{
+    use AttributePrecision::{Q16, Q21};
+    const Q: u32 = HEADROOM;
+    match persp {
+        (PerspectiveChoice::Affine, _) => general::<N, Affine, Q, C, D>(tile, vp, d, sort),
+        (PerspectiveChoice::Every16, _) => general::<N, Subdivided<4>, Q, C, D>(tile, vp, d, sort),
+        (PerspectiveChoice::Every8, _) => general::<N, Subdivided<3>, Q, C, D>(tile, vp, d, sort),
+        (PerspectiveChoice::Exact, Q21) => general::<N, Exact, Q, C, D>(tile, vp, d, sort),
+        (PerspectiveChoice::Exact, Q16) => general::<N, Exact, 0, C, D>(tile, vp, d, sort),
+    }
+}
+
+/// Draws one prepared object into a tile with the shaders its plan calls for.
+fn draw_object<C, D>(
+    tile: &mut Tile<'_, C, D>,
+    vp: &Viewport,
+    d: &Prepared<'_>,
+    persp: (PerspectiveChoice, AttributePrecision),
+    sort: Option<&mut [SortEntry]>,
+) -> Result<u32, DrawError>
+where
+    D: DepthFormat,
+    C: From<Rgb888> + Blend,
+{
+    let s = &d.surface;
+    let mesh = &d.object.mesh;
+    let l = &d.plan.lanes;
+    if l.total() == 0 {
+        let vs = TransformVs {
+            mvp: s.transforms.mvp(),
+        };
+        let fs = ConstantColor(C::from(s.base));
+        return go::<0, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort);
+    }
+    if l.color == 3 {
+        return match d.plan.lighting {
+            LightingKind::Flat => {
+                let vs = FlatLitVs {
+                    transforms: s.transforms,
+                };
+                let fs = FlatLitFs::new(s.lighting);
+                go::<3, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+            }
+            LightingKind::Gouraud => {
+                let vs = GouraudLitVs {
+                    transforms: s.transforms,
+                    lighting: s.lighting,
+                };
+                go::<3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
+            }
+            _ => {
+                let vs = GouraudVs {
+                    mvp: s.transforms.mvp(),
+                };
+                go::<3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
+            }
+        };
+    }
+    // Two lane classes keep the number of compiled pixel loops small (each is compiled for
+    // every perspective mode, opacity, depth format, depth test and edge width): up to 7
+    // lanes step as 7, more as 13; the unused lanes are zero and cost one add per pixel each.
+    if l.total() <= 7 {
+        general_n::<7, C, D>(tile, vp, d, persp, sort)
+    } else {
+        general_n::<13, C, D>(tile, vp, d, persp, sort)
+    }
+}
+
+/// The draws of one view, ready: opaque ones first, then transparent ones back to front.
+struct Draws<'s> {
+    list: heapless::Vec<Prepared<'s>, { super::MAX_OBJECTS }>,
+}
+
+fn prepare_all<'s>(
+    scene: &Scene<'s>,
+    plan: &Plan,
+    view: &View,
+    lights: &Lights<K>,
+    shadow: Option<ShadowView<'s>>,
+    envs: &[(usize, EnvMap<'s>)],
+    skip: Option<usize>,
+) -> Result<Draws<'s>, SceneError> {
+    let mut list: heapless::Vec<Prepared<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
+    for d in &plan.draws {
+        if Some(d.object) == skip {
+            continue;
+        }
+        let env = envs.iter().find(|e| e.0 == d.object).map(|e| e.1);
+        let p = prepare(scene, d, view, lights, shadow, env)?;
+        let _ = list.push(p);
+    }
+    let painter = scene.settings.depth == DepthMode::Painter;
+    // Opaque first (in scene order, or far to near in painter's mode), then blended far to
+    // near. A stable order: ties keep scene order.
+    list.sort_unstable_by(|a, b| {
+        let ka = (
+            a.plan.opacity == Opacity::Blend,
+            a.plan.opacity == Opacity::Blend || painter,
+        );
+        let kb = (
+            b.plan.opacity == Opacity::Blend,
+            b.plan.opacity == Opacity::Blend || painter,
+        );
+        ka.0.cmp(&kb.0)
+            .then_with(|| {
+                if ka.1 && kb.1 {
+                    b.depth.total_cmp(&a.depth)
+                } else {
+                    core::cmp::Ordering::Equal
+                }
+            })
+            .then(a.plan.object.cmp(&b.plan.object))
+    });
+    Ok(Draws { list })
+}
+
+/// Draws a view's objects into one tile.
+fn draw_all<C, D>(
+    tile: &mut Tile<'_, C, D>,
+    vp: &Viewport,
+    draws: &Draws<'_>,
+    persp: (PerspectiveChoice, AttributePrecision),
+    painter: bool,
+    sort: &mut [SortEntry],
+    sorted: &mut u32,
+) -> Result<(), DrawError>
+where
+    D: DepthFormat,
+    C: From<Rgb888> + Blend,
+{
+    for d in &draws.list {
+        let sorted_draw = painter || d.plan.opacity == Opacity::Blend;
+        let s = if sorted_draw { Some(&mut *sort) } else { None };
+        *sorted += draw_object(tile, vp, d, persp, s)?;
+    }
+    Ok(())
+}
+
+/// A display that writes raw Rgb565 into a face of the environment map.
+struct FaceTarget<'f> {
+    face: &'f mut [u16],
+    size: u32,
+}
+
+impl OriginDimensions for FaceTarget<'_> {
+    fn size(&self) -> Size {
+        Size::new(self.size, self.size)
+    }
+}
+
+impl DrawTarget for FaceTarget<'_> {
+    type Color = Rgb565;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Pixel<Self::Color>>,
+    {
+        for Pixel(p, c) in pixels {
+            if p.x >= 0 && p.y >= 0 && (p.x as u32) < self.size && (p.y as u32) < self.size {
+                if let Some(t) = self
+                    .face
+                    .get_mut((p.y as u32 * self.size + p.x as u32) as usize)
+                {
+                    *t = RawU16::from(c).into_inner();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn fill_contiguous<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Self::Color>,
+    {
+        let w = area.size.width as usize;
+        let mut it = colors.into_iter();
+        for row in 0..area.size.height as usize {
+            let y = area.top_left.y as usize + row;
+            let start = y * self.size as usize + area.top_left.x as usize;
+            for x in 0..w {
+                let Some(c) = it.next() else { return Ok(()) };
+                if let Some(t) = self.face.get_mut(start + x) {
+                    *t = RawU16::from(c).into_inner();
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The view-projection of cube face `face` seen from `c` (module docs, "Environment faces"),
+/// and whether it mirrors.
+fn face_view(face: Face, c: [f32; 3], near: f32, far: f32) -> View {
+    // Rows giving sc, tc and ma as linear functions of the direction (OpenGL table).
+    let (sc, tc, ma): ([f32; 3], [f32; 3], [f32; 3]) = match face {
+        Face::PosX => ([0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]),
+        Face::NegX => ([0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]),
+        Face::PosY => ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
+        Face::NegY => ([1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]),
+        Face::PosZ => ([1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]),
+        Face::NegZ => ([-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]),
+    };
+    // Screen (x, y) = (s, t)·size: x_ndc = sc/ma, y_ndc = -tc/ma; depth as a perspective
+    // projection along ma.
+    let (a, b) = (
+        (far + near) / (far - near),
+        -2.0 * far * near / (far - near),
+    );
+    let rows = [sc, tc.map(|v| -v), ma.map(|v| v * a), ma];
+    let mut m = [[0.0f32; 4]; 4];
+    for (r, row) in rows.iter().enumerate() {
+        m[r][..3].copy_from_slice(row);
+        m[r][3] = -(row[0] * c[0] + row[1] * c[1] + row[2] * c[2]);
+    }
+    m[2][3] += b;
+    // A camera's (x, y, w) rows (right, up, forward) have determinant -1; +1 mirrors.
+    let (x, y, z) = (rows[0], rows[1], rows[3]);
+    let det = x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
+        + x[2] * (y[0] * z[1] - y[1] * z[0]);
+    View {
+        vp: Mat4F(m),
+        eye: c,
+        mirror: det > 0.0,
+    }
+}
+
+/// Renders one frame of `scene` as `plan` says, into `target`.
+///
+/// Runs the shadow pass, the environment passes, then for every screen tile the opaque and
+/// the transparent draws, and flushes the tile. The buffers must hold what the plan says
+/// ([`SceneRenderError::BufferTooSmall`] otherwise).
+pub fn render<C, T>(
+    scene: &Scene<'_>,
+    plan: &Plan,
+    buffers: &mut SceneBuffers<'_, C>,
+    target: &mut T,
+) -> Result<SceneStats, SceneRenderError<T::Error>>
+where
+    C: PixelColor + Default + From<Rgb888> + Blend,
+    T: DrawTarget<Color = C>,
+{
+    let s = &scene.settings;
+    let need = |what: &'static str, needed: usize, given: usize| {
+        if given < needed {
+            Err(SceneRenderError::BufferTooSmall {
+                what,
+                needed,
+                given,
+            })
+        } else {
+            Ok(())
+        }
+    };
+    need("colour tile", plan.tile_pixels, buffers.color.len())?;
+    match s.depth {
+        DepthMode::Z16 => need("16-bit depth tile", plan.tile_pixels, buffers.depth16.len())?,
+        DepthMode::Z32 => need("32-bit depth tile", plan.tile_pixels, buffers.depth32.len())?,
+        DepthMode::Painter => {}
+    }
+    need("shadow map", plan.shadow_texels, buffers.shadow.len())?;
+    need(
+        "environment",
+        plan.environment_texels,
+        buffers.environment.len(),
+    )?;
+    need(
+        "environment band",
+        plan.environment_band_texels,
+        buffers.environment_band.len(),
+    )?;
+    need(
+        "environment depth",
+        plan.environment_band_texels,
+        buffers.environment_depth.len(),
+    )?;
+    need("sort entries", plan.sort_entries, buffers.sort.len())?;
+
+    let mut stats = SceneStats::default();
+    let lights = scene_lights(scene)?;
+    let camera = View {
+        vp: camera_matrices(scene, s.width, s.height)?,
+        eye: scene.camera.eye,
+        mirror: false,
+    };
+
+    // 1. Shadow pass: an orthographic map fitted to the casters and receivers.
+    let mut shadow_view: Option<ShadowView<'_>> = None;
+    if let Some(&Pass::Shadow { light, size, .. }) = plan
+        .passes
+        .iter()
+        .find(|p| matches!(p, Pass::Shadow { .. }))
+    {
+        if let super::LightSource::Directional { direction } = scene.lights[light].source {
+            let (lo, hi) = shadow_bounds(scene);
+            let ls = LightSpace::directional_box(direction, lo, hi).map_err(SceneError::Shadow)?;
+            let n = (size * size) as usize;
+            let mut map =
+                ShadowMap::new(&mut buffers.shadow[..n], size, ls).map_err(SceneError::Shadow)?;
+            map.clear();
+            for o in scene.objects.iter().filter(|o| o.casts_shadow) {
+                let model = o.model.to_fixed().map_err(SceneError::Camera)?;
+                map.draw(&o.mesh, &ls.caster(model), CullMode::None);
+            }
+            stats.shadow_texels_written = map.stats().texels_written;
+            stats.passes += 1;
+            shadow_view = Some(ShadowView {
+                map: map.into_view(),
+                light: ls,
+                filter: s.shadow_filter,
+            });
+        }
+    }
+
+    // 2. Environment passes (each object's faces from its centre), then the maps over them.
+    let mut env_offset = 0usize;
+    let mut env_objects: heapless::Vec<(usize, u32, usize), { super::MAX_OBJECTS }> =
+        heapless::Vec::new();
+    for p in &plan.passes {
+        if let Pass::Environment { object, size } = *p {
+            let face_len = (size * size) as usize;
+            let faces = &mut buffers.environment[env_offset..env_offset + 6 * face_len];
+            let centre = object_centre(&scene.objects[object]);
+            let fvp = Viewport::new(size, size, s.subpixel).ok_or(SceneError::BadSize {
+                what: "environment size",
+                value: size,
+            })?;
+            let band = plan.environment_band_texels / size as usize;
+            for (f, face) in faces.chunks_mut(face_len).enumerate() {
+                let view = face_view(Face::ALL[f], centre, scene.camera.near, scene.camera.far);
+                let draws =
+                    prepare_all(scene, plan, &view, &lights, shadow_view, &[], Some(object))?;
+                let mut r = Renderer::<Rgb565, Depth16>::new(
+                    fvp,
+                    Size::new(size, band as u32),
+                    &mut *buffers.environment_band,
+                    &mut *buffers.environment_depth,
+                )
+                .map_err(SceneRenderError::Config)?;
+                r.set_clear_color(Rgb565::from(scene.clear));
+                let mut target = FaceTarget { face, size };
+                let mut sorted = 0u32;
+                let persp = (s.perspective, s.precision);
+                r.render(&mut target, |tile| {
+                    draw_all(
+                        tile,
+                        &fvp,
+                        &draws,
+                        persp,
+                        false,
+                        &mut *buffers.sort,
+                        &mut sorted,
+                    )
+                })
+                .map_err(|e| render_error(e, |i| match i {}))?;
+                stats.sort_entries += sorted;
+                stats.cube_faces_rendered += 1;
+            }
+            let _ = env_objects.push((object, size, env_offset));
+            env_offset += 6 * face_len;
+            stats.passes += 1;
+        }
+    }
+    let mut envs: heapless::Vec<(usize, EnvMap<'_>), { super::MAX_OBJECTS }> = heapless::Vec::new();
+    for &(object, size, offset) in &env_objects {
+        let face_len = (size * size) as usize;
+        let faces = &buffers.environment[offset..offset + 6 * face_len];
+        let tex =
+            |k: usize| Texture::rgb565(size, size, &faces[k * face_len..(k + 1) * face_len]).ok();
+        if let (Some(a), Some(b), Some(c), Some(d), Some(e), Some(f)) =
+            (tex(0), tex(1), tex(2), tex(3), tex(4), tex(5))
+        {
+            if let Ok(map) = CubeMap::new([a, b, c, d, e, f]) {
+                let _ = envs.push((object, map));
+            }
+        }
+    }
+
+    // 3. Colour passes, tile by tile.
+    let draws = prepare_all(scene, plan, &camera, &lights, shadow_view, &envs, None)?;
+    let vp = Viewport::new(s.width, s.height, s.subpixel).ok_or(SceneError::BadSize {
+        what: "width or height",
+        value: s.width.max(s.height),
+    })?;
+    let tile = Size::new(s.tile_width, s.tile_height);
+    let painter = s.depth == DepthMode::Painter;
+    let persp = (s.perspective, s.precision);
+    let mut sorted = 0u32;
+    let sort = &mut *buffers.sort;
+    let frame = match s.depth {
+        DepthMode::Z16 => main_pass::<C, T, Depth16>(
+            vp,
+            tile,
+            &mut *buffers.color,
+            &mut *buffers.depth16,
+            scene,
+            target,
+            &draws,
+            persp,
+            painter,
+            sort,
+            &mut sorted,
+        ),
+        DepthMode::Z32 => main_pass::<C, T, Depth32>(
+            vp,
+            tile,
+            &mut *buffers.color,
+            &mut *buffers.depth32,
+            scene,
+            target,
+            &draws,
+            persp,
+            painter,
+            sort,
+            &mut sorted,
+        ),
+        DepthMode::Painter => {
+            // `()` is zero-sized: this "depth buffer" of any length takes no memory.
+            let mut units = [(); 1 << 24];
+            let n = plan.tile_pixels.min(1 << 24);
+            main_pass::<C, T, NoDepth>(
+                vp,
+                tile,
+                &mut *buffers.color,
+                &mut units[..n],
+                scene,
+                target,
+                &draws,
+                persp,
+                painter,
+                sort,
+                &mut sorted,
+            )
+        }
+    }?;
+    stats.frame = frame;
+    stats.sort_entries += sorted;
+    stats.passes += 1 + plan
+        .passes
+        .iter()
+        .filter(|p| matches!(p, Pass::Transparent { .. }))
+        .count() as u32;
+    Ok(stats)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn main_pass<C, T, D>(
+    vp: Viewport,
+    tile: Size,
+    color: &mut [C],
+    depth: &mut [D::Stored],
+    scene: &Scene<'_>,
+    target: &mut T,
+    draws: &Draws<'_>,
+    persp: (PerspectiveChoice, AttributePrecision),
+    painter: bool,
+    sort: &mut [SortEntry],
+    sorted: &mut u32,
+) -> Result<Stats, SceneRenderError<T::Error>>
+where
+    C: PixelColor + Default + From<Rgb888> + Blend,
+    T: DrawTarget<Color = C>,
+    D: DepthFormat,
+{
+    let mut r = Renderer::<C, D>::new(vp, tile, color, depth).map_err(SceneRenderError::Config)?;
+    r.set_clear_color(C::from(scene.clear));
+    r.render(target, |t| {
+        draw_all(t, &vp, draws, persp, painter, &mut *sort, &mut *sorted)
+    })
+    .map_err(|e| render_error(e, SceneRenderError::Target))?;
+    Ok(*r.stats())
+}
+
+/// The world-space bounding box of every object that casts or receives a shadow.
+fn shadow_bounds(scene: &Scene<'_>) -> ([f32; 3], [f32; 3]) {
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for o in scene
+        .objects
+        .iter()
+        .filter(|o| o.casts_shadow || o.receives_shadow)
+    {
+        let m = &o.model.0;
+        for p in o.mesh.positions() {
+            let p = [p.x, p.y, p.z].map(|c| c.to_num::<f32>());
+            for r in 0..3 {
+                let w = m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3];
+                lo[r] = lo[r].min(w);
+                hi[r] = hi[r].max(w);
+            }
+        }
+    }
+    if lo[0] > hi[0] {
+        return ([-1.0; 3], [1.0; 3]);
+    }
+    (lo, hi)
+}
