@@ -1,0 +1,66 @@
+//! Renders S3 variants in a loop for profilers: deterministic instruction counts with
+//! `valgrind --tool=callgrind target/release/examples/profile_s3 <variant> <frames>`.
+//!
+//! Variants: `all`, `dynamic`, `no-shadow`, `no-reflection`, `no-transparency`, `no-texture`,
+//! `no-phong`, `none`.
+
+use embedded_graphics_core::pixelcolor::Rgb888;
+use fixel::scene::Effects;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let variant = args.next().unwrap_or_else(|| "all".into());
+    let frames: u32 = args.next().and_then(|f| f.parse().ok()).unwrap_or(1);
+    let all = Effects::ALL;
+    let (fx, dynamic) = match variant.as_str() {
+        "all" => (all, false),
+        "dynamic" => (all, true),
+        "no-shadow" => (
+            Effects {
+                shadows: false,
+                ..all
+            },
+            false,
+        ),
+        "no-reflection" => (
+            Effects {
+                reflections: false,
+                ..all
+            },
+            false,
+        ),
+        "no-transparency" => (
+            Effects {
+                transparency: false,
+                ..all
+            },
+            false,
+        ),
+        "no-texture" => (
+            Effects {
+                textures: false,
+                ..all
+            },
+            false,
+        ),
+        "no-phong" => (
+            Effects {
+                phong: false,
+                ..all
+            },
+            false,
+        ),
+        "none" => (Effects::NONE, false),
+        other => {
+            eprintln!("unknown variant {other}");
+            std::process::exit(2);
+        }
+    };
+    let s3 = fixel::scenes::s3::scene_with(fx, dynamic).expect("s3");
+    let mut fragments = 0u64;
+    for _ in 0..frames {
+        let out = fixel::host::render_scene::<Rgb888>(&s3.scene()).expect("render");
+        fragments += out.stats.frame.fragments_passed as u64;
+    }
+    println!("{variant}: {frames} frames, {fragments} fragments");
+}
