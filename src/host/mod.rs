@@ -3,6 +3,7 @@
 
 pub mod assets;
 pub mod metrics;
+pub mod primitives;
 pub mod reference;
 
 use embedded_graphics_core::draw_target::DrawTarget;

@@ -184,19 +184,24 @@ const fn torus_indices() -> [[u16; 3]; TORUS_TRIANGLES] {
     out
 }
 
+/// Centre + radius·(unit direction) in `f64`, rounded once (the formula of S1's sphere, of the
+/// torus and of `fixel::host::primitives::Sphere`).
 const fn ball_positions() -> [Vec3; BALL_VERTICES] {
-    let unit = uv_sphere_positions::<24, 24, BALL_VERTICES>(1.0);
+    let (r, c) = (0.5, [1.0, -0.5, -0.3]);
     let mut out = [Vec3::from_bits(0, 0, 0); BALL_VERTICES];
-    let mut i = 0;
-    while i < BALL_VERTICES {
-        let p = unit[i];
-        out[i] = Vec3::from_bits(
-            q16(1.0) + (p.x.to_bits() + 1) / 2,
-            q16(-0.5) + (p.y.to_bits() + 1) / 2,
-            q16(-0.3) + (p.z.to_bits() + 1) / 2,
-        );
+    out[0] = v3(c[0], c[1] + r, c[2]);
+    let mut i = 1;
+    while i < 24 {
+        let (st, ct) = sin_cos_f64(core::f64::consts::PI * i as f64 / 24.0);
+        let mut j = 0;
+        while j < 24 {
+            let (sp, cp) = sin_cos_f64(2.0 * core::f64::consts::PI * j as f64 / 24.0);
+            out[1 + (i - 1) * 24 + j] = v3(c[0] + r * st * cp, c[1] + r * ct, c[2] + r * st * sp);
+            j += 1;
+        }
         i += 1;
     }
+    out[BALL_VERTICES - 1] = v3(c[0], c[1] - r, c[2]);
     out
 }
 

@@ -1,0 +1,633 @@
+//! From loaded data to `fixel::scene` values: the settings (scene file, then command-line
+//! overrides), the borrowed texture and cube-map views, and each frame's objects.
+
+use crate::error::{CliError, Exit, Source};
+use crate::load::{CubeFaces, Loaded};
+use crate::schema::{
+    Axis, ColorFormat, CullName, DepthName, FilterName, LightKind, OpacityName, PerspectiveName,
+    ReflectionName, ShadingName, ShadowFilterName, SpinRate, WrapName,
+};
+use embedded_graphics_core::pixelcolor::Rgb888;
+use fixel::cubemap::CubeMap;
+use fixel::host::assets::{Texels, TextureData};
+use fixel::math::{Mat4F, MatrixError};
+use fixel::mesh::Mesh;
+use fixel::raster::CullMode;
+use fixel::scene::{
+    Camera, DepthMode, Effects, FilterMode, Light, LightSource, Material, Object, Opacity,
+    PerspectiveChoice, Reflection, Scene, SceneError, SceneTexture, Settings, Shading,
+    ShadowFilter, TextureBinding, WrapMode,
+};
+use fixel::texture::{format, Texture};
+use fixel::viewport::SubPixelBits;
+use std::ops::Range;
+
+/// Settings given on the command line (each overrides the scene file).
+#[derive(Debug, Default, Clone, clap::Args)]
+pub struct Overrides {
+    /// Output size, WIDTHxHEIGHT (e.g. 320x240).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<[u32; 2]>,
+    /// Tile size, WIDTHxHEIGHT (e.g. 320x16 for bands; default: the whole screen).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub tile: Option<[u32; 2]>,
+    /// Colour format of the tile buffer and the output: rgb565 or rgb888.
+    #[arg(long, value_name = "FORMAT", value_parser = names::<ColorFormat>(ColorFormat::ALL))]
+    pub format: Option<ColorFormat>,
+    /// Sub-pixel precision in bits (0..=8).
+    #[arg(long, value_name = "BITS", value_parser = clap::value_parser!(u8).range(0..=8))]
+    pub subpixel: Option<u8>,
+    /// Depth buffer: z16, z32 or painter (no buffer, triangles sorted).
+    #[arg(long, value_name = "MODE", value_parser = names::<DepthName>(DepthName::ALL))]
+    pub depth: Option<DepthName>,
+    /// Perspective correction: affine, every16, every8 or exact.
+    #[arg(long, value_name = "MODE", value_parser = names::<PerspectiveName>(PerspectiveName::ALL))]
+    pub perspective: Option<PerspectiveName>,
+    /// Texture filter: nearest or bilinear.
+    #[arg(long, value_name = "MODE", value_parser = names::<FilterName>(FilterName::ALL))]
+    pub filter: Option<FilterName>,
+    /// Shadow-map side in texels.
+    #[arg(long, value_name = "TEXELS")]
+    pub shadow_map: Option<u32>,
+    /// Shadow filter: none, pcf2x2 or pcf3x3.
+    #[arg(long, value_name = "MODE", value_parser = names::<ShadowFilterName>(ShadowFilterName::ALL))]
+    pub shadow_filter: Option<ShadowFilterName>,
+    /// Environment-map face side in texels (dynamic reflections).
+    #[arg(long, value_name = "TEXELS")]
+    pub environment: Option<u32>,
+    /// Switch shadows off.
+    #[arg(long)]
+    pub no_shadows: bool,
+    /// Switch reflections off.
+    #[arg(long)]
+    pub no_reflections: bool,
+    /// Switch alpha blending off (cut-outs still cut).
+    #[arg(long)]
+    pub no_transparency: bool,
+    /// Switch textures off.
+    #[arg(long)]
+    pub no_textures: bool,
+    /// Shade Phong materials Gouraud.
+    #[arg(long)]
+    pub no_phong: bool,
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT (e.g. 320x240)"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{v:?} in {s:?} is not a whole number"))
+    };
+    Ok([n(w)?, n(h)?])
+}
+
+fn names<T: Copy + Send + Sync + 'static>(
+    all: &'static [(&'static str, T)],
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        all.iter()
+            .find(|(n, _)| *n == s)
+            .map(|(_, v)| *v)
+            .ok_or_else(|| {
+                let list: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
+                format!("{s:?} is not one of {}", list.join(", "))
+            })
+    }
+}
+
+/// Where a setting's value came from, to name it in a refusal.
+#[derive(Debug, Clone)]
+pub enum Origin {
+    /// Not set: the default.
+    Default,
+    /// The scene file, at this span.
+    File(&'static str, Range<usize>),
+    /// A command-line flag.
+    Flag(&'static str),
+}
+
+/// The settings of a run, and where the checked sizes came from.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// The library's settings.
+    pub settings: Settings,
+    /// Colour format.
+    pub format: ColorFormat,
+    /// Where width, height, tile, shadow-map and environment sizes came from.
+    pub width: Origin,
+    /// See `width`.
+    pub height: Origin,
+    /// See `width`.
+    pub tile: Origin,
+    /// See `width`.
+    pub shadow_map: Origin,
+    /// See `width`.
+    pub environment: Origin,
+    /// Frames of the animation (`[render] frames`).
+    pub frames: u32,
+}
+
+/// The scene file's `[render]` and `[effects]`, then `o` on top.
+pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
+    let r = &loaded.file.render;
+    let pick = |flag: Option<u32>,
+                flag_name: &'static str,
+                file: &Option<toml::Spanned<u32>>,
+                key: &'static str,
+                default: u32| match (flag, file) {
+        (Some(v), _) => (v, Origin::Flag(flag_name)),
+        (None, Some(s)) => (*s.get_ref(), Origin::File(key, s.span())),
+        (None, None) => (default, Origin::Default),
+    };
+    let (width, width_origin) = pick(
+        o.size.map(|s| s[0]),
+        "--size",
+        &r.width,
+        "render.width",
+        320,
+    );
+    let (height, height_origin) = pick(
+        o.size.map(|s| s[1]),
+        "--size",
+        &r.height,
+        "render.height",
+        240,
+    );
+    let (tile, tile_origin) = match (o.tile, &r.tile) {
+        (Some(t), _) => (t, Origin::Flag("--tile")),
+        (None, Some(t)) => (*t.get_ref(), Origin::File("render.tile", t.span())),
+        (None, None) => ([width, height], Origin::Default),
+    };
+    let (shadow_map, shadow_origin) = pick(
+        o.shadow_map,
+        "--shadow-map",
+        &r.shadow_map,
+        "render.shadow_map",
+        256,
+    );
+    let (environment, env_origin) = pick(
+        o.environment,
+        "--environment",
+        &r.environment,
+        "render.environment",
+        64,
+    );
+    let e = &loaded.file.effects;
+    let mut s = Settings::new(width, height);
+    s.tile_width = tile[0];
+    s.tile_height = tile[1];
+    let subpixel = o.subpixel.or(r.subpixel.map(|b| b.0));
+    s.subpixel = subpixel
+        .and_then(SubPixelBits::new)
+        .unwrap_or(SubPixelBits::DEFAULT);
+    s.depth = match o.depth.or(r.depth).unwrap_or_default() {
+        DepthName::Z16 => DepthMode::Z16,
+        DepthName::Z32 => DepthMode::Z32,
+        DepthName::Painter => DepthMode::Painter,
+    };
+    s.perspective = match o.perspective.or(r.perspective).unwrap_or_default() {
+        PerspectiveName::Affine => PerspectiveChoice::Affine,
+        PerspectiveName::Every16 => PerspectiveChoice::Every16,
+        PerspectiveName::Every8 => PerspectiveChoice::Every8,
+        PerspectiveName::Exact => PerspectiveChoice::Exact,
+    };
+    s.filter = match o.filter.or(r.filter).unwrap_or_default() {
+        FilterName::Nearest => FilterMode::Nearest,
+        FilterName::Bilinear => FilterMode::Bilinear,
+    };
+    s.shadow_map_size = shadow_map;
+    s.shadow_filter = match o.shadow_filter.or(r.shadow_filter).unwrap_or_default() {
+        ShadowFilterName::None => ShadowFilter::None,
+        ShadowFilterName::Pcf2x2 => ShadowFilter::Pcf2x2,
+        ShadowFilterName::Pcf3x3 => ShadowFilter::Pcf3x3,
+    };
+    s.environment_size = environment;
+    s.effects = Effects {
+        shadows: e.shadows && !o.no_shadows,
+        reflections: e.reflections && !o.no_reflections,
+        transparency: e.transparency && !o.no_transparency,
+        textures: e.textures && !o.no_textures,
+        phong: e.phong && !o.no_phong,
+    };
+    Resolved {
+        settings: s,
+        format: o.format.or(r.format).unwrap_or_default(),
+        width: width_origin,
+        height: height_origin,
+        tile: tile_origin,
+        shadow_map: shadow_origin,
+        environment: env_origin,
+        frames: r.frames.map_or(1, |f| f.0),
+    }
+}
+
+/// What a [`SceneError`] means for this scene file and these settings, naming the setting
+/// (with its origin) or the object, and the limit.
+pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
+    let src = &loaded.source;
+    let s = &r.settings;
+    let origin = |o: &Origin, value: String, problem: String| -> String {
+        match o {
+            Origin::Flag(flag) => format!("{flag} {value}: {problem}"),
+            Origin::File(key, span) => src.error_at(span, key, &format!("{value}: {problem}")),
+            Origin::Default => format!("{}: the default {value}: {problem}", src.path.display()),
+        }
+    };
+    let max = fixel::scene::MAX_SIZE;
+    let message = match e {
+        SceneError::BadSize { what, value } => {
+            let (o, limit) = match what {
+                "width" => (&r.width, format!("1..={max}")),
+                "height" => (&r.height, format!("1..={max}")),
+                "tile width" | "tile height" => (&r.tile, format!("1..={max}")),
+                "tile width (larger than the screen)" => {
+                    (&r.tile, format!("at most the screen width {}", s.width))
+                }
+                "tile height (larger than the screen)" => {
+                    (&r.tile, format!("at most the screen height {}", s.height))
+                }
+                "shadow map size" => (&r.shadow_map, format!("1..={max}")),
+                "environment size" => (&r.environment, format!("1..={max}")),
+                _ => (&Origin::Default, format!("1..={max}")),
+            };
+            let what = what.split(" (").next().unwrap_or(what);
+            let value_text = match what {
+                "tile width" | "tile height" => format!("{}x{}", s.tile_width, s.tile_height),
+                _ => value.to_string(),
+            };
+            origin(
+                o,
+                value_text,
+                format!("the {what} is {value}; it must be {limit}"),
+            )
+        }
+        SceneError::TooManyLights { count, limit } => at_list(
+            src,
+            &loaded
+                .file
+                .lights
+                .get_ref()
+                .get(limit)
+                .map_or(0..0, |l| l.span()),
+            &format!("lights[{limit}]"),
+            format!("{count} lights; a scene has at most {limit}"),
+        ),
+        SceneError::TooManyObjects { count, limit } => at_list(
+            src,
+            &loaded
+                .file
+                .objects
+                .get_ref()
+                .get(limit)
+                .map_or(0..0, |o| o.span()),
+            &format!("objects[{limit}]"),
+            format!("{count} objects; a scene has at most {limit}"),
+        ),
+        SceneError::MissingNormals(i) => object_problem(
+            loaded,
+            i,
+            "its shading needs vertex normals and the mesh has none (an OBJ without `vn`); \
+             use shading = \"flat\" or \"unlit\", or add normals",
+        ),
+        SceneError::MissingUvs(i) => object_problem(
+            loaded,
+            i,
+            "it is textured and the mesh has no texture coordinates (spheres and tori need \
+             `seam = true` for them; an OBJ needs `vt`)",
+        ),
+        SceneError::MissingColors(i) => object_problem(
+            loaded,
+            i,
+            "vertex_colors = true needs normals to make the colours from",
+        ),
+        SceneError::Camera(m) => format!(
+            "{}: camera: {}",
+            src.path.display(),
+            matrix_problem(m, "the camera")
+        ),
+        SceneError::Light(l) => format!("{}: lights: {l:?}", src.path.display()),
+        SceneError::Shadow(e) => format!(
+            "{}: the shadow map cannot cover this scene: {e:?} (scene too large for the \
+             light's Q16.16 matrix, or the shadow map size is out of range)",
+            src.path.display()
+        ),
+        SceneError::Float(f) => format!(
+            "{}: a value is not a usable number ({f:?})",
+            src.path.display()
+        ),
+    };
+    CliError::new(Exit::Settings, message)
+}
+
+fn at_list(src: &Source, span: &Range<usize>, key: &str, message: String) -> String {
+    if span.is_empty() {
+        format!("{}: {key}: {message}", src.path.display())
+    } else {
+        src.error_at(span, key, &message)
+    }
+}
+
+fn object_problem(loaded: &Loaded, i: usize, problem: &str) -> String {
+    let label = loaded
+        .objects
+        .get(i)
+        .map_or("an object", |o| o.label.as_str());
+    match loaded.file.objects.get_ref().get(i) {
+        Some(o) => loaded.source.error_at(
+            &o.get_ref().mesh.span(),
+            &format!("objects[{i}]"),
+            &format!("{label}: {problem}"),
+        ),
+        None => format!("{}: {label}: {problem}", loaded.source.path.display()),
+    }
+}
+
+/// A readable reason for a matrix error.
+pub fn matrix_problem(e: MatrixError, what: &str) -> String {
+    match e {
+        MatrixError::Degenerate => format!(
+            "{what} is degenerate (eye equal to target, up parallel to the view direction, \
+             near not below far, or a zero field of view)"
+        ),
+        MatrixError::Float(f) => format!("{what} has a value out of range ({f:?})"),
+    }
+}
+
+/// The borrowed forms of each object's assets (built once, shared by every frame).
+pub struct Views<'a> {
+    /// Meshes.
+    pub meshes: Vec<Mesh<'a>>,
+    /// Textures.
+    pub textures: Vec<Option<SceneTexture<'a>>>,
+    /// Cube maps.
+    pub cubes: Vec<Option<CubeMap<'a, format::Rgb565>>>,
+}
+
+/// Builds the views over `loaded`.
+pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
+    let mut v = Views {
+        meshes: Vec::new(),
+        textures: Vec::new(),
+        cubes: Vec::new(),
+    };
+    for o in &loaded.objects {
+        v.meshes.push(o.mesh.mesh().map_err(|e| {
+            CliError::new(
+                Exit::Asset,
+                format!("{}: the mesh was rejected: {e:?}", o.label),
+            )
+        })?);
+        v.textures.push(match &o.texture {
+            Some(t) => Some(texture(t).map_err(|e| {
+                CliError::new(
+                    Exit::Asset,
+                    format!("{}: the texture was rejected: {e:?}", o.label),
+                )
+            })?),
+            None => None,
+        });
+        v.cubes.push(match &o.cube {
+            Some(CubeFaces::Sky(faces)) => Some(
+                CubeMap::rgb565(faces, fixel::cubemap::SKY_SIZE)
+                    .map_err(|e| CliError::new(Exit::Render, format!("sky: {e:?}")))?,
+            ),
+            Some(CubeFaces::Files(side, faces)) => {
+                let face = |k: usize| Texture::rgb565(*side, *side, &faces[k]);
+                let all = [face(0), face(1), face(2), face(3), face(4), face(5)];
+                let mut textures = Vec::with_capacity(6);
+                for t in all {
+                    textures.push(t.map_err(|e| {
+                        CliError::new(Exit::Asset, format!("{}: cube face: {e:?}", o.label))
+                    })?);
+                }
+                let arr: [Texture<'_, format::Rgb565>; 6] = [
+                    textures[0],
+                    textures[1],
+                    textures[2],
+                    textures[3],
+                    textures[4],
+                    textures[5],
+                ];
+                Some(CubeMap::new(arr).map_err(|e| {
+                    CliError::new(Exit::Asset, format!("{}: cube map: {e:?}", o.label))
+                })?)
+            }
+            None => None,
+        });
+    }
+    Ok(v)
+}
+
+fn texture(t: &TextureData) -> Result<SceneTexture<'_>, fixel::texture::TextureError> {
+    let (w, h) = (t.width(), t.height());
+    Ok(match t.texels() {
+        Texels::Rgb565(d) => SceneTexture::Rgb565(Texture::rgb565(w, h, d)?),
+        Texels::Rgb888(d) => SceneTexture::Rgb888(Texture::rgb888(w, h, d)?),
+        Texels::Gray8(d) => SceneTexture::Gray8(Texture::gray8(w, h, d)?),
+        Texels::Rgba8888(d) => SceneTexture::Rgba8888(Texture::rgba8888(w, h, d)?),
+        Texels::Argb4444(d) => SceneTexture::Argb4444(Texture::argb4444(w, h, d)?),
+        Texels::Palette8 { indices, palette } => {
+            SceneTexture::Palette8(Texture::palette8(w, h, indices, palette)?)
+        }
+    })
+}
+
+fn wrap(w: WrapName) -> WrapMode {
+    match w {
+        WrapName::Repeat => WrapMode::Repeat,
+        WrapName::Clamp => WrapMode::Clamp,
+        WrapName::Mirror => WrapMode::Mirror,
+    }
+}
+
+/// The model matrix of object `i` at `frame`: translation · spin · rotation (z·y·x) · scale,
+/// identity factors left out (so a lone spin is exactly `rotation_y(angle)`, as in S1).
+fn model(loaded: &Loaded, i: usize, frame: u32) -> Result<Mat4F, CliError> {
+    let o = loaded.file.objects.get_ref()[i].get_ref();
+    let fail = |e: MatrixError| {
+        CliError::new(
+            Exit::Scene,
+            loaded.source.error_at(
+                &o.mesh.span(),
+                &format!("objects[{i}].transform"),
+                &matrix_problem(e, "the transform"),
+            ),
+        )
+    };
+    let deg = core::f32::consts::PI / 180.0;
+    let mut factors: Vec<Mat4F> = Vec::new();
+    if let Some(t) = o.transform.translate {
+        factors.push(Mat4F::translation(t.f32()).map_err(fail)?);
+    }
+    if let Some(spin) = &o.spin {
+        let angle = match spin.rate {
+            SpinRate::Period(n) => (frame % n) as f32 * (2.0 * core::f32::consts::PI / n as f32),
+            SpinRate::DegreesPerFrame(d) => (frame as f64 * d).rem_euclid(360.0) as f32 * deg,
+        };
+        factors.push(rotation(spin.axis, angle).map_err(fail)?);
+    }
+    if let Some(r) = o.transform.rotate {
+        let r = r.f32();
+        for (axis, a) in [(Axis::Z, r[2]), (Axis::Y, r[1]), (Axis::X, r[0])] {
+            if a != 0.0 {
+                factors.push(rotation(axis, (a % 360.0) * deg).map_err(fail)?);
+            }
+        }
+    }
+    if let Some(s) = o.transform.scale {
+        let s = s.0 as f32;
+        factors.push(Mat4F::scale([s, s, s]).map_err(fail)?);
+    }
+    let mut m = match factors.first() {
+        Some(f) => *f,
+        None => return Ok(Mat4F::IDENTITY),
+    };
+    for f in &factors[1..] {
+        m = m.mul(f);
+    }
+    Ok(m)
+}
+
+fn rotation(axis: Axis, angle: f32) -> Result<Mat4F, MatrixError> {
+    match axis {
+        Axis::X => Mat4F::rotation_x(angle),
+        Axis::Y => Mat4F::rotation_y(angle),
+        Axis::Z => Mat4F::rotation_z(angle),
+    }
+}
+
+/// The objects at `frame`.
+pub fn objects<'a>(
+    loaded: &'a Loaded,
+    views: &'a Views<'a>,
+    frame: u32,
+) -> Result<Vec<Object<'a>>, CliError> {
+    let mut out = Vec::with_capacity(views.meshes.len());
+    for (i, o) in loaded.file.objects.get_ref().iter().enumerate() {
+        let o = o.get_ref();
+        let m = &o.material;
+        let texture = match (&views.textures[i], &m.texture) {
+            (Some(t), Some(table)) => Some(TextureBinding {
+                texture: *t,
+                wrap_u: wrap(table.wrap_u.unwrap_or(table.wrap)),
+                wrap_v: wrap(table.wrap_v.unwrap_or(table.wrap)),
+            }),
+            _ => None,
+        };
+        let reflection = match (m.reflection, &views.cubes[i]) {
+            (ReflectionName::Dynamic, _) => Reflection::Dynamic,
+            (ReflectionName::Sky | ReflectionName::Cube, Some(c)) => Reflection::Static(c),
+            _ => Reflection::None,
+        };
+        let [r, g, b] = m.color.0;
+        out.push(Object {
+            mesh: views.meshes[i],
+            model: model(loaded, i, frame)?,
+            material: Material {
+                shading: match m.shading {
+                    ShadingName::Unlit => Shading::Unlit,
+                    ShadingName::Flat => Shading::Flat,
+                    ShadingName::Gouraud => Shading::Gouraud,
+                    ShadingName::Phong => Shading::Phong,
+                },
+                color: Rgb888::new(r, g, b),
+                alpha: m.alpha,
+                texture,
+                specular: m.specular,
+                shininess: m.shininess.0,
+                opacity: match m.opacity {
+                    OpacityName::Opaque => Opacity::Opaque,
+                    OpacityName::Cutout => Opacity::Cutout,
+                    OpacityName::Blend => Opacity::Blend,
+                },
+                reflection,
+                vertex_colors: m.vertex_colors,
+            },
+            cull: match o.cull {
+                CullName::Back => CullMode::Back,
+                CullName::Front => CullMode::Front,
+                CullName::None => CullMode::None,
+            },
+            casts_shadow: o.casts_shadow,
+            receives_shadow: o.receives_shadow,
+        });
+    }
+    Ok(out)
+}
+
+/// Checks that every object's matrices at `frame` fit the fixed-point formats (the renderer
+/// would refuse the frame otherwise), naming the object.
+pub fn check_transforms(loaded: &Loaded, scene: &Scene<'_>, frame: u32) -> Result<(), CliError> {
+    let vp = crate::debug::view_projection(scene)
+        .map_err(|e| CliError::new(Exit::Settings, matrix_problem(e, "the camera")))?;
+    for (i, o) in scene.objects.iter().enumerate() {
+        if let Err(e) = fixel::light::Transforms::new(&o.model, &vp) {
+            let table = loaded.file.objects.get_ref()[i].get_ref();
+            return Err(CliError::new(
+                Exit::Scene,
+                loaded.source.error_at(
+                    &table.mesh.span(),
+                    &format!("objects[{i}].transform"),
+                    &format!(
+                        "at frame {frame}, {}: its matrix times the camera's does not fit \
+                         Q16.16 (scale or translation too large)",
+                        matrix_problem(e, "the model matrix")
+                    ),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The lights.
+pub fn lights(loaded: &Loaded) -> Vec<Light> {
+    loaded
+        .file
+        .lights
+        .get_ref()
+        .iter()
+        .map(|l| {
+            let l = l.get_ref();
+            let [r, g, b] = l.color.0;
+            Light {
+                source: match l.kind {
+                    LightKind::Directional(direction) => LightSource::Directional { direction },
+                    LightKind::Point(position) => LightSource::Point { position },
+                },
+                color: Rgb888::new(r, g, b),
+                casts_shadow: l.shadows,
+            }
+        })
+        .collect()
+}
+
+/// The scene over `objects` and `lights`.
+pub fn scene<'a>(
+    loaded: &Loaded,
+    objects: &'a [Object<'a>],
+    lights: &'a [Light],
+    settings: Settings,
+) -> Scene<'a> {
+    let c = &loaded.file.camera;
+    let r = &loaded.file.render;
+    let [cr, cg, cb] = r.clear.unwrap_or_default().0;
+    Scene {
+        objects,
+        lights,
+        ambient: r.ambient.map_or(0.0, |a| a.0 as f32),
+        camera: Camera {
+            eye: c.eye.f32(),
+            target: c.target.f32(),
+            up: c.up.f32(),
+            fov_y_degrees: c.fov.0,
+            near: c.near.0 as f32,
+            far: c.far.0 as f32,
+        },
+        clear: Rgb888::new(cr, cg, cb),
+        settings,
+    }
+}

@@ -1,0 +1,98 @@
+//! `fixel`: the host simulator. Renders a scene file (TOML, see `examples/scenes/README.md`)
+//! to PNG with the library's fixed-point renderer, exactly as a microcontroller would render
+//! it, and prints the render plan and the RAM it needs.
+//!
+//! ```text
+//! fixel render scene.toml -o out.png [--size 320x240] [--tile 320x16] [--format rgb565]
+//!              [--frames 0..200] [--apng anim.png] [--debug depth,overdraw,tiles] [--plan]
+//! fixel plan scene.toml [settings]
+//! ```
+//!
+//! Exit codes: 0 success, 1 render failure, 2 usage, 3 scene file, 4 asset (OBJ, PNG),
+//! 5 impossible settings, 6 output. Nothing panics on any input: every failure is a
+//! message naming the file, the line and the key.
+
+mod build;
+mod debug;
+mod error;
+mod load;
+mod run;
+mod schema;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The fixel host simulator: renders scene files (TOML; reference in examples/scenes/README.md)
+/// to PNG with the fixed-point tile renderer, bit for bit as a microcontroller would, and
+/// prints the render plan and the RAM it needs there.
+#[derive(Debug, Parser)]
+#[command(name = "fixel", version)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Render a scene file to PNG (one per frame), with a summary of the work and memory.
+    Render(RenderArgs),
+    /// Print the render plan (passes, varyings, buffers, RAM on a microcontroller) without
+    /// rendering.
+    Plan(PlanArgs),
+}
+
+/// `fixel render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output PNG. With several frames, the frame number is added: out-0007.png.
+    /// Default: the scene file's name with .png, in the current directory.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Frames to render: N, A..B (B excluded), A..=B, or all ([render] frames of the scene).
+    #[arg(long, value_name = "RANGE", value_parser = run::parse_frames)]
+    pub frames: Option<run::FrameSpec>,
+    /// Also write all frames as one animated PNG.
+    #[arg(long, value_name = "FILE")]
+    pub apng: Option<PathBuf>,
+    /// Frames per second of the animated PNG.
+    #[arg(long, default_value_t = 25, value_parser = clap::value_parser!(u16).range(1..=1000))]
+    pub fps: u16,
+    /// Debug views written next to each frame: depth, overdraw, tiles (comma-separated).
+    #[arg(long, value_delimiter = ',', value_name = "VIEWS")]
+    pub debug: Vec<run::DebugView>,
+    /// Print the plan and stop without rendering.
+    #[arg(long)]
+    pub plan: bool,
+    /// No progress bar and no summary (errors are still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub settings: build::Overrides,
+}
+
+/// `fixel plan`.
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    #[command(flatten)]
+    pub settings: build::Overrides,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run::render(&args),
+        Command::Plan(args) => run::plan(&args.scene, &args.settings),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            ExitCode::from(e.exit as u8)
+        }
+    }
+}
