@@ -1,0 +1,898 @@
+//! What accuracy costs in time (issue 7): every accuracy knob of `fixel::scene::Settings`
+//! measured on S1 and S3 against an exact `f64` reference, and the peers (euc 0.5,
+//! embedded-3dgfx 0.7) on S1 in the same run.
+//!
+//! ```sh
+//! cargo run --release --example accuracy   # writes results/accuracy.md and results/accuracy.svg
+//! ```
+//!
+//! - **S1** is rendered as a `Scene` (one object: the S1 sphere and camera, 320x240, one
+//!   full-frame tile) in three variants: flat (unlit constant colour), gouraud (unlit vertex
+//!   colours) and lit (normals, S3's light, Phong by default), over 20 frames (0, 10, ..., 190);
+//!   also through the core API as `benches/s1.rs` runs it (vertex cache), which is the path
+//!   compared with the peers. Errors are summed over the 20 frames.
+//! - **S3** is `scenes::s3::scene(Effects::ALL)` (static sky), frame 0.
+//! - Each knob is varied alone from the default settings; then the two corners: the cheapest
+//!   setting of every knob by construction ([`FASTEST`]), and for each knob the setting with
+//!   the least mean error in the one-knob sweep.
+//! - Times are host times per frame after warm-up, every configuration of a scene timed
+//!   interleaved with the others; the table gives the median and the fastest frame, and ratios
+//!   use the fastest (`measure::Timing` says why: the machine is noisy and shared).
+//! - `results/accuracy.md` embeds `accuracy/method.md` and `accuracy/reading.md` (the static
+//!   text) around the generated tables and targets.
+//!
+//! The reference is `fixel::host::reference::ReferenceFrame` for coverage and depth, with the
+//! shading of `examples/accuracy/reference.rs` (its docs say what is exact and what is not).
+
+#[path = "accuracy/chart.rs"]
+mod chart;
+#[path = "accuracy/fixel_run.rs"]
+mod fixel_run;
+#[path = "accuracy/measure.rs"]
+mod measure;
+#[path = "accuracy/reference.rs"]
+mod reference;
+#[path = "accuracy/s1.rs"]
+mod s1;
+#[path = "accuracy/shading.rs"]
+mod shading;
+
+use fixel::host::metrics::{compare, Measured, Metrics, Truth};
+use fixel::scene::{
+    AttributePrecision, DepthMode, FilterMode, PerspectiveChoice, Shading, ShadowFilter,
+};
+use fixel_run::{Knob, Owned};
+use measure::{combine, rmse, time_interleaved, Job, Row, Timing};
+use reference::SceneTruth;
+use s1::Variant;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// S1 frames measured.
+const S1_FRAMES: [u32; 20] = [
+    0, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100, 110, 120, 130, 140, 150, 160, 170, 180, 190,
+];
+/// Timed passes (after `WARMUP`): S1 passes time each of the 20 frames.
+const RUNS_S1: usize = 9;
+const RUNS_S3: usize = 61;
+const WARMUP: usize = 2;
+
+/// The knobs and the settings of each (the default setting included).
+fn knob_settings() -> Vec<Vec<Knob>> {
+    vec![
+        [0u8, 2, 4, 8].map(Knob::SubPixel).to_vec(),
+        [DepthMode::Z16, DepthMode::Z32].map(Knob::Depth).to_vec(),
+        [
+            PerspectiveChoice::Affine,
+            PerspectiveChoice::Every16,
+            PerspectiveChoice::Every8,
+            PerspectiveChoice::Exact,
+        ]
+        .map(Knob::Perspective)
+        .to_vec(),
+        [AttributePrecision::Q16, AttributePrecision::Q21]
+            .map(Knob::Precision)
+            .to_vec(),
+        [Shading::Flat, Shading::Gouraud, Shading::Phong]
+            .map(Knob::Shading)
+            .to_vec(),
+        [FilterMode::Nearest, FilterMode::Bilinear]
+            .map(Knob::Filter)
+            .to_vec(),
+        [
+            ShadowFilter::None,
+            ShadowFilter::Pcf2x2,
+            ShadowFilter::Pcf3x3,
+        ]
+        .map(Knob::Shadow)
+        .to_vec(),
+    ]
+}
+
+/// One configuration: its label, its knobs, its error (and, after timing, its time).
+struct Case {
+    knob: String,
+    setting: String,
+    knobs: Vec<Knob>,
+    time: Timing,
+    metrics: Metrics,
+}
+
+/// The fastest setting of each knob by construction (the least work per pixel or per
+/// triangle). Attribute precision is left at its default: it only applies with exact
+/// perspective, which this corner does not use.
+const FASTEST: [Option<Knob>; 7] = [
+    Some(Knob::SubPixel(0)),
+    Some(Knob::Depth(DepthMode::Z16)),
+    Some(Knob::Perspective(PerspectiveChoice::Affine)),
+    None,
+    Some(Knob::Shading(Shading::Flat)),
+    Some(Knob::Filter(FilterMode::Nearest)),
+    Some(Knob::Shadow(ShadowFilter::None)),
+];
+
+/// A scene to sweep: its frames (built from the default), its truths, what it responds to.
+struct Sweep {
+    name: String,
+    frames: Vec<Owned>,
+    truths: Vec<SceneTruth>,
+    /// Indices into `knob_settings()` of the knobs this scene has a code path for.
+    knobs: Vec<usize>,
+    depth_order: bool,
+}
+
+impl Sweep {
+    fn configured(&self, knobs: &[Knob]) -> Vec<Owned> {
+        self.frames
+            .iter()
+            .map(|o| {
+                let mut o = o.clone();
+                let phong = fixel_run::phong_objects(&o);
+                for k in knobs {
+                    k.apply(&mut o, &phong);
+                }
+                o
+            })
+            .collect()
+    }
+
+    /// The error of one configuration over all frames (time still to be measured).
+    fn case(&self, knob: &str, setting: &str, knobs: Vec<Knob>) -> Result<Case, String> {
+        let frames = self.configured(&knobs);
+        let per_frame: Vec<Metrics> = frames
+            .iter()
+            .zip(&self.truths)
+            .map(|(o, t)| fixel_run::measure(o, t, self.depth_order))
+            .collect::<Result<_, _>>()?;
+        let metrics = combine(&per_frame).ok_or("no frames")?;
+        eprintln!(
+            "  {} {knob} {setting}: mean {:.3} LSB, {} mismatches",
+            self.name,
+            metrics.mean_error,
+            metrics.mismatches()
+        );
+        Ok(Case {
+            knob: knob.into(),
+            setting: setting.into(),
+            knobs,
+            time: Timing {
+                median: f64::NAN,
+                min: f64::NAN,
+            },
+            metrics,
+        })
+    }
+
+    /// The default, each knob alone, and the two corners: the fastest setting of each knob by
+    /// construction ([`FASTEST`]) and the setting of each with the least mean error in the
+    /// one-knob sweep (the default unless one is better by more than 0.001 LSB; errors are
+    /// deterministic, so this choice is not noise).
+    fn cases(&self) -> Result<Vec<Case>, String> {
+        let all = knob_settings();
+        let base = &self.frames[0];
+        let phong = fixel_run::phong_objects(base);
+        let mut cases = vec![self.case("default", "all defaults", vec![])?];
+        let mut fastest = Vec::new();
+        let mut accurate = Vec::new();
+        for &k in &self.knobs {
+            let default = all[k]
+                .iter()
+                .copied()
+                .find(|s| s.is_set(base, &phong))
+                .ok_or("a knob without its default")?;
+            let mut exact = (default, cases[0].metrics.mean_error);
+            for &s in &all[k] {
+                if s == default {
+                    continue;
+                }
+                let c = self.case(s.name(), &s.setting(), vec![s])?;
+                if c.metrics.mean_error < exact.1 - 1e-3 {
+                    exact = (s, c.metrics.mean_error);
+                }
+                cases.push(c);
+            }
+            fastest.extend(FASTEST[k]);
+            accurate.push(exact.0);
+        }
+        let label = |ks: &[Knob]| {
+            ks.iter()
+                .map(|k| format!("{} {}", k.name(), k.setting()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let (lf, la) = (label(&fastest), label(&accurate));
+        cases.push(self.case("corner", &format!("fastest: {lf}"), fastest)?);
+        cases.push(self.case("corner", &format!("most accurate: {la}"), accurate)?);
+        Ok(cases)
+    }
+
+    /// Timing jobs for `cases`, in order.
+    fn jobs<'a>(&self, cases: &[Case]) -> Result<Vec<Job<'a>>, String> {
+        cases
+            .iter()
+            .map(|c| fixel_run::SceneJob::new(self.configured(&c.knobs)).map(|j| j.into_job()))
+            .collect()
+    }
+}
+
+fn s1_sweep(v: Variant, knobs: Vec<usize>) -> Result<Sweep, String> {
+    let frames: Vec<Owned> = S1_FRAMES.iter().map(|&k| s1::scene(v, k)).collect();
+    let truths = frames
+        .iter()
+        .map(|o| reference::render(&o.scene()))
+        .collect::<Result<_, _>>()?;
+    Ok(Sweep {
+        name: v.name().into(),
+        frames,
+        truths,
+        knobs,
+        depth_order: false,
+    })
+}
+
+/// A peer's (or the core path's) frames measured against the truths.
+fn measure_frames(
+    truths: &[SceneTruth],
+    mut frame: impl FnMut(u32) -> s1::Frame,
+) -> Result<Metrics, String> {
+    let per: Vec<Metrics> = S1_FRAMES
+        .iter()
+        .zip(truths)
+        .map(|(&k, t)| {
+            let f = frame(k);
+            let m = Measured {
+                rgb: &f.rgb,
+                covered: &f.covered,
+                ids: None,
+                writes: f.writes.as_deref(),
+            };
+            compare(
+                &m,
+                &Truth {
+                    rgb: &t.rgb,
+                    ids: &t.ids,
+                    hits: &t.hits,
+                },
+            )
+            .map_err(|e| e.to_string())
+        })
+        .collect::<Result<_, _>>()?;
+    combine(&per).ok_or_else(|| "no frames".into())
+}
+
+fn rows_of(scene: &str, cases: &[Case]) -> Vec<Row> {
+    let d = cases[0].time;
+    cases
+        .iter()
+        .map(|c| Row {
+            scene: scene.into(),
+            knob: c.knob.clone(),
+            setting: c.setting.clone(),
+            time: c.time,
+            default: d,
+            metrics: c.metrics,
+            peer: false,
+        })
+        .collect()
+}
+
+fn short(r: &Row) -> String {
+    let s = r.setting.split(':').next().unwrap_or(&r.setting);
+    match r.knob.as_str() {
+        "default" => "default".into(),
+        "corner" | "peer" | "core API" => format!("{} {s}", r.knob),
+        k => format!("{k} {s}"),
+    }
+}
+
+fn panel(title: &str, rows: &[&Row]) -> chart::Panel {
+    chart::Panel {
+        title: title.into(),
+        points: rows
+            .iter()
+            .map(|r| chart::Point {
+                label: if r.peer { r.setting.clone() } else { short(r) },
+                time_ms: r.time.min,
+                error: rmse(&r.metrics),
+                peer: r.peer,
+            })
+            .collect(),
+    }
+}
+
+/// Where a configuration's errors are, summed over its frames.
+#[derive(Default)]
+struct Breakdown {
+    /// Pixels over 1 LSB, by the reference's visible object.
+    by_object: Vec<usize>,
+    over: usize,
+    /// ... of which a 4-neighbour shows another object.
+    silhouette: usize,
+    /// ... of which (not at a silhouette) a receiver whose colour is the reference's lit and
+    /// shadowed colours mixed in another proportion than the reference's 0 or 1 (to within
+    /// 1.5 LSB): a shadow-map or filter visibility error.
+    shadow_edge: usize,
+    /// Those neither at a silhouette nor near a shadow edge, and how many of them are at most
+    /// 1.5 LSB off.
+    other: usize,
+    other_small: usize,
+    /// Coverage mismatches: count, a few positions, the largest distance to a projected edge.
+    mismatches: usize,
+    listed: Vec<String>,
+    farthest: f64,
+}
+
+fn breakdown(frames: &[Owned], truths: &[SceneTruth]) -> Result<Breakdown, String> {
+    let mut out = Breakdown {
+        by_object: vec![0; frames[0].objects.len() + 1],
+        ..Breakdown::default()
+    };
+    for (k, (o, truth)) in frames.iter().zip(truths).enumerate() {
+        let rgb = fixel_run::render_rgb(o)?;
+        let covered = fixel_run::coverage(o, &rgb)?;
+        let (w, h) = (o.settings.width as usize, o.settings.height as usize);
+        let nbs = |x: usize, y: usize| {
+            [
+                (x.wrapping_sub(1), y),
+                (x + 1, y),
+                (x, y.wrapping_sub(1)),
+                (x, y + 1),
+            ]
+            .into_iter()
+            .filter(move |(a, b)| *a < w && *b < h)
+            .map(move |(a, b)| b * w + a)
+        };
+        // fixel's colour as `shadowed + v·(lit - shadowed)`: the visibility it used, and how
+        // far the colour is from that line.
+        let visibility_differs = |i: usize| {
+            let (Some(s), Some(other)) = (truth.shadow[i], truth.other_visibility[i]) else {
+                return false;
+            };
+            let (lit, dark) = if s {
+                (other, truth.rgb[i])
+            } else {
+                (truth.rgb[i], other)
+            };
+            let f: [f64; 3] = core::array::from_fn(|c| f64::from(rgb[3 * i + c]));
+            let d: [f64; 3] = core::array::from_fn(|c| lit[c] - dark[c]);
+            let dd: f64 = d.iter().map(|v| v * v).sum();
+            if dd < 1.0 {
+                return false;
+            }
+            let v = (0..3).map(|c| (f[c] - dark[c]) * d[c]).sum::<f64>() / dd;
+            let off_line = (0..3)
+                .map(|c| (f[c] - dark[c] - v * d[c]).abs())
+                .fold(0.0, f64::max);
+            let truth_v = if s { 0.0 } else { 1.0 };
+            off_line <= 1.5 && (v - truth_v).abs() > 0.01
+        };
+        let scene = o.scene();
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if covered[i] != truth.ids[i].is_some() {
+                    out.mismatches += 1;
+                    if out.listed.len() < 4 {
+                        out.listed.push(format!("({x}, {y}) in frame {k}"));
+                    }
+                    let d = reference::nearest_edge(&scene, x as f64 + 0.5, y as f64 + 0.5)?;
+                    out.farthest = out.farthest.max(d);
+                }
+                let Some(id) = truth.ids[i] else { continue };
+                if !covered[i] {
+                    continue;
+                }
+                let e = (0..3)
+                    .map(|c| (f64::from(rgb[3 * i + c]) - truth.rgb[i][c]).abs())
+                    .fold(0.0, f64::max);
+                if e <= 1.0 {
+                    continue;
+                }
+                out.over += 1;
+                out.by_object[id as usize] += 1;
+                if nbs(x, y).any(|j| truth.ids[j] != truth.ids[i]) {
+                    out.silhouette += 1;
+                } else if visibility_differs(i) {
+                    out.shadow_edge += 1;
+                } else {
+                    out.other += 1;
+                    out.other_small += (e <= 1.5) as usize;
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+impl Breakdown {
+    fn colour(&self, names: &[&str]) -> String {
+        let objs: Vec<String> = self
+            .by_object
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| **n > 0)
+            .map(|(i, n)| format!("{} {n}", names.get(i).copied().unwrap_or("?")))
+            .collect();
+        if self.over == 0 {
+            return "no pixel over 1 LSB".into();
+        }
+        format!(
+            "{} over 1 LSB ({}): {} at a silhouette, {} more with another shadow visibility \
+             than the reference's, {} elsewhere ({} of these at most 1.5 LSB off)",
+            self.over,
+            objs.join(", "),
+            self.silhouette,
+            self.shadow_edge,
+            self.other,
+            self.other_small,
+        )
+    }
+
+    fn coverage(&self) -> String {
+        if self.mismatches == 0 {
+            return "no coverage mismatch".into();
+        }
+        format!(
+            "{} coverage mismatches (e.g. {}), every one within {:.4} px of a projected \
+             triangle edge",
+            self.mismatches,
+            self.listed.join(", "),
+            self.farthest
+        )
+    }
+}
+
+/// With `ACCURACY_DEBUG=dir`: fixel's frame, the reference (rounded) and the error (x16,
+/// coverage mismatches in magenta) as PNGs, and the mismatched pixels on stderr.
+fn debug_images(dir: &str, name: &str, o: &Owned, truth: &SceneTruth) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    let (w, h) = (o.settings.width, o.settings.height);
+    let rgb = fixel_run::render_rgb(o)?;
+    let covered = fixel_run::coverage(o, &rgb)?;
+    let ids = fixel_run::visible_objects(o, &covered)?;
+    for (i, (m, t)) in ids.iter().zip(&truth.ids).enumerate() {
+        if covered[i] && t.is_some() && m != t {
+            eprintln!(
+                "  {name}: visible object at ({}, {}): fixel {m:?}, reference {t:?}",
+                i as u32 % w,
+                i as u32 / w
+            );
+        }
+    }
+    let truth8: Vec<u8> = truth
+        .rgb
+        .iter()
+        .flat_map(|p| p.map(|v| (v + 0.5).floor().clamp(0.0, 255.0) as u8))
+        .collect();
+    let mut diff = Vec::with_capacity(rgb.len());
+    for i in 0..(w * h) as usize {
+        if covered[i] != truth.ids[i].is_some() {
+            eprintln!(
+                "  {name}: coverage mismatch at ({}, {}): truth {:?}",
+                i as u32 % w,
+                i as u32 / w,
+                truth.ids[i]
+            );
+            diff.extend_from_slice(&[255, 0, 255]);
+            continue;
+        }
+        let off = (0..3).any(|k| (f64::from(rgb[3 * i + k]) - truth.rgb[i][k]).abs() > 1.0);
+        if off && std::env::var("ACCURACY_DEBUG_LIST").is_ok() {
+            eprintln!(
+                "  {name}: ({}, {}) id {:?} shadow {:?}: fixel {:?} truth {:.2?}",
+                i as u32 % w,
+                i as u32 / w,
+                truth.ids[i],
+                truth.shadow[i],
+                &rgb[3 * i..3 * i + 3],
+                truth.rgb[i]
+            );
+        }
+        for k in 0..3 {
+            let e = (f64::from(rgb[3 * i + k]) - truth.rgb[i][k]).abs();
+            diff.push((e * 16.0).clamp(0.0, 255.0) as u8);
+        }
+    }
+    let write = |suffix: &str, data: &[u8]| {
+        fixel::host::write_png(format!("{dir}/{name}-{suffix}.png"), w, h, data)
+            .map_err(|e| format!("{e:?}"))
+    };
+    write("fixel", &rgb)?;
+    write("reference", &truth8)?;
+    write("error", &diff)
+}
+
+fn main() -> Result<(), String> {
+    let start = Instant::now();
+    let mut rows: Vec<Row> = Vec::new();
+
+    // ---- S1 ----
+    eprintln!("S1 references ({} frames x 3 variants)", S1_FRAMES.len());
+    let flat = s1_sweep(Variant::Flat, vec![0])?;
+    let gouraud = s1_sweep(Variant::Gouraud, vec![0, 1])?;
+    let lit = s1_sweep(Variant::Lit, vec![0, 2, 3, 4])?;
+    let mut flat_cases = flat.cases()?;
+    let mut gouraud_cases = gouraud.cases()?;
+    let mut lit_cases = lit.cases()?;
+
+    // Core API and peers: errors now, times below in the same interleaved run.
+    eprintln!("S1 core API and peers");
+    let core_flat = measure_frames(&flat.truths, |k| s1::FixelCore::new().frame(k, false))?;
+    let core_gouraud = measure_frames(&gouraud.truths, |k| s1::FixelCore::new().frame(k, true))?;
+    let mut euc = s1::Euc::new();
+    let euc_flat = measure_frames(&flat.truths, |k| euc.frame(k, true))?;
+    let euc_gouraud = measure_frames(&gouraud.truths, |k| euc.frame(k, false))?;
+    let mut emb = s1::Emb3d::new();
+    let emb_flat = measure_frames(&flat.truths, |k| emb.frame(k))?;
+
+    eprintln!("S1 timing (interleaved)");
+    let mut jobs = flat.jobs(&flat_cases)?;
+    jobs.extend(gouraud.jobs(&gouraud_cases)?);
+    jobs.extend(lit.jobs(&lit_cases)?);
+    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, false));
+    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, true));
+    jobs.push(s1::Euc::new().into_job(&S1_FRAMES, true));
+    jobs.push(s1::Euc::new().into_job(&S1_FRAMES, false));
+    jobs.push(s1::Emb3d::new().into_job(&S1_FRAMES));
+    let times = time_interleaved(&mut jobs, WARMUP, RUNS_S1);
+    drop(jobs);
+    let mut t = times.iter().copied();
+    for c in flat_cases
+        .iter_mut()
+        .chain(gouraud_cases.iter_mut())
+        .chain(lit_cases.iter_mut())
+    {
+        c.time = t.next().ok_or("missing time")?;
+    }
+    let mut next = || t.next().ok_or("missing time");
+    let (t_core_flat, t_core_gouraud, t_euc_flat, t_euc_gouraud, t_emb) =
+        (next()?, next()?, next()?, next()?, next()?);
+    let (flat_rows, gouraud_rows, lit_rows) = (
+        rows_of("S1 flat", &flat_cases),
+        rows_of("S1 gouraud", &gouraud_cases),
+        rows_of("S1 lit", &lit_cases),
+    );
+    let (flat_default, gouraud_default) = (flat_cases[0].time, gouraud_cases[0].time);
+    let peer =
+        |scene: &str, knob: &str, setting: &str, t: Timing, d: Timing, m: Metrics, peer| Row {
+            scene: scene.into(),
+            knob: knob.into(),
+            setting: setting.into(),
+            time: t,
+            default: d,
+            metrics: m,
+            peer,
+        };
+    let core_name = "fixel, vertex cache (benches/s1.rs)";
+    let peer_rows = [
+        peer(
+            "S1 flat",
+            "core API",
+            core_name,
+            t_core_flat,
+            flat_default,
+            core_flat,
+            false,
+        ),
+        peer(
+            "S1 flat",
+            "peer",
+            "euc 0.5",
+            t_euc_flat,
+            flat_default,
+            euc_flat,
+            true,
+        ),
+        peer(
+            "S1 flat",
+            "peer",
+            "embedded-3dgfx 0.7",
+            t_emb,
+            flat_default,
+            emb_flat,
+            true,
+        ),
+        peer(
+            "S1 gouraud",
+            "core API",
+            core_name,
+            t_core_gouraud,
+            gouraud_default,
+            core_gouraud,
+            false,
+        ),
+        peer(
+            "S1 gouraud",
+            "peer",
+            "euc 0.5",
+            t_euc_gouraud,
+            gouraud_default,
+            euc_gouraud,
+            true,
+        ),
+    ];
+
+    // S1 frame 0 alone, exact (default) settings.
+    let s1_frame0 = fixel_run::measure(&flat.frames[0], &flat.truths[0], false)?;
+    let s1_frame0_gouraud = fixel_run::measure(&gouraud.frames[0], &gouraud.truths[0], false)?;
+
+    // ---- S3 ----
+    eprintln!("S3 reference");
+    let s3_base = Owned::s3();
+    let t = Instant::now();
+    let s3_truth = reference::render(&s3_base.scene())?;
+    eprintln!(
+        "  reference in {:.1} s: {} receiver pixels, {} in shadow; pane over {} pixels, {} cut",
+        t.elapsed().as_secs_f64(),
+        s3_truth.receivers,
+        s3_truth.shadowed,
+        s3_truth.blended,
+        s3_truth.cut
+    );
+    let s3 = Sweep {
+        name: "S3".into(),
+        frames: vec![s3_base.clone()],
+        truths: vec![s3_truth],
+        knobs: (0..7).collect(),
+        depth_order: true,
+    };
+    if let Ok(dir) = std::env::var("ACCURACY_DEBUG") {
+        debug_images(&dir, "s3", &s3.frames[0], &s3.truths[0])?;
+        debug_images(&dir, "s1-lit", &lit.frames[0], &lit.truths[0])?;
+        debug_images(&dir, "s1-gouraud", &gouraud.frames[0], &gouraud.truths[0])?;
+    }
+    let mut s3_cases = s3.cases()?;
+    eprintln!("S3 timing (interleaved)");
+    let mut jobs = s3.jobs(&s3_cases)?;
+    let times = time_interleaved(&mut jobs, WARMUP, RUNS_S3);
+    drop(jobs);
+    for (c, t) in s3_cases.iter_mut().zip(times) {
+        c.time = t;
+    }
+    let s3_rows = rows_of("S3", &s3_cases);
+
+    // ---- where the errors are ----
+    eprintln!("breakdowns");
+    let s3_accurate_cfg = s3.configured(&s3_cases[s3_cases.len() - 1].knobs);
+    let bd_s3 = breakdown(&s3.frames, &s3.truths)?;
+    let bd_s3_acc = breakdown(&s3_accurate_cfg, &s3.truths)?;
+    let bd_flat = breakdown(&flat.frames, &flat.truths)?;
+    let bd_gouraud = breakdown(&gouraud.frames, &gouraud.truths)?;
+    let bd_lit = breakdown(&lit.frames, &lit.truths)?;
+
+    // ---- outputs ----
+    let mut all: Vec<Row> = Vec::new();
+    all.extend(flat_rows.iter().cloned());
+    all.extend(gouraud_rows.iter().cloned());
+    all.extend(lit_rows.iter().cloned());
+    all.extend(peer_rows.iter().cloned());
+    all.extend(s3_rows.iter().cloned());
+    rows.extend(all);
+
+    let peers_flat: Vec<&Row> = peer_rows.iter().filter(|r| r.scene == "S1 flat").collect();
+    let peers_gouraud: Vec<&Row> = peer_rows
+        .iter()
+        .filter(|r| r.scene == "S1 gouraud")
+        .collect();
+    let mut p_flat: Vec<&Row> = flat_rows.iter().collect();
+    p_flat.extend(peers_flat.iter().copied());
+    let mut p_gouraud: Vec<&Row> = gouraud_rows.iter().collect();
+    p_gouraud.extend(peers_gouraud.iter().copied());
+    let panels = vec![
+        panel("S1 flat, 20 frames: fixel and the peers", &p_flat),
+        panel("S1 gouraud, 20 frames: fixel and euc", &p_gouraud),
+        panel("S1 lit, 20 frames", &lit_rows.iter().collect::<Vec<_>>()),
+        panel("S3, frame 0", &s3_rows.iter().collect::<Vec<_>>()),
+    ];
+    std::fs::create_dir_all("results").map_err(|e| e.to_string())?;
+    let svg = chart::svg(
+        &panels,
+        "fixel: host time per frame vs error against the exact f64 reference",
+        "RMS error over the image, LSB",
+    );
+    std::fs::write("results/accuracy.svg", svg).map_err(|e| e.to_string())?;
+
+    let mut md = String::new();
+    let _ = writeln!(md, "# Accuracy and its cost (issue 7)\n");
+    let _ = writeln!(
+        md,
+        "Written by `cargo run --release --example accuracy` (this run: {:.0} s). Chart: \
+         [accuracy.svg](accuracy.svg) (time against RMS error over the whole image, log-log, \
+         Pareto front in red).\n",
+        start.elapsed().as_secs_f64()
+    );
+    md.push_str(include_str!("accuracy/method.md"));
+    let _ = writeln!(md, "\n## Results\n");
+    md.push_str(&measure::markdown_table(&rows));
+    let _ = writeln!(
+        md,
+        "\nKnobs without a code path in a scene are not listed for it: S1 flat and gouraud \
+         interpolate no perspective-corrected lane (unlit colour is screen-linear by design), \
+         so perspective, attribute precision, texture and shadow filters do nothing there; S1 \
+         has no texture or shadow.\n"
+    );
+
+    // Targets.
+    let s1_exact = [&flat_rows[0], &gouraud_rows[0], &lit_rows[0]];
+    let (s3_exact, s3_fast, s3_accurate) = (
+        &s3_rows[0],
+        &s3_rows[s3_rows.len() - 2],
+        &s3_rows[s3_rows.len() - 1],
+    );
+    let s3_names = ["floor", "torus", "ball", "pane"];
+    let _ = writeln!(md, "## Targets\n");
+    let zero_cov =
+        s1_exact.iter().all(|r| r.metrics.mismatches() == 0) && s3_exact.metrics.mismatches() == 0;
+    let _ = writeln!(
+        md,
+        "1. **Exact settings give zero coverage mismatches on S1 and S3: {}.** Default \
+         settings (8 sub-pixel bits, exact perspective): S1 frame 0 {} (flat), {} (gouraud); \
+         over the 20 frames {} in each variant (the same geometry): {}. S3: {}. The \
+         reference engineer measured 0 on frame 0 and 16 over these 20 frames: {}. \
+         These pixels are the price of snapping vertices to 1/256 px after rounding clip \
+         coordinates to Q16.16: a centre that close to an edge can change sides. Fewer \
+         sub-pixel bits multiply them (table).",
+        if zero_cov { "met" } else { "not met" },
+        s1_frame0.mismatches(),
+        s1_frame0_gouraud.mismatches(),
+        flat_rows[0].metrics.mismatches(),
+        bd_flat.coverage(),
+        bd_s3.coverage(),
+        if s1_frame0.mismatches() == 0 && flat_rows[0].metrics.mismatches() == 16 {
+            "reproduced"
+        } else {
+            "not reproduced"
+        },
+    );
+    let within_ok =
+        s1_exact.iter().all(|r| r.metrics.within_1 >= 0.999) && s3_exact.metrics.within_1 >= 0.999;
+    let within = |r: &Row| {
+        format!(
+            "{:.3}% ({} of {} pixels)",
+            100.0 * r.metrics.within_1,
+            r.metrics.compared - r.metrics.off_by_more_than_1,
+            r.metrics.compared
+        )
+    };
+    let _ = writeln!(
+        md,
+        "2. **Colour error at most 1 LSB per channel on 99.9% of pixels (exact settings): {}.** \
+         Within 1 LSB in every channel: S1 flat {}, S1 gouraud {}, S1 lit {}, S3 {} (S3's \
+         most accurate corner {}). The rest:\n\
+         \x20   - S1 gouraud: {}. fixel interpolates Gouraud colour linearly in screen space by \
+         design; the reference is perspective-correct, and the two differ by up to {:.2} LSB \
+         across the sphere's larger triangles.\n\
+         \x20   - S1 lit: {}.\n\
+         \x20   - S3 default: {}. At shadow edges the 2x2 PCF gives partial visibility where \
+         the exact ray test gives 0 or 1, and the 256² map moves the edge by up to about a map \
+         texel. The pixels elsewhere, on the textured floor, are \
+         consistent with two roundings: bilinear filtering rounds the texel to 8 bits (and its \
+         weights to 1/256) before lighting scales it and rounds again, up to about 1.5 LSB.\n\
+         \x20   - S3 most accurate corner (1-tap shadows): {}.",
+        if within_ok { "met" } else { "not met" },
+        within(s1_exact[0]),
+        within(s1_exact[1]),
+        within(s1_exact[2]),
+        within(s3_exact),
+        within(s3_accurate),
+        bd_gouraud.colour(&["sphere"]),
+        s1_exact[1].metrics.max_error,
+        bd_lit.colour(&["sphere"]),
+        bd_s3.colour(&s3_names),
+        bd_s3_acc.colour(&s3_names),
+    );
+    let speed = s3_accurate.time.min / s3_fast.time.min;
+    let speed_median = s3_accurate.time.median / s3_fast.time.median;
+    let _ = writeln!(
+        md,
+        "3. **The fastest settings at least 1.5x faster than the exact ones on S3: {}.** \
+         Fastest corner {:.3} ms, most accurate corner {:.3} ms (fastest frames): {speed:.2}x; \
+         on medians {:.3} against {:.3} ms, {speed_median:.2}x. The default (the exact path \
+         with 2x2 PCF) takes {:.3} ms.",
+        if speed >= 1.5 { "met" } else { "not met" },
+        s3_fast.time.min,
+        s3_accurate.time.min,
+        s3_fast.time.median,
+        s3_accurate.time.median,
+        s3_exact.time.min,
+    );
+    let (core_flat, euc_flat, emb_flat, core_g, euc_g) = (
+        &peer_rows[0],
+        &peer_rows[1],
+        &peer_rows[2],
+        &peer_rows[3],
+        &peer_rows[4],
+    );
+    let errs = |r: &Row| {
+        r.metrics.mismatches()
+            + r.metrics.double_hits_measured.unwrap_or(0)
+            + r.metrics.off_by_more_than_1
+    };
+    let faster = core_flat.time.min < euc_flat.time.min
+        && core_flat.time.min < emb_flat.time.min
+        && core_g.time.min < euc_g.time.min;
+    let fewer = errs(core_flat) < errs(euc_flat)
+        && errs(core_flat) < errs(emb_flat)
+        && errs(core_g) < errs(euc_g);
+    let _ = writeln!(
+        md,
+        "4. **fixel at exact settings faster than both peers on S1, with fewer errors: {}** \
+         (faster: {}; fewer errors: {}). Fastest frames, flat: fixel {:.3} ms (scene path \
+         {:.3} ms), euc {:.3} ms ({:.1}x fixel), embedded-3dgfx {:.3} ms ({:.1}x); gouraud: \
+         fixel {:.3} ms (scene path {:.3} ms), euc {:.3} ms ({:.1}x); embedded-3dgfx has no \
+         vertex-colour mode. Errors over the 20 frames, counted as coverage mismatches + \
+         pixels written twice + pixels over 1 LSB: flat fixel {}, euc {}, embedded-3dgfx {}; \
+         gouraud fixel {}, euc {}. euc rasterizes the `f32` vertices without snapping and \
+         interpolates colour perspective-correctly: on these frames it has {} mismatches and \
+         {} pixels written twice (its edge test is inclusive: a centre exactly on a shared edge \
+         is drawn twice). embedded-3dgfx truncates vertices to whole pixels and writes \
+         Rgb565, so its colour is off by 2 LSB everywhere (the flat colour's green, 128, is \
+         130 in Rgb565), and its coverage is off by thousands of pixels with {} pixels \
+         written twice.\n",
+        if faster && fewer { "met" } else { "not met" },
+        if faster { "yes" } else { "no" },
+        if fewer { "yes" } else { "no" },
+        core_flat.time.min,
+        flat_rows[0].time.min,
+        euc_flat.time.min,
+        euc_flat.time.min / core_flat.time.min,
+        emb_flat.time.min,
+        emb_flat.time.min / core_flat.time.min,
+        core_g.time.min,
+        gouraud_rows[0].time.min,
+        euc_g.time.min,
+        euc_g.time.min / core_g.time.min,
+        errs(core_flat),
+        errs(euc_flat),
+        errs(emb_flat),
+        errs(core_g),
+        errs(euc_g),
+        euc_flat.metrics.mismatches() + euc_g.metrics.mismatches(),
+        euc_flat.metrics.double_hits_measured.unwrap_or(0)
+            + euc_g.metrics.double_hits_measured.unwrap_or(0),
+        emb_flat.metrics.double_hits_measured.unwrap_or(0),
+    );
+
+    // Reading.
+    let _ = writeln!(md, "## Reading: what each accuracy step costs\n");
+    let _ = writeln!(
+        md,
+        "Per setting, against the scene's default in the same run (fastest frames; mean error \
+         over covered pixels; mismatches are coverage):\n"
+    );
+    for (scene, rows) in [
+        ("S1 gouraud", &gouraud_rows),
+        ("S1 lit", &lit_rows),
+        ("S3", &s3_rows),
+    ] {
+        let d = &rows[0];
+        let mut lines = Vec::new();
+        for r in rows.iter().skip(1) {
+            lines.push(format!(
+                "{} {:+.0}% time, {:.3} LSB mean, {:.1} dB, {} mismatches",
+                short(r),
+                100.0 * (r.ratio() - 1.0),
+                r.metrics.mean_error,
+                r.metrics.psnr,
+                r.metrics.mismatches()
+            ));
+        }
+        let _ = writeln!(
+            md,
+            "- **{scene}** (default {:.3} ms, {:.3} LSB mean, {:.1} dB, {} mismatches): {}.",
+            d.time.min,
+            d.metrics.mean_error,
+            d.metrics.psnr,
+            d.metrics.mismatches(),
+            lines.join("; ")
+        );
+    }
+    let _ = writeln!(md);
+    md.push_str(include_str!("accuracy/reading.md"));
+    std::fs::write("results/accuracy.md", md).map_err(|e| e.to_string())?;
+    eprintln!(
+        "wrote results/accuracy.md and results/accuracy.svg in {:.0} s",
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

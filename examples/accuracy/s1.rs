@@ -1,0 +1,560 @@
+//! S1 as a [`Scene`] (three variants), S1 through fixel's core API as `benches/s1.rs` runs it,
+//! and the two peers, euc 0.5 and embedded-3dgfx 0.7, on the same frames.
+
+use super::fixel_run::Owned;
+use super::measure::Job;
+use embedded_graphics_core::geometry::Size;
+use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
+use fixel::host::FrameBuffer;
+use fixel::math::{Mat4F, Scalar};
+use fixel::prelude::*;
+use fixel::scene::{Camera, Light, LightSource, Material, Object, Settings, Shading};
+use fixel::scenes::{
+    s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, S1_FRAMES, SPHERE_COLORS, SPHERE_INDICES,
+    SPHERE_POSITIONS,
+};
+
+pub const W: u32 = 320;
+pub const H: u32 = 240;
+
+/// The S1 variants measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// Unlit, the constant colour (255, 128, 0).
+    Flat,
+    /// Unlit, the per-vertex colours (SCENES.md's `gouraud`).
+    Gouraud,
+    /// Lit: the sphere's normals, colour (255, 128, 0), specular 128, exponent 32, S3's light
+    /// (travelling along (-1, -2, -1), white) and ambient 0.15; Phong by default.
+    Lit,
+}
+
+impl Variant {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Variant::Flat => "S1 flat",
+            Variant::Gouraud => "S1 gouraud",
+            Variant::Lit => "S1 lit",
+        }
+    }
+}
+
+/// The frame-`frame` model rotation, as `scenes::s1_mvp` computes it.
+pub fn model(frame: u32) -> Mat4F {
+    let angle = (frame % S1_FRAMES) as f32 * (2.0 * core::f32::consts::PI / S1_FRAMES as f32);
+    Mat4F::rotation_y(angle).expect("a rotation")
+}
+
+/// S1 frame `frame` as a scene: one object, the S1 camera, black background, 320x240 in one
+/// tile, default settings.
+pub fn scene(v: Variant, frame: u32) -> Owned {
+    let mesh = sphere_mesh().expect("S1 mesh");
+    let (mesh, material) = match v {
+        Variant::Flat => (
+            mesh,
+            Material {
+                shading: Shading::Unlit,
+                color: S1_FLAT_COLOR,
+                ..Material::default()
+            },
+        ),
+        Variant::Gouraud => (
+            mesh,
+            Material {
+                shading: Shading::Unlit,
+                vertex_colors: true,
+                ..Material::default()
+            },
+        ),
+        Variant::Lit => (
+            mesh.with_normals(&SPHERE_POSITIONS)
+                .expect("unit sphere normals"),
+            Material {
+                shading: Shading::Phong,
+                color: S1_FLAT_COLOR,
+                specular: 128,
+                shininess: 32,
+                ..Material::default()
+            },
+        ),
+    };
+    Owned {
+        objects: vec![Object {
+            mesh,
+            model: model(frame),
+            material,
+            cull: CullMode::Back,
+            casts_shadow: false,
+            receives_shadow: false,
+        }],
+        lights: vec![Light {
+            source: LightSource::Directional {
+                direction: fixel::scenes::s3::LIGHT_DIRECTION,
+            },
+            color: Rgb888::WHITE,
+            casts_shadow: false,
+        }],
+        ambient: fixel::scenes::s3::AMBIENT,
+        camera: Camera {
+            eye: [0.0, 0.0, 2.2],
+            target: [0.0; 3],
+            up: [0.0, 1.0, 0.0],
+            fov_y_degrees: 60.0,
+            near: 0.1,
+            far: 100.0,
+        },
+        clear: Rgb888::BLACK,
+        settings: Settings::new(W, H),
+    }
+}
+
+/// A frame's output as the metrics want it: packed RGB, coverage, and optionally the number
+/// of fragments each pixel received.
+pub struct Frame {
+    pub rgb: Vec<u8>,
+    pub covered: Vec<bool>,
+    pub writes: Option<Vec<u32>>,
+}
+
+/// Counts fragments: each fragment adds one to the red channel of what is below it.
+struct CountFs;
+
+impl FragmentShader<0, Rgb888> for CountFs {
+    const MAY_DISCARD: bool = false;
+    const READS_TARGET: bool = true;
+
+    fn shade(&self, _: &[Scalar; 0]) -> Option<Rgb888> {
+        Some(Rgb888::new(1, 0, 0))
+    }
+
+    fn shade_over(&self, _: &[Scalar; 0], dst: &Rgb888) -> Option<Rgb888> {
+        Some(Rgb888::new(dst.r().saturating_add(1), 0, 0))
+    }
+}
+
+/// fixel's core API on S1, as `benches/s1.rs` runs it: a full-frame Rgb888 tile, 16-bit
+/// depth, the vertex cache (`ShadedMesh`), `TransformVs` + `ConstantColor` or `GouraudVs` +
+/// `GouraudFs`.
+pub struct FixelCore {
+    vp: Viewport,
+    color: Vec<Rgb888>,
+    depth: Vec<u16>,
+    fb: FrameBuffer<Rgb888>,
+    cache0: Vec<PostVertex<0>>,
+    cache3: Vec<PostVertex<3>>,
+}
+
+impl FixelCore {
+    pub fn new() -> FixelCore {
+        let n = (W * H) as usize;
+        FixelCore {
+            vp: Viewport::new(W, H, SubPixelBits::DEFAULT).expect("320x240"),
+            color: vec![Rgb888::BLACK; n],
+            depth: vec![0; n],
+            fb: FrameBuffer::new(W, H),
+            cache0: vec![PostVertex::<0>::EMPTY; SPHERE_POSITIONS.len()],
+            cache3: vec![PostVertex::<3>::EMPTY; SPHERE_POSITIONS.len()],
+        }
+    }
+
+    /// Renders frame `k` into the frame buffer.
+    pub fn draw(&mut self, k: u32, gouraud: bool) {
+        let mut r = Renderer::<Rgb888, Depth16>::new(
+            self.vp,
+            Size::new(W, H),
+            &mut self.color,
+            &mut self.depth,
+        )
+        .expect("full-frame tile");
+        let mesh = sphere_mesh().expect("S1 mesh");
+        let mvp = s1_mvp(k, W, H).expect("S1 matrix");
+        let state = RenderState::default();
+        let vp = self.vp;
+        if gouraud {
+            let vs = GouraudVs { mvp };
+            let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache3).expect("cache");
+            r.render(&mut self.fb, |t| t.draw_source(&sm, &GouraudFs, &state))
+                .expect("S1 renders");
+        } else {
+            let vs = TransformVs { mvp };
+            let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache0).expect("cache");
+            let fs = ConstantColor(S1_FLAT_COLOR);
+            r.render(&mut self.fb, |t| t.draw_source(&sm, &fs, &state))
+                .expect("S1 renders");
+        }
+    }
+
+    /// Frame `k` with its fragment counts (back faces culled, no depth test).
+    pub fn frame(&mut self, k: u32, gouraud: bool) -> Frame {
+        self.draw(k, gouraud);
+        let rgb = self.fb.to_rgb8();
+        let covered = fixel::host::metrics::mask_not_clear(&rgb, [0, 0, 0]);
+        let mut r = Renderer::<Rgb888, Depth16>::new(
+            self.vp,
+            Size::new(W, H),
+            &mut self.color,
+            &mut self.depth,
+        )
+        .expect("full-frame tile");
+        let mesh = sphere_mesh().expect("S1 mesh");
+        let vs = TransformVs {
+            mvp: s1_mvp(k, W, H).expect("S1 matrix"),
+        };
+        let state = RenderState {
+            cull: CullMode::Back,
+            depth: DepthState {
+                test: DepthTest::Always,
+                write: false,
+            },
+        };
+        let mut counts = FrameBuffer::<Rgb888>::new(W, H);
+        r.render(&mut counts, |t| t.draw(&mesh, &vs, &CountFs, &state))
+            .expect("S1 renders");
+        let writes = counts.pixels().iter().map(|c| u32::from(c.r())).collect();
+        Frame {
+            rgb,
+            covered,
+            writes: Some(writes),
+        }
+    }
+
+    pub fn into_job<'a>(mut self, frames: &[u32], gouraud: bool) -> Job<'a> {
+        Job {
+            frames: frames.to_vec(),
+            run: Box::new(move |k| {
+                self.draw(k, gouraud);
+                std::hint::black_box(self.fb.pixels().len());
+            }),
+        }
+    }
+}
+
+// ---- euc 0.5 ----
+
+struct EucSphere<'a> {
+    mvp: vek::Mat4<f32>,
+    positions: &'a [[f32; 3]],
+    colors: &'a [[f32; 3]],
+    flat: bool,
+    /// No depth test (for counting fragments).
+    counting: bool,
+}
+
+impl euc::Pipeline for EucSphere<'_> {
+    type Vertex = u16;
+    type VsOut = vek::Rgb<f32>;
+    type Pixel = u32;
+
+    #[inline(always)]
+    fn vert(&self, i: &u16) -> ([f32; 4], Self::VsOut) {
+        let p = self.positions[*i as usize];
+        let c = self.colors[*i as usize];
+        (
+            (self.mvp * vek::Vec4::new(p[0], p[1], p[2], 1.0)).into_array(),
+            vek::Rgb::new(c[0], c[1], c[2]),
+        )
+    }
+
+    #[inline(always)]
+    fn frag(&self, c: &Self::VsOut) -> u32 {
+        if self.flat {
+            0x00ff_8000
+        } else {
+            // Rounded (benches/s1.rs truncates; rounding is the fair comparison of error).
+            let ch = |v: f32| (v + 0.5).clamp(0.0, 255.0) as u32;
+            (ch(c.r) << 16) | (ch(c.g) << 8) | ch(c.b)
+        }
+    }
+
+    fn get_depth_strategy(&self) -> euc::DepthStrategy {
+        if self.counting {
+            euc::DepthStrategy::None
+        } else {
+            euc::DepthStrategy::IfLessWrite
+        }
+    }
+}
+
+/// A target that counts the fragments written to each pixel.
+struct Counter {
+    counts: Vec<u32>,
+}
+
+impl euc::Target for Counter {
+    type Item = u32;
+
+    fn size(&self) -> [usize; 2] {
+        [W as usize, H as usize]
+    }
+
+    // euc's trait declares these `unsafe` (it does not check positions); both are bounds-checked
+    // here.
+    unsafe fn set(&mut self, pos: [usize; 2], _: u32) {
+        if let Some(c) = self.counts.get_mut(pos[1] * W as usize + pos[0]) {
+            *c += 1;
+        }
+    }
+
+    unsafe fn get(&self, pos: [usize; 2]) -> u32 {
+        self.counts
+            .get(pos[1] * W as usize + pos[0])
+            .copied()
+            .unwrap_or(0)
+    }
+
+    fn clear(&mut self, fill: u32) {
+        self.counts.fill(fill);
+    }
+}
+
+/// euc 0.5 on S1, set up as in `benches/s1.rs`: `f32` positions and colours, the `f32` S1
+/// matrix, a 320x240 `u32` colour buffer and `f32` depth buffer, back faces culled.
+pub struct Euc {
+    positions: Vec<[f32; 3]>,
+    colors: Vec<[f32; 3]>,
+    verts: Vec<u16>,
+    color: euc::buffer::Buffer2d<u32>,
+    depth: euc::buffer::Buffer2d<f32>,
+}
+
+fn vek_mat(k: u32) -> vek::Mat4<f32> {
+    let m = s1_mvp_f32(k, W, H).expect("S1 matrix").0;
+    vek::Mat4::new(
+        m[0][0], m[0][1], m[0][2], m[0][3], m[1][0], m[1][1], m[1][2], m[1][3], m[2][0], m[2][1],
+        m[2][2], m[2][3], m[3][0], m[3][1], m[3][2], m[3][3],
+    )
+}
+
+impl Euc {
+    pub fn new() -> Euc {
+        Euc {
+            positions: SPHERE_POSITIONS
+                .iter()
+                .map(|p| [p.x.to_num(), p.y.to_num(), p.z.to_num()])
+                .collect(),
+            colors: SPHERE_COLORS
+                .iter()
+                .map(|c| [c.r() as f32, c.g() as f32, c.b() as f32])
+                .collect(),
+            verts: SPHERE_INDICES.iter().flat_map(|t| *t).collect(),
+            color: euc::buffer::Buffer2d::new([W as usize, H as usize], 0u32),
+            depth: euc::buffer::Buffer2d::new([W as usize, H as usize], 1.0f32),
+        }
+    }
+
+    fn pipeline(&self, k: u32, flat: bool, counting: bool) -> EucSphere<'_> {
+        EucSphere {
+            mvp: vek_mat(k),
+            positions: &self.positions,
+            colors: &self.colors,
+            flat,
+            counting,
+        }
+    }
+
+    pub fn draw(&mut self, k: u32, flat: bool) {
+        use euc::{rasterizer, Pipeline, Target};
+        self.color.clear(0);
+        self.depth.clear(1.0);
+        let p = EucSphere {
+            mvp: vek_mat(k),
+            positions: &self.positions,
+            colors: &self.colors,
+            flat,
+            counting: false,
+        };
+        p.draw::<rasterizer::Triangles<_, rasterizer::BackfaceCullingEnabled>, _>(
+            &self.verts,
+            &mut self.color,
+            Some(&mut self.depth),
+        );
+    }
+
+    pub fn frame(&mut self, k: u32, flat: bool) -> Frame {
+        use euc::{rasterizer, Pipeline};
+        self.draw(k, flat);
+        let rgb: Vec<u8> = self
+            .color
+            .as_ref()
+            .iter()
+            .flat_map(|p| [(p >> 16) as u8, (p >> 8) as u8, *p as u8])
+            .collect();
+        let covered = fixel::host::metrics::mask_not_clear(&rgb, [0, 0, 0]);
+        let mut counter = Counter {
+            counts: vec![0; (W * H) as usize],
+        };
+        self.pipeline(k, flat, true).draw::<rasterizer::Triangles<
+            euc::buffer::Buffer2d<f32>,
+            rasterizer::BackfaceCullingEnabled,
+        >, _>(&self.verts, &mut counter, None);
+        Frame {
+            rgb,
+            covered,
+            writes: Some(counter.counts),
+        }
+    }
+
+    pub fn into_job<'a>(mut self, frames: &[u32], flat: bool) -> Job<'a> {
+        Job {
+            frames: frames.to_vec(),
+            run: Box::new(move |k| {
+                self.draw(k, flat);
+                std::hint::black_box(self.color.as_ref().len());
+            }),
+        }
+    }
+}
+
+// ---- embedded-3dgfx 0.7 ----
+
+/// An Rgb565 frame that counts the pixels it is sent.
+struct Fb565 {
+    pixels: Vec<Rgb565>,
+    writes: Vec<u32>,
+}
+
+impl embedded_graphics_core::geometry::OriginDimensions for Fb565 {
+    fn size(&self) -> Size {
+        Size::new(W, H)
+    }
+}
+
+impl embedded_graphics_core::draw_target::DrawTarget for Fb565 {
+    type Color = Rgb565;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = embedded_graphics_core::Pixel<Rgb565>>,
+    {
+        for embedded_graphics_core::Pixel(p, c) in pixels {
+            if p.x >= 0 && p.y >= 0 && (p.x as u32) < W && (p.y as u32) < H {
+                let i = (p.y as u32 * W + p.x as u32) as usize;
+                self.pixels[i] = c;
+                self.writes[i] += 1;
+            }
+        }
+        Ok(())
+    }
+
+    fn clear(&mut self, color: Rgb565) -> Result<(), Self::Error> {
+        self.pixels.fill(color);
+        Ok(())
+    }
+}
+
+/// embedded-3dgfx 0.7 on S1 flat (its `Solid` mode is flat only: per-vertex colours are
+/// used only for points): the sphere as `f32` vertices with `f32` face normals (so that it
+/// culls back faces), the S1 camera's `f32` view-projection written into the engine's camera,
+/// the frame's rotation as the model matrix, record + execute into an Rgb565 frame with a 16-bit
+/// depth buffer (feature `depth-u16`, the crate's MCU recipe; fixel's default is 16-bit too).
+pub struct Emb3d {
+    engine: embedded_3dgfx::prelude::K3dengine,
+    vertices: Vec<[f32; 3]>,
+    faces: Vec<[usize; 3]>,
+    normals: Vec<[f32; 3]>,
+    commands: Box<embedded_3dgfx::prelude::CommandBuffer<2048>>,
+    zbuffer: Vec<embedded_3dgfx::prelude::ZDepth>,
+    fb: Fb565,
+}
+
+impl Emb3d {
+    pub fn new() -> Emb3d {
+        use embedded_3dgfx::prelude::*;
+        let vertices: Vec<[f32; 3]> = SPHERE_POSITIONS
+            .iter()
+            .map(|p| [p.x.to_num(), p.y.to_num(), p.z.to_num()])
+            .collect();
+        let faces: Vec<[usize; 3]> = SPHERE_INDICES.iter().map(|t| t.map(usize::from)).collect();
+        let mut normals = vec![[0.0f32; 3]; faces.len()];
+        Geometry::compute_face_normals_into(&vertices, &faces, &mut normals);
+        let mut engine = K3dengine::new(W as u16, H as u16);
+        engine.camera.set_fovy(core::f32::consts::PI / 3.0);
+        engine.camera.set_near_far(0.1, 100.0);
+        engine.camera.position.z = 2.2;
+        // The S1 view-projection, f32 as fixel's scene builds it.
+        let proj = Mat4F::perspective(core::f32::consts::PI / 3.0, W as f32 / H as f32, 0.1, 100.0)
+            .expect("S1 projection");
+        let view = Mat4F::look_at([0.0, 0.0, 2.2], [0.0; 3], [0.0, 1.0, 0.0]).expect("S1 view");
+        let vp = proj.mul(&view).0;
+        for (i, row) in vp.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                engine.camera.vp_matrix[(i, j)] = *v;
+            }
+        }
+        let n = (W * H) as usize;
+        Emb3d {
+            engine,
+            vertices,
+            faces,
+            normals,
+            commands: Box::new(CommandBuffer::new()),
+            zbuffer: vec![Z_MAX_VALUE; n],
+            fb: Fb565 {
+                pixels: vec![Rgb565::BLACK; n],
+                writes: vec![0; n],
+            },
+        }
+    }
+
+    pub fn draw(&mut self, k: u32) {
+        use embedded_3dgfx::prelude::*;
+        let geometry = Geometry {
+            vertices: &self.vertices,
+            faces: &self.faces,
+            normals: &self.normals,
+            ..Geometry::default()
+        };
+        let mut mesh = K3dMesh::new(geometry);
+        mesh.set_color(Rgb565::from(S1_FLAT_COLOR));
+        mesh.set_render_mode(RenderMode::Solid);
+        let m = model(k).0;
+        for (i, row) in m.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                mesh.model_matrix[(i, j)] = *v;
+            }
+        }
+        self.fb.pixels.fill(Rgb565::BLACK);
+        self.fb.writes.fill(0);
+        self.engine
+            .record(core::iter::once(&mesh), &mut self.commands, None)
+            .expect("records");
+        let mut ctx = FrameCtx {
+            zbuffer: &mut self.zbuffer,
+            width: W as usize,
+            height: H as usize,
+        };
+        self.engine
+            .execute::<_, 2048>(&mut self.fb, &mut ctx, &self.commands, None)
+            .expect("executes");
+    }
+
+    pub fn frame(&mut self, k: u32) -> Frame {
+        self.draw(k);
+        let rgb: Vec<u8> = self
+            .fb
+            .pixels
+            .iter()
+            .flat_map(|p| {
+                let c = Rgb888::from(*p);
+                [c.r(), c.g(), c.b()]
+            })
+            .collect();
+        let covered = fixel::host::metrics::mask_not_clear(&rgb, [0, 0, 0]);
+        Frame {
+            rgb,
+            covered,
+            writes: Some(self.fb.writes.clone()),
+        }
+    }
+
+    pub fn into_job<'a>(mut self, frames: &[u32]) -> Job<'a> {
+        Job {
+            frames: frames.to_vec(),
+            run: Box::new(move |k| {
+                self.draw(k);
+                std::hint::black_box(self.fb.pixels.len());
+            }),
+        }
+    }
+}
