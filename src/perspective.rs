@@ -44,9 +44,10 @@
 //! **Error.** The lanes `a q` and `q` are interpolated with an error of a few raw units, up to
 //! `(i + j)/2 + 2` for a pixel `i + j` steps from the box origin ([`crate::raster`]); dividing
 //! by `q_p / 2^30 = w_min / w_p` scales that error by `w_p / w_min`, and the headroom divides
-//! it by `2^h`. On the grazing quad of `tests/perspective.rs` (`w` from 1 to 30, 160 pixels
-//! wide) the exact mode stays within 0.05 texel of a 64-texel texture at every pixel; without
-//! headroom (`h = 0`) it was 0.6 texel.
+//! it by `2^h`. On the grazing quad of `tests/perspective.rs` (`w` from about 1.2 to 30) the
+//! exact mode stays within 0.023 texel of a 64-texel texture at every pixel (the test asserts
+//! 0.05). Without headroom (`h = 0`), an earlier, unrotated version of that quad measured 0.6
+//! texel.
 
 use crate::math::Scalar;
 use crate::shader::{ClipVertex, FragmentShader};
