@@ -14,6 +14,7 @@ const NO_CULL: DrawOptions = DrawOptions {
     cull: CullMode::None,
     depth: DepthMode::Less,
     interpolation: Interpolation::Perspective,
+    subpixel_bits: None,
 };
 
 /// Clip position (w = 1, z = `z`) of screen point `(sx, sy)` on a `w x h` screen.
@@ -603,12 +604,38 @@ fn s1_clip(frame: u32) -> Vec<[f64; 4]> {
     mvp.transform_points(&pts)
 }
 
+/// S1 clip positions as fixel's vertex stage outputs them: `M·p` of the Q16.16 matrix and
+/// positions, computed exactly (`i128`) and rounded once to Q16.16, half up (the format's
+/// rounding rule, recomputed here rather than taken from `Mat4::transform_point`).
+fn s1_clip_q16(frame: u32) -> Vec<[f64; 4]> {
+    let m = s1_mvp(frame, 320, 240).unwrap().to_bits();
+    SPHERE_POSITIONS
+        .iter()
+        .map(|p| {
+            let v = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()].map(i128::from);
+            m.map(|r| {
+                let acc = (0..3).map(|c| i128::from(r[c]) * v[c]).sum::<i128>()
+                    + (i128::from(r[3]) << 16);
+                (acc + (1 << 15)).div_euclid(1 << 16) as f64 / 65536.0
+            })
+        })
+        .collect()
+}
+
 fn s1_triangles() -> Vec<[u32; 3]> {
     SPHERE_INDICES.iter().map(|t| t.map(u32::from)).collect()
 }
 
 /// S1 drawn by the reference, vertex colours as attributes.
 fn s1_reference(frame: u32, interpolation: Interpolation) -> ReferenceFrame {
+    s1_reference_of(&s1_clip(frame), interpolation, None)
+}
+
+fn s1_reference_of(
+    pos: &[[f64; 4]],
+    interpolation: Interpolation,
+    subpixel_bits: Option<u8>,
+) -> ReferenceFrame {
     let colors: Vec<f64> = SPHERE_COLORS
         .iter()
         .flat_map(|c| [c.r(), c.g(), c.b()].map(f64::from))
@@ -616,11 +643,12 @@ fn s1_reference(frame: u32, interpolation: Interpolation) -> ReferenceFrame {
     let mut f = ReferenceFrame::new(320, 240, 3);
     let opts = DrawOptions {
         interpolation,
+        subpixel_bits,
         ..DrawOptions::default()
     };
-    let (pos, tris) = (s1_clip(frame), s1_triangles());
+    let tris = s1_triangles();
     let mesh = ClipMesh {
-        positions: &pos,
+        positions: pos,
         attributes: &colors,
         triangles: &tris,
     };
@@ -721,6 +749,67 @@ fn s1_coverage_mismatches_are_all_within_snapping_distance() {
         }
     }
     assert!(total <= 16, "{total}");
+}
+
+#[test]
+fn s1_coverage_equals_the_snapped_reference_on_every_frame() {
+    // The same input (the vertex stage's Q16.16 clip positions) and the same rule (snap to
+    // 1/256 px, half up; top-left rule): the fixed-point rasterizer must then cover exactly
+    // the centres the f64 reference covers, on every one of the 200 frames. The unsnapped
+    // reference of the test above differs by 222 pixels over the same frames.
+    let mut covered_total = 0;
+    for frame in 0..200 {
+        let reference = s1_reference_of(&s1_clip_q16(frame), Interpolation::Perspective, Some(8));
+        let image = reference.shade([0.0; 3], |_| [255.0, 128.0, 0.0]);
+        let rgb = s1_fixel(frame, false);
+        let covered = mask_not_clear(&rgb, [0, 0, 0]);
+        let m = compare(
+            &Measured::new(&rgb, &covered),
+            &Truth::new(&reference, &image),
+        )
+        .unwrap();
+        assert_eq!((m.missing, m.extra), (0, 0), "frame {frame}: {m}");
+        assert_eq!(reference.double_hits(), 0, "frame {frame}");
+        covered_total += m.covered_measured;
+    }
+    // Measured: 35,191 covered pixels per frame on average.
+    assert_eq!(covered_total / 200, 35_191);
+}
+
+#[test]
+fn snapping_moves_vertices_to_the_grid_half_up() {
+    // A right triangle whose corners sit 0.3 px and 0.5 px off the 1-px grid (0 sub-pixel
+    // bits): x = 2.3 snaps to 2, x = 10.5 to 11 (half up), y = 2.5 to 3, y = 12.3 to 12. The
+    // snapped triangle (2, 3), (11, 3), (2, 12) covers the centres with i >= 2, j >= 3 and
+    // (i + 0.5 - 2) + (j + 0.5 - 3) < 9 (the hypotenuse is a right edge): with
+    // i = 2 + a, j = 3 + b, the pairs a + b <= 7, 36 of them.
+    let (w, h) = (16, 16);
+    let pos = [
+        at(w, h, 2.3, 2.5, 0.0),
+        at(w, h, 10.5, 2.5, 0.0),
+        at(w, h, 2.3, 12.3, 0.0),
+    ];
+    let count = |bits: Option<u8>| {
+        let mut f = ReferenceFrame::new(w, h, 0);
+        let opts = DrawOptions {
+            subpixel_bits: bits,
+            ..NO_CULL
+        };
+        draw(&mut f, &pos, &[[0, 1, 2]], &opts);
+        f.covered_count()
+    };
+    let snapped = count(Some(0));
+    let manual = (0..16)
+        .flat_map(|j| (0..16).map(move |i| (i, j)))
+        .filter(|&(i, j)| {
+            let (x, y) = (i as f64 + 0.5 - 2.0, j as f64 + 0.5 - 3.0);
+            x > 0.0 && y > 0.0 && x + y < 9.0
+        })
+        .count();
+    assert_eq!(snapped, manual);
+    assert_eq!(snapped, 36);
+    // Unsnapped, the triangle is 8.2 x 9.8 px and covers other centres.
+    assert_ne!(count(None), snapped);
 }
 
 #[test]

@@ -1,8 +1,10 @@
 //! An exact `f64` reference renderer: the ground truth for error measurements.
 //!
 //! Written from fixel's conventions, not from its code: nothing here calls the fixed-point
-//! viewport, clipper, rasterizer or depth buffer. It has no snapping, no fixed-point lanes and
-//! no tiles; every quantity is an `f64` computed straight from the definitions.
+//! viewport, clipper, rasterizer or depth buffer. It has no fixed-point lanes and no tiles;
+//! every quantity is an `f64` computed straight from the definitions. Vertices are used
+//! exactly as given, or snapped to a sub-pixel grid ([`DrawOptions::subpixel_bits`]), the
+//! convention of Direct3D's rasterization rules and of fixel's viewport.
 //!
 //! # Conventions (the same as fixel's)
 //!
@@ -22,6 +24,20 @@
 //! bit-identical vertices on it. The side planes are not clipped: the projected polygon is
 //! rasterized with exact edge functions over the pixel centres of the screen only, which is
 //! what clipping against `|x|, |y| <= w` would give, without new vertices.
+//!
+//! # Snapping
+//!
+//! With [`DrawOptions::subpixel_bits`] `= Some(s)` every vertex of the clipped polygon is
+//! moved to the nearest point of the `2^-s` pixel grid before coverage is decided, ties half
+//! up: `sx = floor(((x + w)·W·2^s + w) / 2w) / 2^s` and `sy = floor(((w - y)·H·2^s + w) / 2w) / 2^s`,
+//! the rule fixel's viewport states for its own vertices. The quotient is computed in `f64`
+//! and then corrected by exact comparisons, so it is the exact floor whenever the products
+//! involved are exact (clip coordinates on a dyadic grid such as Q16.16, `|x|, |w| < 2^15`:
+//! every figure in this module's tests and the accuracy example). Facing, culling and the edge
+//! functions then use the snapped points; on the grid of a screen up to 4096 pixels every
+//! edge-function product is exact in `f64`, so ties follow the top-left rule exactly.
+//! Attributes and depth are still interpolated over the unsnapped triangle (the difference is
+//! below `2^-(s+1)` pixel of its gradient).
 //!
 //! # Coverage, culling and ties
 //!
@@ -294,6 +310,9 @@ pub struct DrawOptions {
     pub depth: DepthMode,
     /// Attribute interpolation (default: perspective-correct).
     pub interpolation: Interpolation,
+    /// Snap vertices to a grid of `2^-bits` pixel (module docs, "Snapping"); `None` (the
+    /// default) uses them exactly. Bits above 24 are treated as 24.
+    pub subpixel_bits: Option<u8>,
 }
 
 /// Why a draw was refused (nothing is drawn then).
@@ -432,6 +451,18 @@ impl Edge {
         let e = self.sign * (self.dx * (py - self.oy) - self.dy * (px - self.ox));
         e > 0.0 || (e == 0.0 && self.top_left)
     }
+}
+
+/// `floor(n / d)` for `d > 0`: the `f64` quotient, corrected by one exact comparison each
+/// way (exact when `n` and `q·d` are exactly representable, module docs).
+fn floor_div(n: f64, d: f64) -> f64 {
+    let mut q = (n / d).floor();
+    if (q + 1.0) * d <= n {
+        q += 1.0;
+    } else if q * d > n {
+        q -= 1.0;
+    }
+    q
 }
 
 fn cross2(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -645,10 +676,20 @@ impl ReferenceFrame {
         let mut verts: Vec<PolyVertex> = Vec::with_capacity(poly.len());
         let mut screen: Vec<[f64; 2]> = Vec::with_capacity(poly.len());
         for v in &poly {
-            let s = [
-                (v.c[0] / v.c[3] + 1.0) * 0.5 * wf,
-                (1.0 - v.c[1] / v.c[3]) * 0.5 * hf,
-            ];
+            let s = match opts.subpixel_bits {
+                None => [
+                    (v.c[0] / v.c[3] + 1.0) * 0.5 * wf,
+                    (1.0 - v.c[1] / v.c[3]) * 0.5 * hf,
+                ],
+                Some(bits) => {
+                    let g = f64::from(1u32 << bits.min(24));
+                    let (x, y, w) = (v.c[0], v.c[1], v.c[3]);
+                    [
+                        floor_div((x + w) * wf * g + w, 2.0 * w) / g,
+                        floor_div((w - y) * hf * g + w, 2.0 * w) / g,
+                    ]
+                }
+            };
             if screen.last() != Some(&s) {
                 screen.push(s);
                 verts.push(*v);
