@@ -55,7 +55,8 @@
 //! - **Powers**: `x <= 2^30`, so `x·x <= 2^60` in `u64`; every product is rounded back to Q2.30.
 //! - **Diffuse sum** (Q8.24 × Q2.30 = Q54): `A_c·2^38 <= 2^56`, each `D·d <= 2^58`, at most
 //!   [`MAX_LIGHTS`] = 16 lights: `< 2^62 + 2^56 < 2^63` in `u64`. Shifted to Q30 (`< 2^39`) and
-//!   multiplied by `B_c <= 255`: `< 2^47`. (`D` keeps 24 fraction bits so that its rounding,
+//!   multiplied by the base `B_c` with 8 fraction bits (`<= 255·2^8 < 2^16`,
+//!   [`Lighting::evaluate_q8`]): `< 2^55`, shifted back by 8: `< 2^47`. (`D` keeps 24 fraction bits so that its rounding,
 //!   `2^-25·255` colour units per light, stays far below the error bound with 16 lights.)
 //! - **Specular sum** (Q46): each `S·x^e < 2^58`, 16 lights `< 2^62` in `u64`. Shifted to Q30
 //!   (`< 2^46`), times `256·w <= 256` and shifted back by 8: `< 2^46`.
@@ -933,6 +934,55 @@ impl<const K: usize> Lighting<K> {
     /// (accuracy) of the exact value.
     #[inline]
     pub fn evaluate(&self, base: Rgb888, spec_scale: u8, n: Unit3, p: [i32; 3]) -> [u32; 3] {
+        self.evaluate_q8(
+            [base.r(), base.g(), base.b()].map(|c| (c as u16) << 8),
+            spec_scale,
+            n,
+            p,
+        )
+    }
+
+    /// [`Lighting::evaluate`] for a base colour with 8 fraction bits per channel (`255 << 8`
+    /// is full, e.g. [`crate::texture::Texture::bilinear_q8`]): the texel is scaled by the
+    /// light before the one rounding of the result. For `base = c << 8` it equals
+    /// `evaluate(c)` exactly (the shift below drops only the zero bits the `<< 8` added).
+    #[inline]
+    pub fn evaluate_q8(&self, base: [u16; 3], spec_scale: u8, n: Unit3, p: [i32; 3]) -> [u32; 3] {
+        let (dsum, ssum) = self.sums(n, p);
+        Self::channels(&dsum, &ssum, base, spec_scale)
+    }
+
+    /// The diffuse light for a white base and the specular light, from one pass over the
+    /// lights: exactly `(evaluate(WHITE, 0, n, p), evaluate(BLACK, 255, n, p))`, for shaders
+    /// that scale the diffuse part per pixel (a texel, a shadow) and add the specular part.
+    ///
+    /// ```
+    /// use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
+    /// use fixel::light::{normalize, Intensity, Light, Lighting, Lights, Material};
+    /// use fixel::math::Vec3;
+    /// let lights = Lights::<1>::from_slice(
+    ///     Intensity::rgb([0.2; 3]).unwrap(),
+    ///     &[Light::directional([0.0, -1.0, -1.0], [1.0; 3]).unwrap()],
+    /// ).unwrap();
+    /// let m = Material::new(Rgb888::new(200, 60, 40), 1.0, 0.5, 32).unwrap();
+    /// let l = Lighting::new(&lights, &m, Vec3::from_f32(0.0, 0.0, 5.0).unwrap()).unwrap();
+    /// let (n, p) = (normalize([0, 1 << 16, 1 << 16]), [0; 3]);
+    /// let (d, s) = l.evaluate_split(n, p);
+    /// assert_eq!(d, l.evaluate(Rgb888::WHITE, 0, n, p));
+    /// assert_eq!(s, l.evaluate(Rgb888::BLACK, 255, n, p));
+    /// ```
+    #[inline]
+    pub fn evaluate_split(&self, n: Unit3, p: [i32; 3]) -> ([u32; 3], [u32; 3]) {
+        let (dsum, ssum) = self.sums(n, p);
+        (
+            Self::channels(&dsum, &ssum, [255 << 8; 3], 0),
+            Self::channels(&dsum, &ssum, [0; 3], 255),
+        )
+    }
+
+    /// The Q54 diffuse and Q46 specular sums over the lights (bit budget in the module docs).
+    #[inline(always)]
+    fn sums(&self, n: Unit3, p: [i32; 3]) -> ([u64; 3], [u64; 3]) {
         let p = clamp_position(p);
         let v = if self.specular {
             diff(self.eye, p)
@@ -966,10 +1016,17 @@ impl<const K: usize> Lighting<K> {
                 ssum[2] += l.specular[2] as u64 * x;
             }
         }
+        (dsum, ssum)
+    }
+
+    /// The result channels from the sums: base (Q8) times diffuse plus `spec_scale` times
+    /// specular, Q16.16 colour units, saturated at `256 << 16`.
+    #[inline(always)]
+    fn channels(dsum: &[u64; 3], ssum: &[u64; 3], base: [u16; 3], spec_scale: u8) -> [u32; 3] {
         let w = spec_scale as u64 + (spec_scale as u64 >> 7); // 0..=256
-        let b = [base.r(), base.g(), base.b()];
         let ch = |k: usize| -> u32 {
-            let total = b[k] as u64 * (dsum[k] >> 24) + (((ssum[k] >> 16) * w) >> 8);
+            // base < 2^16 (Q8), dsum >> 24 < 2^39 (module docs): the product is below 2^55.
+            let total = ((base[k] as u64 * (dsum[k] >> 24)) >> 8) + (((ssum[k] >> 16) * w) >> 8);
             (total >> 14).min(256 << 16) as u32
         };
         [ch(0), ch(1), ch(2)]

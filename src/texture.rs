@@ -89,6 +89,12 @@
 //!   skip the alpha channel (it is 255). Alpha is straight and filtering does not premultiply
 //!   it, so under [`Bilinear`] a transparent texel's colour bleeds into its neighbours.
 //!
+//!
+//! [`Texture::bilinear_q8`] takes the same taps with 12-bit weights (`a = round(4096·(p - i0))`,
+//! weights summing to `2^24`) and returns each channel in `1/256`, `(Σ c·w + 2^15) >> 16`: for
+//! a shader that multiplies the texel by lighting and rounds once, where rounding the texel to
+//! 8 bits first would add up to half an LSB before the lighting's own rounding.
+//!
 //! The coordinate itself has `2^16` steps per period, so an axis of `W` texels resolves
 //! `2^16 / W` positions per texel: 256 for `W = 256`, only 16 at `W = 4096`. Texel centres are
 //! exactly representable when `W` is a power of two; for other sizes the nearest raw value is
@@ -108,6 +114,8 @@
 //! | data length `W·H·4` | `<= 2^26` | `u64` in the check | |
 //! | weight products `w` | `<= 2^16`, `Σ w = 2^16` | `u32` | |
 //! | `Σ c·w + 2^15` | `< 255·2^16 + 2^15 < 2^24` | `u32` | |
+//! | `bilinear_q8`: 12-bit weight products | `<= 2^24`, `Σ w = 2^24` | `u32` | `4096² = 2^24` |
+//! | `bilinear_q8`: `Σ c·w + 2^15` | `<= 255·2^24 + 2^15 < 2^32` | `u32` | |
 //!
 //! [`MAX_SIZE`] = 4096 comes from this budget: a mirrored period is `2^17` raw units, and
 //! `2^17·W` must stay below `2^31` with a factor of two to spare (`2^29`), and at `W = 4096` the
@@ -534,6 +542,52 @@ impl<'a, F: TexelFormat> Texture<'a, F> {
     pub fn bilinear<WU: Wrap, WV: Wrap>(&self, u: Scalar, v: Scalar) -> Rgba8 {
         Bilinear::sample::<F, WU, WV>(self, u.to_bits(), v.to_bits())
     }
+
+    /// Bilinear sample at `(u, v)` kept to 8 fraction bits, for a shader that scales it
+    /// further (lighting) and rounds once at the end: the taps of [`Texture::bilinear`] with
+    /// 12-bit weights, channels `[r, g, b, a]` in `1/256` (`255 << 8` = full), rounded to
+    /// nearest (module docs, "Filters"). A texel centre returns the texel `<< 8` exactly.
+    ///
+    /// ```
+    /// use fixel::math::Scalar;
+    /// use fixel::texture::{Repeat, Texture};
+    /// static ROW: [u8; 2] = [0, 255];
+    /// let t = Texture::gray8(2, 1, &ROW).unwrap();
+    /// // Half-way between the two centres: 127.5 exactly, which `bilinear` rounds to 128.
+    /// let half = Scalar::from_bits(1 << 15);
+    /// assert_eq!(t.bilinear_q8::<Repeat, Repeat>(half, Scalar::ZERO)[0], 32_640);
+    /// assert_eq!(t.bilinear::<Repeat, Repeat>(half, Scalar::ZERO).r, 128);
+    /// // Texel centres return the texel exactly.
+    /// let centre = |i: i32| Scalar::from_bits((2 * i + 1) << 14);
+    /// assert_eq!(t.bilinear_q8::<Repeat, Repeat>(centre(0), Scalar::ZERO)[0], 0);
+    /// assert_eq!(t.bilinear_q8::<Repeat, Repeat>(centre(1), Scalar::ZERO)[0], 255 << 8);
+    /// ```
+    #[inline(always)]
+    pub fn bilinear_q8<WU: Wrap, WV: Wrap>(&self, u: Scalar, v: Scalar) -> [u16; 4] {
+        let (x0, x1, pa) = WU::taps_at(u.to_bits(), self.width);
+        let (y0, y1, pb) = WV::taps_at(v.to_bits(), self.height);
+        let (c00, c10) = (self.fetch(x0, y0), self.fetch(x1, y0));
+        let (c01, c11) = (self.fetch(x0, y1), self.fetch(x1, y1));
+        let (a, b) = (weight12(pa), weight12(pb));
+        let (ia, ib) = (4096 - a, 4096 - b);
+        // Four weights of at most 2^24 summing to exactly 2^24.
+        let (w00, w10, w01, w11) = (ia * ib, a * ib, ia * b, a * b);
+        let mix = |p: u8, q: u8, r: u8, s: u8| {
+            // <= 255·2^24 + 2^15 < 2^32.
+            ((p as u32 * w00 + q as u32 * w10 + r as u32 * w01 + s as u32 * w11 + (1 << 15)) >> 16)
+                as u16
+        };
+        [
+            mix(c00.r, c10.r, c01.r, c11.r),
+            mix(c00.g, c10.g, c01.g, c11.g),
+            mix(c00.b, c10.b, c01.b, c11.b),
+            if F::OPAQUE {
+                255 << 8
+            } else {
+                mix(c00.a, c10.a, c01.a, c11.a)
+            },
+        ]
+    }
 }
 
 impl<'a> Texture<'a, format::Rgb565> {
@@ -641,7 +695,16 @@ pub trait Wrap: sealed::Sealed + Copy {
     /// The two bilinear taps (each `< size`) and the weight of the second, `0..=256`:
     /// `p = c·size/2^16 - 1/2`, taps `floor(p)` and `floor(p) + 1` wrapped, weight
     /// `round(256·(p - floor(p)))` (module docs, "Filters").
-    fn taps(raw: i32, size: u32) -> (u32, u32, u32);
+    #[inline(always)]
+    fn taps(raw: i32, size: u32) -> (u32, u32, u32) {
+        let (i0, i1, p) = Self::taps_at(raw, size);
+        (i0, i1, weight(p))
+    }
+
+    /// The two bilinear taps and the position `p` itself, in `2^-16` texel: the weight of
+    /// the second tap is the low 16 bits of `p` (what [`Wrap::taps`] rounds to 8 bits, and
+    /// [`Texture::bilinear_q8`] to 12).
+    fn taps_at(raw: i32, size: u32) -> (u32, u32, i32);
 
     /// Subtracts one whole number of this mode's periods from all three raw coordinates so
     /// that the smallest lies in `[0, period)` (module docs, "Rebasing per triangle"); leaves
@@ -672,6 +735,12 @@ fn weight(p: i32) -> u32 {
     (((p & 0xFFFF) + 128) >> 8) as u32
 }
 
+/// `round(4096 · frac / 2^16)` of the low 16 bits of `p` (`0..=4096`, ties up).
+#[inline(always)]
+fn weight12(p: i32) -> u32 {
+    (((p & 0xFFFF) + 8) >> 4) as u32
+}
+
 /// Shared by the repeating modes: subtract a multiple of `2^log2` (all or nothing, in `i64`).
 #[inline(always)]
 fn rebase_by(coords: &mut [i32; 3], log2: u32) {
@@ -696,13 +765,13 @@ impl Wrap for Repeat {
     }
 
     #[inline(always)]
-    fn taps(raw: i32, size: u32) -> (u32, u32, u32) {
+    fn taps_at(raw: i32, size: u32) -> (u32, u32, i32) {
         let p = (raw & 0xFFFF) * size as i32 - HALF; // [-2^15, 2^28)
         let i0 = p >> 16; // [-1, W - 1]
         let i1 = (i0 + 1) as u32; // [0, W]
         let i0 = if i0 < 0 { size - 1 } else { i0 as u32 };
         let i1 = if i1 == size { 0 } else { i1 };
-        (i0, i1, weight(p))
+        (i0, i1, p)
     }
 
     #[inline(always)]
@@ -719,13 +788,13 @@ impl Wrap for ClampToEdge {
     }
 
     #[inline(always)]
-    fn taps(raw: i32, size: u32) -> (u32, u32, u32) {
+    fn taps_at(raw: i32, size: u32) -> (u32, u32, i32) {
         // Below 0 both taps are texel 0 and above 2^16 both are texel W - 1, whatever the
         // fraction: clamping the coordinate to [0, 2^16] first changes no result.
         let p = raw.clamp(0, PERIOD) * size as i32 - HALF; // [-2^15, 2^28]
         let i0 = p >> 16; // [-1, W - 1]
         let i1 = (i0 + 1).min(size as i32 - 1) as u32;
-        (i0.max(0) as u32, i1, weight(p))
+        (i0.max(0) as u32, i1, p)
     }
 
     #[inline(always)]
@@ -744,13 +813,13 @@ impl Wrap for MirroredRepeat {
     }
 
     #[inline(always)]
-    fn taps(raw: i32, size: u32) -> (u32, u32, u32) {
+    fn taps_at(raw: i32, size: u32) -> (u32, u32, i32) {
         let p = (raw & 0x1_FFFF) * size as i32 - HALF; // [-2^15, 2^29)
         let i0 = p >> 16; // [-1, 2W - 1]
         let w = size as i32;
         // Index i in [-1, 2W]: -1 and 2W (i.e. 2W - 1 and 0 mod 2W) both mirror to texel 0.
         let fold = |i: i32| (if i < w { i } else { 2 * w - 1 - i }).max(0) as u32;
-        (fold(i0), fold(i0 + 1), weight(p))
+        (fold(i0), fold(i0 + 1), p)
     }
 
     #[inline(always)]

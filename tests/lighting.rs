@@ -464,6 +464,29 @@ fn formula_matches_f64() {
         let (want, tol) = reference(&lights, &m, f(bits(eye_v)), tex, s, f(nr), f(pr));
         let got = lighting.evaluate(tex, s, normalize(nr), pr);
         let rgb = lighting.light_with(tex, s, nr, pr);
+        // The Q8 base: exactly `evaluate` for whole colours, and between the neighbouring
+        // whole colours' results for a fraction (the formula is monotone in the base).
+        let q8 = [tex.r(), tex.g(), tex.b()].map(|c| u16::from(c) << 8);
+        assert_eq!(
+            lighting.evaluate_q8(q8, s, normalize(nr), pr),
+            got,
+            "case {i}"
+        );
+        let frac = rng.below(256) as u16;
+        let lo = [tex.r(), tex.g(), tex.b()].map(|c| c.min(254));
+        let hi = lo.map(|c| c + 1);
+        let between =
+            lighting.evaluate_q8(lo.map(|c| (u16::from(c) << 8) + frac), s, normalize(nr), pr);
+        let (a, b) = (
+            lighting.evaluate(Rgb888::new(lo[0], lo[1], lo[2]), s, normalize(nr), pr),
+            lighting.evaluate(Rgb888::new(hi[0], hi[1], hi[2]), s, normalize(nr), pr),
+        );
+        for k in 0..3 {
+            assert!(
+                a[k] <= between[k] && between[k] <= b[k],
+                "case {i}: {a:?} {between:?} {b:?}"
+            );
+        }
         if s == 255 && tex == m.base() {
             assert_eq!(lighting.shade(nr, pr), rgb);
         }

@@ -847,3 +847,128 @@ mod pipeline {
         );
     }
 }
+
+/// `bilinear_q8` (Repeat on both axes) with the modes picked at run time.
+fn sample_q8<F: TexelFormat>(t: &Texture<'_, F>, mu: Mode, mv: Mode, u: i32, v: i32) -> [u16; 4] {
+    fn with_v<F: TexelFormat, WU: Wrap>(
+        t: &Texture<'_, F>,
+        mv: Mode,
+        u: Scalar,
+        v: Scalar,
+    ) -> [u16; 4] {
+        match mv {
+            Mode::Repeat => t.bilinear_q8::<WU, Repeat>(u, v),
+            Mode::Clamp => t.bilinear_q8::<WU, ClampToEdge>(u, v),
+            Mode::Mirror => t.bilinear_q8::<WU, MirroredRepeat>(u, v),
+        }
+    }
+    let (u, v) = (Scalar::from_bits(u), Scalar::from_bits(v));
+    match mu {
+        Mode::Repeat => with_v::<F, Repeat>(t, mv, u, v),
+        Mode::Clamp => with_v::<F, ClampToEdge>(t, mv, u, v),
+        Mode::Mirror => with_v::<F, MirroredRepeat>(t, mv, u, v),
+    }
+}
+
+#[test]
+fn bilinear_q8_is_the_exact_filter_to_within_its_weight_rounding() {
+    // Against the unrounded bilinear filter of the same taps (f64 weights from the raw
+    // position): the 12-bit weights move a weight by at most 2^-13 each way, so a channel by at
+    // most 255·2·2^-13 = 0.062 LSB, plus half of the result's 1/256 step: 0.064 LSB. The 8-bit
+    // `bilinear` is allowed 0.5 + 255·2·2^-9 = 1.5 LSB by the same argument.
+    let coords = sweep();
+    let mut worst = [0.0f64; 2];
+    for (si, (w, h)) in [(64u32, 64u32), (5, 3), (256, 1), (1, 7)]
+        .into_iter()
+        .enumerate()
+    {
+        let data = random_rgba(w, h, 0xB11_1EA2 ^ si as u64);
+        let t = Texture::rgba8888(w, h, &data).unwrap();
+        let at = rgba_at(&data, w as i64);
+        let (wi, hi) = (w as i64, h as i64);
+        for mu in MODES {
+            for mv in MODES {
+                for (n, &u) in coords.iter().enumerate() {
+                    for &v in coords.iter().skip(n % 61).step_by(61) {
+                        // The definition's taps, for Clamp after clamping the coordinate.
+                        let cl = |m: Mode, c: i32| {
+                            if m == Mode::Clamp {
+                                c.clamp(0, P as i32)
+                            } else {
+                                c
+                            }
+                        };
+                        let (pu, pv) =
+                            (cl(mu, u) as i64 * wi - P / 2, cl(mv, v) as i64 * hi - P / 2);
+                        let (i0, j0) = (pu.div_euclid(P), pv.div_euclid(P));
+                        let (fa, fb) = (
+                            pu.rem_euclid(P) as f64 / P as f64,
+                            pv.rem_euclid(P) as f64 / P as f64,
+                        );
+                        let mut exact = [0.0f64; 4];
+                        for (di, dj, wt) in [
+                            (0, 0, (1.0 - fa) * (1.0 - fb)),
+                            (1, 0, fa * (1.0 - fb)),
+                            (0, 1, (1.0 - fa) * fb),
+                            (1, 1, fa * fb),
+                        ] {
+                            let c = at(wrap_ref(mu, i0 + di, wi), wrap_ref(mv, j0 + dj, hi));
+                            for (e, ch) in exact.iter_mut().zip([c.r, c.g, c.b, c.a]) {
+                                *e += wt * f64::from(ch);
+                            }
+                        }
+                        let q8 = sample_q8(&t, mu, mv, u, v);
+                        let b8 = sample(&t, Filt::Bilinear, mu, mv, u, v);
+                        for k in 0..4 {
+                            let e8 = (f64::from(q8[k]) / 256.0 - exact[k]).abs();
+                            let e = (f64::from([b8.r, b8.g, b8.b, b8.a][k]) - exact[k]).abs();
+                            worst[0] = worst[0].max(e8);
+                            worst[1] = worst[1].max(e);
+                            assert!(
+                                e8 <= 0.064,
+                                "{w}x{h} {mu:?} {mv:?} ({u}, {v}) channel {k}: {e8}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Measured: 0.042 LSB for bilinear_q8, 1.20 LSB for the 8-bit filter.
+    assert!(worst[1] > 0.5 && worst[1] <= 1.5, "{worst:?}");
+    println!(
+        "worst error: q8 {:.4} LSB, 8-bit {:.4} LSB",
+        worst[0], worst[1]
+    );
+}
+
+#[test]
+fn bilinear_q8_at_texel_centres_and_on_constant_textures_is_exact() {
+    let data = random_rgba(8, 4, 77);
+    let t = Texture::rgba8888(8, 4, &data).unwrap();
+    let at = rgba_at(&data, 8);
+    for y in 0..4i64 {
+        for x in 0..8i64 {
+            let (u, v) = (
+                (((2 * x + 1) * P) / 16) as i32,
+                (((2 * y + 1) * P) / 8) as i32,
+            );
+            let c = at(x, y);
+            assert_eq!(
+                sample_q8(&t, Mode::Repeat, Mode::Repeat, u, v),
+                [c.r, c.g, c.b, c.a].map(|c| u16::from(c) << 8)
+            );
+        }
+    }
+    let k = [13u8, 200, 77, 129];
+    let flat: Vec<u8> = (0..64).flat_map(|_| k).collect();
+    let t = Texture::rgba8888(8, 8, &flat).unwrap();
+    for &u in sweep().iter().step_by(7) {
+        for mu in MODES {
+            assert_eq!(
+                sample_q8(&t, mu, Mode::Mirror, u, u / 3),
+                k.map(|c| u16::from(c) << 8)
+            );
+        }
+    }
+}

@@ -486,6 +486,27 @@ impl SceneTexture<'_> {
         }
     }
 
+    /// [`SceneTexture::sample`] with 8 fraction bits per channel (`255 << 8` = full): for
+    /// shading that scales the texel further and rounds once ([`Texture::bilinear_q8`]).
+    #[inline]
+    pub fn sample_q8(
+        &self,
+        filter: FilterMode,
+        wrap_u: WrapMode,
+        wrap_v: WrapMode,
+        u: crate::math::Scalar,
+        v: crate::math::Scalar,
+    ) -> [u16; 4] {
+        match self {
+            SceneTexture::Rgb565(t) => sample_any_q8(t, filter, wrap_u, wrap_v, u, v),
+            SceneTexture::Rgb888(t) => sample_any_q8(t, filter, wrap_u, wrap_v, u, v),
+            SceneTexture::Gray8(t) => sample_any_q8(t, filter, wrap_u, wrap_v, u, v),
+            SceneTexture::Rgba8888(t) => sample_any_q8(t, filter, wrap_u, wrap_v, u, v),
+            SceneTexture::Argb4444(t) => sample_any_q8(t, filter, wrap_u, wrap_v, u, v),
+            SceneTexture::Palette8(t) => sample_any_q8(t, filter, wrap_u, wrap_v, u, v),
+        }
+    }
+
     /// Width and height in texels.
     pub fn size(&self) -> (u32, u32) {
         match self {
@@ -499,8 +520,34 @@ impl SceneTexture<'_> {
     }
 }
 
-/// One sample with runtime-chosen filter and wraps: a match per sample (the scene layer's
-/// price for materials chosen at run time; the core's shaders choose them by type).
+/// Runs `$body` with the type aliases `$wu`, `$wv` bound to the wrap types of the runtime
+/// modes `$u`, `$v`: one match per sample (the scene layer's price for materials chosen at run
+/// time; the core's shaders choose them by type).
+macro_rules! with_wraps {
+    ($u:expr, $v:expr, |$wu:ident, $wv:ident| $body:expr) => {{
+        use crate::texture::{ClampToEdge, MirroredRepeat, Repeat};
+        macro_rules! arm {
+            ($a:ty, $b:ty) => {{
+                type $wu = $a;
+                type $wv = $b;
+                $body
+            }};
+        }
+        match ($u, $v) {
+            (WrapMode::Repeat, WrapMode::Repeat) => arm!(Repeat, Repeat),
+            (WrapMode::Repeat, WrapMode::Clamp) => arm!(Repeat, ClampToEdge),
+            (WrapMode::Repeat, WrapMode::Mirror) => arm!(Repeat, MirroredRepeat),
+            (WrapMode::Clamp, WrapMode::Repeat) => arm!(ClampToEdge, Repeat),
+            (WrapMode::Clamp, WrapMode::Clamp) => arm!(ClampToEdge, ClampToEdge),
+            (WrapMode::Clamp, WrapMode::Mirror) => arm!(ClampToEdge, MirroredRepeat),
+            (WrapMode::Mirror, WrapMode::Repeat) => arm!(MirroredRepeat, Repeat),
+            (WrapMode::Mirror, WrapMode::Clamp) => arm!(MirroredRepeat, ClampToEdge),
+            (WrapMode::Mirror, WrapMode::Mirror) => arm!(MirroredRepeat, MirroredRepeat),
+        }
+    }};
+}
+
+/// One sample with runtime-chosen filter and wraps.
 #[inline]
 fn sample_any<F: crate::texture::TexelFormat>(
     t: &Texture<'_, F>,
@@ -510,36 +557,33 @@ fn sample_any<F: crate::texture::TexelFormat>(
     u: crate::math::Scalar,
     v: crate::math::Scalar,
 ) -> Rgba8 {
-    use crate::texture::{Bilinear, ClampToEdge, MirroredRepeat, Nearest, Repeat};
-    macro_rules! go {
-        ($fi:ty) => {
-            match (wrap_u, wrap_v) {
-                (WrapMode::Repeat, WrapMode::Repeat) => t.sample::<$fi, Repeat, Repeat>(u, v),
-                (WrapMode::Repeat, WrapMode::Clamp) => t.sample::<$fi, Repeat, ClampToEdge>(u, v),
-                (WrapMode::Repeat, WrapMode::Mirror) => {
-                    t.sample::<$fi, Repeat, MirroredRepeat>(u, v)
-                }
-                (WrapMode::Clamp, WrapMode::Repeat) => t.sample::<$fi, ClampToEdge, Repeat>(u, v),
-                (WrapMode::Clamp, WrapMode::Clamp) => {
-                    t.sample::<$fi, ClampToEdge, ClampToEdge>(u, v)
-                }
-                (WrapMode::Clamp, WrapMode::Mirror) => {
-                    t.sample::<$fi, ClampToEdge, MirroredRepeat>(u, v)
-                }
-                (WrapMode::Mirror, WrapMode::Repeat) => {
-                    t.sample::<$fi, MirroredRepeat, Repeat>(u, v)
-                }
-                (WrapMode::Mirror, WrapMode::Clamp) => {
-                    t.sample::<$fi, MirroredRepeat, ClampToEdge>(u, v)
-                }
-                (WrapMode::Mirror, WrapMode::Mirror) => {
-                    t.sample::<$fi, MirroredRepeat, MirroredRepeat>(u, v)
-                }
-            }
-        };
-    }
+    use crate::texture::{Bilinear, Nearest};
     match filter {
-        FilterMode::Nearest => go!(Nearest),
-        FilterMode::Bilinear => go!(Bilinear),
+        FilterMode::Nearest => {
+            with_wraps!(wrap_u, wrap_v, |WU, WV| t.sample::<Nearest, WU, WV>(u, v))
+        }
+        FilterMode::Bilinear => {
+            with_wraps!(wrap_u, wrap_v, |WU, WV| t.sample::<Bilinear, WU, WV>(u, v))
+        }
+    }
+}
+
+/// [`sample_any`] with 8 fraction bits ([`Texture::bilinear_q8`]; a nearest texel is exact).
+#[inline]
+fn sample_any_q8<F: crate::texture::TexelFormat>(
+    t: &Texture<'_, F>,
+    filter: FilterMode,
+    wrap_u: WrapMode,
+    wrap_v: WrapMode,
+    u: crate::math::Scalar,
+    v: crate::math::Scalar,
+) -> [u16; 4] {
+    use crate::texture::Nearest;
+    match filter {
+        FilterMode::Nearest => {
+            let c = with_wraps!(wrap_u, wrap_v, |WU, WV| t.sample::<Nearest, WU, WV>(u, v));
+            [c.r, c.g, c.b, c.a].map(|x| (x as u16) << 8)
+        }
+        FilterMode::Bilinear => with_wraps!(wrap_u, wrap_v, |WU, WV| t.bilinear_q8::<WU, WV>(u, v)),
     }
 }
