@@ -2,7 +2,7 @@
 //! `valgrind --tool=callgrind target/release/examples/profile_s3 <variant> <frames>`.
 //!
 //! Variants: `all`, `dynamic`, `no-shadow`, `no-reflection`, `no-transparency`, `no-texture`,
-//! `no-phong`, `none`.
+//! `no-phong`, `none`; each with the suffix `-affine` for `PerspectiveChoice::Affine`.
 
 use embedded_graphics_core::pixelcolor::Rgb888;
 use fixel::scene::Effects;
@@ -12,7 +12,12 @@ fn main() {
     let variant = args.next().unwrap_or_else(|| "all".into());
     let frames: u32 = args.next().and_then(|f| f.parse().ok()).unwrap_or(1);
     let all = Effects::ALL;
-    let (fx, dynamic) = match variant.as_str() {
+    // `<variant>-affine`: the same with `PerspectiveChoice::Affine` (screen-linear lanes).
+    let (name, affine) = match variant.strip_suffix("-affine") {
+        Some(v) => (v, true),
+        None => (variant.as_str(), false),
+    };
+    let (fx, dynamic) = match name {
         "all" => (all, false),
         "dynamic" => (all, true),
         "no-shadow" => (
@@ -56,7 +61,10 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let s3 = fixel::scenes::s3::scene_with(fx, dynamic).expect("s3");
+    let mut s3 = fixel::scenes::s3::scene_with(fx, dynamic).expect("s3");
+    if affine {
+        s3.settings.perspective = fixel::scene::PerspectiveChoice::Affine;
+    }
     let mut fragments = 0u64;
     for _ in 0..frames {
         let out = fixel::host::render_scene::<Rgb888>(&s3.scene()).expect("render");

@@ -63,7 +63,7 @@ pub trait FragmentShader<const N: usize, C> {
     /// Per-triangle preparation: runs once for every triangle (or clipped piece) about to be
     /// set up, after clipping and projection, on the raw Q16.16 lanes of its three vertices,
     /// and may rewrite them (only for this triangle). Uses: rebasing texture coordinates by
-    /// whole periods ([`crate::texture`]), perspective correction ([`PerspectiveFs`]),
+    /// whole periods ([`crate::texture`]), perspective correction ([`PerspectiveFs`](crate::perspective::PerspectiveFs)),
     /// one colour per face ([`crate::light`]). Called only when
     /// [`FragmentShader::PREPARES`] is `true`; the lanes it leaves must satisfy the varying
     /// limit ([`VARYING_LIMIT_BITS`]).

@@ -194,6 +194,9 @@ fn s1_flat_scene_file_gives_the_rust_pixels_frame_by_frame() {
 
 #[test]
 fn s1_gouraud_scene_file_gives_the_rust_pixels() {
+    // `benches/s1.rs` draws screen-linear Gouraud colour: the scene path's affine setting.
+    // (At the default, exact, setting the scene corrects colour for perspective; its hash
+    // is pinned below.)
     let d = out_dir("s1_gouraud");
     let out = d.join("g.png");
     ok(&[
@@ -203,6 +206,8 @@ fn s1_gouraud_scene_file_gives_the_rust_pixels() {
         p(&out),
         "--frames",
         "150",
+        "--perspective",
+        "affine",
         "-q",
     ]);
     same_pixels(
@@ -269,10 +274,10 @@ fn s3_scene_file_gives_the_rust_pixels_in_bands_rgb565_and_with_effects_off() {
 fn shipped_scenes_render_to_their_pinned_hashes() {
     const PINNED: &[(&str, u32, u64)] = &[
         ("s1-flat", 0, 0xcdb1_002e_9116_6909),
-        ("s1-gouraud", 0, 0xb7ba_1147_f523_cece),
-        ("s3", 0, 0x35e8_1146_c95c_0590),
-        ("showcase", 0, 0x67f0_3ee4_d17c_f8e3),
-        ("showcase", 30, 0xf269_f0bf_2388_422c),
+        ("s1-gouraud", 0, 0x6357_8d16_e370_6da8),
+        ("s3", 0, 0xd118_7c96_003e_bd21),
+        ("showcase", 0, 0x582b_fdce_27e3_cf81),
+        ("showcase", 30, 0xd108_3a09_743f_2752),
     ];
     let d = out_dir("hashes");
     let mut listed: Vec<String> = std::fs::read_dir(root().join("examples/scenes"))

@@ -1,6 +1,9 @@
 //! The render plan: passes, per-draw varyings and buffer sizes, derived from a scene.
 
-use super::{DepthMode, Opacity, Reflection, Scene, SceneError, Shading, MAX_LIGHTS, MAX_OBJECTS};
+use super::{
+    DepthMode, Opacity, PerspectiveChoice, Reflection, Scene, SceneError, Shading, MAX_LIGHTS,
+    MAX_OBJECTS,
+};
 use core::fmt;
 
 /// At most this many passes: a shadow pass per light, an environment pass per object, the
@@ -68,7 +71,10 @@ pub enum LightingKind {
 /// How many Q16.16 lanes of each kind a draw interpolates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Lanes {
-    /// Colour (the untextured, unshadowed Gouraud fast path): 3.
+    /// Colour: 3. Vertex colours, or the lit colour of a plain (untextured, unshadowed,
+    /// opaque) flat or Gouraud draw. Without a `w` lane it is the screen-linear fast path;
+    /// with one (unlit vertex colours under a perspective-correcting setting) the general
+    /// shader corrects it.
     pub color: u8,
     /// Diffuse and specular light (flat, Gouraud): 6.
     pub light: u8,
@@ -363,12 +369,17 @@ fn draw_plan(
         Opacity::Blend if !fx.transparency => Opacity::Cutout,
         op => op,
     };
+    // Screen-linear colour (the classic Gouraud look) only where the perspective knob says
+    // affine; otherwise interpolated colours are perspective-corrected like every other lane.
+    let linear = scene.settings.perspective == PerspectiveChoice::Affine;
     let mut lanes = Lanes::default();
     match lighting {
         LightingKind::Unlit if m.vertex_colors && !textured => lanes.color = 3,
         LightingKind::Unlit => {}
         LightingKind::Flat | LightingKind::Gouraud => {
-            if !textured && shadowed.is_none() && opacity == Opacity::Opaque {
+            let plain = !textured && shadowed.is_none() && opacity == Opacity::Opaque;
+            // A flat face's colour is constant: no interpolation to correct.
+            if plain && (linear || lighting == LightingKind::Flat) {
                 lanes.color = 3;
             } else {
                 lanes.light = 6;
@@ -385,9 +396,10 @@ fn draw_plan(
             lanes.n_dot_l = 1;
         }
     }
-    // Perspective correction needs `w` for every interpolated attribute but Gouraud colour
-    // (screen-linear by definition of the classic Gouraud look).
-    if lanes.light + lanes.normal_position + lanes.uv + lanes.light_space > 0 {
+    // Perspective correction needs `w` for every interpolated attribute; the colour fast
+    // path (screen-linear, or a flat face's constant) needs none.
+    let corrected_color = lanes.color == 3 && !linear && lighting == LightingKind::Unlit;
+    if lanes.light + lanes.normal_position + lanes.uv + lanes.light_space > 0 || corrected_color {
         lanes.w = 1;
     }
     Ok(DrawPlan {

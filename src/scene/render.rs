@@ -9,16 +9,36 @@
 //! | plan | vertex shader | fragment shader | lanes |
 //! |---|---|---|---|
 //! | unlit, untextured | [`TransformVs`] | [`ConstantColor`] | 0 |
-//! | unlit, vertex colours | [`GouraudVs`] | [`GouraudFs`] | 3 |
+//! | unlit, vertex colours, affine | [`GouraudVs`] | [`GouraudFs`] | 3 |
 //! | flat, plain | [`FlatLitVs`] | [`FlatLitFs`] | 3 |
-//! | Gouraud, plain | [`GouraudLitVs`] | [`GouraudFs`] | 3 |
-//! | anything else | `SurfaceVs` | `SurfaceFs` in [`PerspectiveFs`] | light 6 or normal+position 6, uv 2, light-space 3, `n·l` 1, `w` 1 |
+//! | Gouraud, plain, affine | [`GouraudLitVs`] | [`GouraudFs`] | 3 |
+//! | anything else | `SurfaceVs` | `SurfaceFs` in [`PerspectiveFs`] | colour 3, or light 6 or normal+position 6; uv 2, light-space 3, `n·l` 1, `w` 1 |
 //!
-//! "Plain" is untextured, unshadowed and opaque. In the general shader the lighting lanes
+//! "Plain" is untextured, unshadowed and opaque; "affine" is [`PerspectiveChoice::Affine`]:
+//! interpolated colour is screen-linear only there (the classic Gouraud look), and every other
+//! perspective setting corrects it through the general shader, like every other lane. In the
+//! general shader unlit vertex colours are three Q16.16 colour lanes; the lighting lanes
 //! carry, for flat and Gouraud, the white-base light `255·(A + Σ kd·L·n·l)` and the specular
 //! light per channel (so that a texel or the shadow can scale them per pixel); for Phong and
 //! reflection, the world normal and position. A fragment's colour is
 //! `ambient + vis·(lit - ambient)` with `vis` the shadow visibility (`0..=255`, 255 = lit).
+//!
+//! # Bit budget of the general fragment shader
+//!
+//! | value | format | range | why it fits |
+//! |---|---|---|---|
+//! | base colour `b` (texel × material) | 8 fraction bits (`255 << 8` = full) | `< 2^16` | [`crate::texture::Texture::bilinear_q8`]; `tx·m < 2^24` before `/ 255` |
+//! | light lanes `d`, `s` (flat, Gouraud) | Q16.16 colour units | `<= 256 << 16 = 2^24` | saturated by [`Lighting::evaluate`] |
+//! | `lit = amb + vis·(d - amb)/255` | Q16.16, `i64` | `|·| < 2^25` | `vis <= 255`, `|d - amb| < 2^25` |
+//! | `b·lit / (255·2^8)` | `i64` | product `< 2^16·2^25 = 2^41` | |
+//! | `vis·s / 255` | `i64` | `< 2^32` | |
+//! | Phong `evaluate_q8` | `u64` inside | `< 2^55` | [`crate::light`] module docs |
+//! | ambient term `b·A >> 8` | `u64` | `< 2^16·2^17` | `A <= 2^16` raw |
+//! | vertex-colour lanes | Q16.16 colour units | `<= 255 << 16 < 2^24` | the perspective headroom's bound (`2^(30 - 5)`) |
+//!
+//! The texel keeps its 8 fraction bits through the material colour and the lighting, and the
+//! colour is rounded once, at the end (the 8-bit `bilinear` would round the texel first and
+//! add up to half an LSB).
 //!
 //! # Environment faces
 //!
@@ -198,6 +218,8 @@ type EnvMap<'s> = CubeMap<'s, format::Rgb565>;
 #[derive(Clone, Copy)]
 pub(crate) struct Surface<'s> {
     kind: LightingKind,
+    /// Unlit vertex colours in lanes 0..3 (Q16.16 colour units), perspective-corrected.
+    vertex_colors: bool,
     base: Rgb888,
     alpha: u8,
     texture: Option<(SceneTexture<'s>, WrapMode, WrapMode)>,
@@ -275,41 +297,43 @@ fn rgb(t: Rgba8) -> Rgb888 {
     Rgb888::new(t.r, t.g, t.b)
 }
 
-/// `round(a·b / 255)` for `a, b <= 255`.
-#[inline(always)]
-fn mul255(a: u32, b: u32) -> u32 {
-    let t = a * b + 128;
-    (t + (t >> 8)) >> 8
-}
-
 impl Surface<'_> {
-    /// The base colour and alpha at a fragment.
+    /// The base colour with 8 fraction bits per channel (`255 << 8` = full) and the alpha at
+    /// a fragment. A texel is kept to 8 fraction bits ([`SceneTexture::sample_q8`]) through
+    /// the material colour and the lighting, so the fragment's colour is rounded once.
     #[inline(always)]
-    fn base_at(&self, v: &[i32]) -> (Rgb888, u8) {
+    fn base_at(&self, v: &[i32]) -> ([u32; 3], u8) {
         match self.texture {
             Some((t, wu, wv)) => {
                 let u = Scalar::from_bits(lane(v, self.uv));
                 let w = Scalar::from_bits(lane(v, self.uv + 1));
-                let tx = t.sample(self.filter, wu, wv, u, w);
-                let base = if self.base == Rgb888::WHITE {
-                    rgb(tx)
-                } else {
-                    Rgb888::new(
-                        mul255(tx.r as u32, self.base.r() as u32) as u8,
-                        mul255(tx.g as u32, self.base.g() as u32) as u8,
-                        mul255(tx.b as u32, self.base.b() as u32) as u8,
-                    )
-                };
-                (base, mul255(tx.a as u32, self.alpha as u32) as u8)
+                let tx = t.sample_q8(self.filter, wu, wv, u, w);
+                let m = [self.base.r(), self.base.g(), self.base.b()];
+                let base: [u32; 3] = core::array::from_fn(|c| {
+                    if m[c] == 255 {
+                        tx[c] as u32
+                    } else {
+                        // <= 255·2^8 · 255 < 2^24; rounded, still 8 fraction bits.
+                        (tx[c] as u32 * m[c] as u32 + 127) / 255
+                    }
+                });
+                // round(a·alpha / (255·2^8)): < 2^24.
+                let alpha = (tx[3] as u32 * self.alpha as u32 + 255 * 128) / (255 * 256);
+                (base, alpha as u8)
             }
-            None => (self.base, self.alpha),
+            None => (
+                [self.base.r(), self.base.g(), self.base.b()].map(|c| (c as u32) << 8),
+                self.alpha,
+            ),
         }
     }
 
     /// The lit colour at a fragment and its alpha.
     #[inline(always)]
     fn color_at(&self, v: &[i32]) -> (Rgb888, u8) {
-        let (base, alpha) = self.base_at(v);
+        let (b, alpha) = self.base_at(v);
+        let round8 = |q: u32| ((q + 128) >> 8).min(255) as u8;
+        let base8 = || Rgb888::new(round8(b[0]), round8(b[1]), round8(b[2]));
         let vis = match &self.shadow {
             Some(sh) => {
                 let n_dot_l = match self.kind {
@@ -329,9 +353,12 @@ impl Surface<'_> {
             }
             None => 255,
         };
-        let b = [base.r(), base.g(), base.b()].map(|c| c as u32);
         let out = match self.kind {
-            LightingKind::Unlit => return (base, alpha),
+            LightingKind::Unlit if self.vertex_colors => {
+                let ch = |k: usize| ((lane(v, k) + (1 << 15)) >> 16).clamp(0, 255) as u8;
+                return (Rgb888::new(ch(0), ch(1), ch(2)), alpha);
+            }
+            LightingKind::Unlit => return (base8(), alpha),
             LightingKind::Flat | LightingKind::Gouraud => {
                 // Lanes 0..3: white-base light (Q16.16 colour units, ambient included);
                 // 3..6: specular light.
@@ -341,18 +368,20 @@ impl Surface<'_> {
                     let d = lane(v, c) as i64;
                     let s = lane(v, 3 + c).max(0) as i64;
                     let lit = amb as i64 + (vis as i64 * (d - amb as i64)) / 255;
-                    // base·lit/255 + vis·s/255, Q16.16 colour units.
-                    *o = (b[c] as i64 * lit.max(0)) / 255 + (vis as i64 * s) / 255;
+                    // base·lit/255 + vis·s/255, Q16.16 colour units (base has 8 fraction
+                    // bits: < 2^16 · 2^24 = 2^40).
+                    *o = (b[c] as i64 * lit.max(0)) / (255 * 256) + (vis as i64 * s) / 255;
                 }
                 o
             }
             LightingKind::Phong => {
                 let n = normalize([lane(v, 0), lane(v, 1), lane(v, 2)]);
                 let p = [lane(v, 3), lane(v, 4), lane(v, 5)];
-                let full = self.lighting.evaluate(base, 255, n, p);
+                let full = self.lighting.evaluate_q8(b.map(|c| c as u16), 255, n, p);
                 let mut o = [0i64; 3];
                 for (c, o) in o.iter_mut().enumerate() {
-                    let amb = (b[c] * self.ambient) as i64; // Q16.16 colour units
+                    // Q16.16 colour units: base (Q8, < 2^16) · ambient (<= 2^16) >> 8.
+                    let amb = ((b[c] as u64 * self.ambient as u64) >> 8) as i64;
                     *o = amb + (vis as i64 * (full[c] as i64 - amb)) / 255;
                 }
                 o
@@ -368,7 +397,10 @@ impl Surface<'_> {
                         FilterMode::Nearest => env.sample::<Nearest>(r),
                         FilterMode::Bilinear => env.sample::<Bilinear>(r),
                     },
-                    None => Rgba8::opaque(base.r(), base.g(), base.b()),
+                    None => {
+                        let c = base8();
+                        Rgba8::opaque(c.r(), c.g(), c.b())
+                    }
                 };
                 return (rgb(c), alpha);
             }
@@ -415,7 +447,15 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
         let mut lanes = [0i32; N];
         let p = s.transforms.world_position(v.position)?;
         match s.kind {
-            LightingKind::Unlit => {}
+            LightingKind::Unlit => {
+                if s.vertex_colors {
+                    // Q16.16 colour units (< 2^24, the perspective headroom's bound).
+                    let c = v.color?;
+                    for (k, c) in [c.r(), c.g(), c.b()].into_iter().enumerate() {
+                        set(&mut lanes, k, (c as i32) << 16);
+                    }
+                }
+            }
             LightingKind::Flat => {
                 for (k, c) in p.iter().enumerate() {
                     set(&mut lanes, k, *c);
@@ -423,8 +463,7 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
             }
             LightingKind::Gouraud => {
                 let n = s.transforms.world_normal(v.normal?);
-                let d = s.lighting.evaluate(Rgb888::WHITE, 0, n, p);
-                let sp = s.lighting.evaluate(Rgb888::BLACK, 255, n, p);
+                let (d, sp) = s.lighting.evaluate_split(n, p);
                 for k in 0..3 {
                     set(&mut lanes, k, d[k] as i32);
                     set(&mut lanes, 3 + k, sp[k] as i32);
@@ -496,8 +535,7 @@ where
                 (sum / 3) as i32
             };
             let c = [third(0), third(1), third(2)];
-            let d = s.lighting.evaluate(Rgb888::WHITE, 0, n, c);
-            let sp = s.lighting.evaluate(Rgb888::BLACK, 255, n, c);
+            let (d, sp) = s.lighting.evaluate_split(n, c);
             let nl = s.shadow.map(|sh| sh.n_dot_l(n).to_bits());
             for l in lanes.iter_mut() {
                 for k in 0..3 {
@@ -620,6 +658,7 @@ fn prepare<'s>(
     let uv = (l.color + l.light + l.normal_position) as usize;
     let surface = Surface {
         kind: plan.lighting,
+        vertex_colors: plan.lighting == LightingKind::Unlit && l.color == 3,
         base: m.color,
         alpha: m.alpha,
         texture: if plan.textured {
@@ -767,7 +806,7 @@ where
         let fs = ConstantColor(C::from(s.base));
         return go::<0, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort);
     }
-    if l.color == 3 {
+    if l.color == 3 && l.w == 0 {
         return match d.plan.lighting {
             LightingKind::Flat => {
                 let vs = FlatLitVs {
@@ -1027,8 +1066,7 @@ where
         .find(|p| matches!(p, Pass::Shadow { .. }))
     {
         if let super::LightSource::Directional { direction } = scene.lights[light].source {
-            let (lo, hi) = shadow_bounds(scene);
-            let ls = LightSpace::directional_box(direction, lo, hi).map_err(SceneError::Shadow)?;
+            let ls = shadow_light_space(scene, direction)?;
             let n = (size * size) as usize;
             let mut map =
                 ShadowMap::new(&mut buffers.shadow[..n], size, ls).map_err(SceneError::Shadow)?;
@@ -1204,6 +1242,25 @@ where
     })
     .map_err(|e| render_error(e, SceneRenderError::Target))?;
     Ok(*r.stats())
+}
+
+/// The light space of a scene's shadow map for a directional light travelling along
+/// `direction`: [`LightSpace::directional_box`] fitted to the world-space bounding box of every
+/// object that casts or receives a shadow (the box `scene::render` draws the map in).
+///
+/// ```
+/// use fixel::scenes::s3;
+/// use fixel::scene::{shadow_light_space, Effects};
+/// let s3 = s3::scene(Effects::ALL).unwrap();
+/// let ls = shadow_light_space(&s3.scene(), [-1.0, -2.0, -1.0]).unwrap();
+/// assert!(ls.toward_light().y.to_num::<f32>() > 0.8);
+/// ```
+pub fn shadow_light_space(
+    scene: &Scene<'_>,
+    direction: [f32; 3],
+) -> Result<LightSpace, SceneError> {
+    let (lo, hi) = shadow_bounds(scene);
+    LightSpace::directional_box(direction, lo, hi).map_err(SceneError::Shadow)
 }
 
 /// The world-space bounding box of every object that casts or receives a shadow.
