@@ -148,7 +148,9 @@ pub struct GouraudVs {
 }
 
 impl VertexShader<3> for GouraudVs {
-    #[inline]
+    // Always inlined: `GouraudPerspectiveVs` calls it too, and at opt-level "s" a second
+    // caller would otherwise make it a call in the Cortex-M vertex loop.
+    #[inline(always)]
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<3>> {
         let c = v.color.unwrap_or(Rgb888::WHITE);
         Some(ClipVertex {
@@ -159,6 +161,39 @@ impl VertexShader<3> for GouraudVs {
                 Scalar::from_num(c.b()),
             ],
         })
+    }
+}
+
+/// [`GouraudVs`] for perspective-correct colour: the three colour lanes, then the clip `w` in
+/// a fourth ([`crate::perspective::with_clip_w`], the lane convention of
+/// [`PerspectiveFs`](crate::perspective::PerspectiveFs)), for [`GouraudFs`] or
+/// [`GouraudRgb565Fs`] wrapped in `PerspectiveFs`. The colour lanes are at most `255 << 16`
+/// raw, within the `2^(30 - HEADROOM)` promise for `HEADROOM <= 6`.
+///
+/// ```
+/// use fixel::math::Mat4;
+/// use fixel::mesh::VertexAttributes;
+/// use fixel::shader::{GouraudPerspectiveVs, VertexShader};
+/// let vs = GouraudPerspectiveVs { mvp: Mat4::IDENTITY };
+/// let at = VertexAttributes { position: fixel::math::Vec3::ZERO, color: None, normal: None, uv: None };
+/// let v = vs.shade(&at).unwrap(); // no colour: white; w = 1
+/// assert_eq!(v.varyings.map(|l| l.to_bits()), [255 << 16, 255 << 16, 255 << 16, 1 << 16]);
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct GouraudPerspectiveVs {
+    /// Model-view-projection matrix.
+    pub mvp: Mat4,
+}
+
+impl VertexShader<4> for GouraudPerspectiveVs {
+    #[inline]
+    fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<4>> {
+        let c = GouraudVs { mvp: self.mvp }.shade(v)?;
+        let [r, g, b] = c.varyings;
+        Some(crate::perspective::with_clip_w(ClipVertex {
+            position: c.position,
+            varyings: [r, g, b, Scalar::ZERO],
+        }))
     }
 }
 
@@ -196,6 +231,16 @@ impl<C: From<Rgb888>> FragmentShader<3, C> for GouraudFs {
             lane_to_u8(v[1]),
             lane_to_u8(v[2]),
         )))
+    }
+}
+
+/// The first three of four lanes (the fourth is [`GouraudPerspectiveVs`]'s `w`).
+impl<C: From<Rgb888>> FragmentShader<4, C> for GouraudFs {
+    const MAY_DISCARD: bool = false;
+
+    #[inline(always)]
+    fn shade(&self, v: &[Scalar; 4]) -> Option<C> {
+        FragmentShader::<3, C>::shade(self, &[v[0], v[1], v[2]])
     }
 }
 
@@ -281,6 +326,16 @@ impl FragmentShader<3, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRg
             *c = RawU16::new(raw).into();
             (r, g, b) = (r.wrapping_add(dr), g.wrapping_add(dg), b.wrapping_add(db));
         }
+    }
+}
+
+/// The first three of four lanes (the fourth is [`GouraudPerspectiveVs`]'s `w`).
+impl FragmentShader<4, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRgb565Fs {
+    const MAY_DISCARD: bool = false;
+
+    #[inline(always)]
+    fn shade(&self, v: &[Scalar; 4]) -> Option<embedded_graphics_core::pixelcolor::Rgb565> {
+        FragmentShader::<3, _>::shade(self, &[v[0], v[1], v[2]])
     }
 }
 

@@ -44,6 +44,8 @@ const M4: Image = Image {
     variants: &[
         ("flat", SphereShading::Flat),
         ("gouraud", SphereShading::Gouraud),
+        ("gouraud-every16", SphereShading::GouraudEvery16),
+        ("gouraud-exact", SphereShading::GouraudExact),
     ],
 };
 

@@ -272,8 +272,14 @@ fn s1_model(angle: f32, out: &mut Mat4F) -> Result<(), MatrixError> {
 pub enum SphereShading {
     /// One constant colour.
     Flat,
-    /// Interpolated per-vertex colours.
+    /// Interpolated per-vertex colours, linear in screen space.
     Gouraud,
+    /// The same colours perspective-corrected at every pixel (the exact setting:
+    /// [`GouraudPerspectiveVs`](crate::shader::GouraudPerspectiveVs) and
+    /// `PerspectiveFs<_, Exact, 5>`).
+    GouraudExact,
+    /// Perspective-corrected every 16 pixels of a span, linear between (`Subdivided<4>`).
+    GouraudEvery16,
 }
 
 /// S2 width.
@@ -303,7 +309,44 @@ where
     match shading {
         SphereShading::Flat => render_s2_flat(frame, color, depth, None, target, stats),
         SphereShading::Gouraud => render_s2_gouraud(frame, color, depth, None, target, stats),
+        SphereShading::GouraudExact => {
+            render_s2_gouraud_perspective::<_, crate::perspective::Exact>(
+                frame, color, depth, None, target, stats,
+            )
+        }
+        SphereShading::GouraudEvery16 => render_s2_gouraud_perspective::<
+            _,
+            crate::perspective::Subdivided<4>,
+        >(frame, color, depth, None, target, stats),
     }
+}
+
+/// S2 Gouraud with perspective-correct colour in mode `M` (5 bits of headroom): with `cache`
+/// (994 entries of 32 bytes), vertices are shaded once per frame, without it once per
+/// triangle and band. The output is the same bits either way.
+pub fn render_s2_gouraud_perspective<T, M>(
+    frame: u32,
+    color: &mut [Rgb565],
+    depth: &mut [u16],
+    cache: Option<&mut [PostVertex<4>]>,
+    target: &mut T,
+    stats: &mut crate::Stats,
+) -> Result<(), crate::RenderError<T::Error>>
+where
+    T: DrawTarget<Color = Rgb565>,
+    M: crate::perspective::PerspectiveMode,
+{
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::RenderError::Matrix)?;
+    let fs = crate::perspective::PerspectiveFs::<_, M, 5>::new(crate::shader::GouraudRgb565Fs);
+    render_s2(
+        &crate::shader::GouraudPerspectiveVs { mvp },
+        &fs,
+        color,
+        depth,
+        cache,
+        target,
+        stats,
+    )
 }
 
 /// S2 flat: with `cache` (994 entries of 16 bytes), vertices are shaded once per frame,

@@ -41,13 +41,14 @@ use cortex_m_semihosting::{debug, hprint, hprintln};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
+use fixel::perspective::{Exact, PerspectiveFs, Subdivided};
 use fixel::pipeline::{BinnedMesh, OnTheFly, TriangleBin, VertexSource};
 use fixel::prelude::*;
 use fixel::scenes::{
     s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_TRIANGLES,
     SPHERE_VERTICES,
 };
-use fixel::shader::GouraudRgb565Fs;
+use fixel::shader::{GouraudPerspectiveVs, GouraudRgb565Fs};
 
 pub use clock::Clock;
 pub use sink::{FlushError, FrameSink, FrameSummary};
@@ -66,8 +67,12 @@ pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
 pub enum Variant {
     /// One constant colour.
     Flat,
-    /// Per-vertex colour, interpolated.
+    /// Per-vertex colour, interpolated linearly in screen space.
     Gouraud,
+    /// The same colours perspective-corrected at every pixel (the exact setting).
+    GouraudExact,
+    /// Perspective-corrected every 16 pixels of a span.
+    GouraudEvery16,
 }
 
 impl Variant {
@@ -76,6 +81,8 @@ impl Variant {
         match self {
             Variant::Flat => "flat",
             Variant::Gouraud => "gouraud",
+            Variant::GouraudExact => "gouraud-exact",
+            Variant::GouraudEvery16 => "gouraud-every16",
         }
     }
 }
@@ -162,6 +169,22 @@ fn all_frames<const CHUNK: usize, const CACHED: bool>(
             }
             (Geometry::Cached, Variant::Gouraud) => {
                 cached::<CHUNK, 3, GouraudVs, _>(&cx, variant, &GouraudRgb565Fs, bufs)
+            }
+            (Geometry::PerBand, Variant::GouraudExact) => {
+                let fs = PerspectiveFs::<_, Exact, 5>::new(GouraudRgb565Fs);
+                per_band::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
+            }
+            (Geometry::PerBand, Variant::GouraudEvery16) => {
+                let fs = PerspectiveFs::<_, Subdivided<4>, 5>::new(GouraudRgb565Fs);
+                per_band::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
+            }
+            (Geometry::Cached, Variant::GouraudExact) => {
+                let fs = PerspectiveFs::<_, Exact, 5>::new(GouraudRgb565Fs);
+                cached::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
+            }
+            (Geometry::Cached, Variant::GouraudEvery16) => {
+                let fs = PerspectiveFs::<_, Subdivided<4>, 5>::new(GouraudRgb565Fs);
+                cached::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
             }
         };
     }
@@ -252,6 +275,20 @@ fn quad_frame(
                 tile.draw(&mesh, &vs, &GouraudRgb565Fs, &state)
             })
         }
+        Variant::GouraudExact => {
+            let vs = GouraudPerspectiveVs {
+                mvp: Mat4::IDENTITY,
+            };
+            let fs = PerspectiveFs::<_, Exact, 5>::new(GouraudRgb565Fs);
+            r.render(&mut sink, |tile| tile.draw(&mesh, &vs, &fs, &state))
+        }
+        Variant::GouraudEvery16 => {
+            let vs = GouraudPerspectiveVs {
+                mvp: Mat4::IDENTITY,
+            };
+            let fs = PerspectiveFs::<_, Subdivided<4>, 5>::new(GouraudRgb565Fs);
+            r.render(&mut sink, |tile| tile.draw(&mesh, &vs, &fs, &state))
+        }
     };
     let insns = cx.clock.insns(cx.clock.now() - t0) as u32;
     done.ok()?;
@@ -303,6 +340,17 @@ trait WithMvp {
 impl WithMvp for TransformVs {
     fn new() -> Self {
         TransformVs {
+            mvp: Mat4::IDENTITY,
+        }
+    }
+    fn mvp_mut(&mut self) -> &mut Mat4 {
+        &mut self.mvp
+    }
+}
+
+impl WithMvp for GouraudPerspectiveVs {
+    fn new() -> Self {
+        GouraudPerspectiveVs {
             mvp: Mat4::IDENTITY,
         }
     }

@@ -1,4 +1,5 @@
-//! fixel S2 on a Cortex-M4F (QEMU `mps2-an386`, 64 KB RAM budget): flat and Gouraud.
+//! fixel S2 on a Cortex-M4F (QEMU `mps2-an386`, 64 KB RAM budget): flat, and Gouraud with
+//! screen-linear, every-16-pixels and exact perspective-correct colour (the perspective knob).
 #![no_std]
 #![no_main]
 
@@ -8,7 +9,12 @@ use fixel_fw_common::{Board, Variant};
 static BOARD: Board = Board {
     name: "m4",
     machine: "mps2-an386",
-    variants: &[Variant::Flat, Variant::Gouraud],
+    variants: &[
+        Variant::Flat,
+        Variant::Gouraud,
+        Variant::GouraudEvery16,
+        Variant::GouraudExact,
+    ],
     systick_hz: 25_000_000, // SYSCLK_FRQ of QEMU's mps2 boards
 };
 
