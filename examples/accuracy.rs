@@ -43,7 +43,7 @@ use fixel::scene::{
 };
 use fixel_run::{Knob, Owned};
 use measure::{combine, rmse, time_interleaved, Job, Row, Timing};
-use reference::SceneTruth;
+use reference::{SceneTruth, ShadowTruth};
 use s1::Variant;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -219,7 +219,7 @@ fn s1_sweep(v: Variant, knobs: Vec<usize>) -> Result<Sweep, String> {
     let frames: Vec<Owned> = S1_FRAMES.iter().map(|&k| s1::scene(v, k)).collect();
     let truths = frames
         .iter()
-        .map(|o| reference::render(&o.scene()))
+        .map(|o| reference::render(&o.scene(), ShadowTruth::Map(o.settings.shadow_filter)))
         .collect::<Result<_, _>>()?;
     Ok(Sweep {
         name: v.name().into(),
@@ -228,6 +228,98 @@ fn s1_sweep(v: Variant, knobs: Vec<usize>) -> Result<Sweep, String> {
         knobs,
         depth_order: false,
     })
+}
+
+/// The Cortex-M4 section: instructions per frame of the knob settings the firmware harness
+/// runs (S2, the core path), from `results/firmware.md` as `firmware/run.sh` writes it, next to
+/// the host error of the same shaders on S1.
+fn cortex_m4_section(rows: &[Row]) -> String {
+    let mut out = String::from("## Cortex-M4 instructions (S2 under QEMU)\n\n");
+    let Ok(text) = std::fs::read_to_string("results/firmware.md") else {
+        out.push_str(
+            "`results/firmware.md` is missing: run `firmware/run.sh > results/firmware.md` \
+             (it needs `qemu-system-arm` and the thumb targets) and this example again.\n\n",
+        );
+        return out;
+    };
+    // `| m4 | variant | frame 0 | frame 50 | frame 100 | frame 150 | flush | total | geometry |
+    // shaded | insns/px | raster insns/px |` and `| m4 | variant | full | half | px | per px |`.
+    let mut frames = Vec::new();
+    let mut loops = Vec::new();
+    for line in text.lines().filter(|l| l.starts_with("| m4 | ")) {
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        match cells.len() {
+            12 => frames.push((
+                cells[1].to_string(),
+                cells[2].to_string(),
+                cells[11].to_string(),
+            )),
+            6 => loops.push((cells[1].to_string(), cells[5].trim_matches('*').to_string())),
+            _ => {}
+        }
+    }
+    let host = |scene: &str, setting: &str| {
+        rows.iter()
+            .find(|r| r.scene == scene && r.setting == setting)
+    };
+    let core = "fixel, vertex cache (benches/s1.rs)";
+    let error_of = |variant: &str| {
+        let row = match variant {
+            "flat" => host("S1 flat", core),
+            "gouraud" => host("S1 gouraud", core),
+            // The scene path's every-16 setting: the same interpolation of the same colours.
+            "gouraud-every16" => host("S1 gouraud", "every 16 px"),
+            "gouraud-exact" => host(
+                "S1 gouraud",
+                "fixel, vertex cache, perspective-correct colour (exact)",
+            ),
+            _ => None,
+        };
+        row.map_or("-".to_string(), |r| {
+            format!(
+                "{:.3} mean, {} over 1 LSB",
+                r.metrics.mean_error, r.metrics.off_by_more_than_1
+            )
+        })
+    };
+    let _ = writeln!(
+        out,
+        "`firmware/run.sh` (opt-level \"s\", `-icount shift=0`) renders S2 (S1 at 240x240, Rgb565, \
+         240x16 bands, vertex cache) on the Cortex-M4F for the knob settings its image carries: \
+         the shading (flat, Gouraud) and the perspective correction of Gouraud colour \
+         (screen-linear, every 16 pixels, exact). Instructions per frame exclude the harness's \
+         flush; the pixel loop is the per-pixel cost of the raster inner loop alone (a \
+         full-screen quad minus its half). Error: the same shader on S1 on the host, over the 20 \
+         frames (the table above). Bit-identity with the host is asserted by \
+         `tests/firmware_qemu.rs`.\n\n\
+         | variant | frame 0 instructions | raster instructions per shaded pixel | pixel loop per pixel | host error (S1) |\n\
+         |---|---:|---:|---:|---|"
+    );
+    for (variant, f0, raster) in &frames {
+        let lp = loops
+            .iter()
+            .find(|(v, _)| v == variant)
+            .map_or("-", |(_, p)| p.as_str());
+        let _ = writeln!(
+            out,
+            "| {variant} | {f0} | {raster} | {lp} | {} |",
+            error_of(variant)
+        );
+    }
+    out.push('\n');
+    out
+}
+
+/// Coverage mismatches over the S1 frames against the ideal geometry of each truth.
+fn unsnapped_mismatches(truths: &[SceneTruth], mut covered: impl FnMut(u32) -> Vec<bool>) -> usize {
+    S1_FRAMES
+        .iter()
+        .zip(truths)
+        .map(|(&k, t)| {
+            let c = covered(k);
+            c.iter().zip(&t.unsnapped).filter(|(a, b)| a != b).count()
+        })
+        .sum()
 }
 
 /// A peer's (or the core path's) frames measured against the truths.
@@ -309,7 +401,7 @@ struct Breakdown {
     /// ... of which a 4-neighbour shows another object.
     silhouette: usize,
     /// ... of which (not at a silhouette) a receiver whose colour is the reference's lit and
-    /// shadowed colours mixed in another proportion than the reference's 0 or 1 (to within
+    /// shadowed colours mixed in another proportion than the reference's visibility (to within
     /// 1.5 LSB): a shadow-map or filter visibility error.
     shadow_edge: usize,
     /// Those neither at a silhouette nor near a shadow edge, and how many of them are at most
@@ -345,14 +437,10 @@ fn breakdown(frames: &[Owned], truths: &[SceneTruth]) -> Result<Breakdown, Strin
         // fixel's colour as `shadowed + v·(lit - shadowed)`: the visibility it used, and how
         // far the colour is from that line.
         let visibility_differs = |i: usize| {
-            let (Some(s), Some(other)) = (truth.shadow[i], truth.other_visibility[i]) else {
+            let Some(sh) = truth.shadow[i] else {
                 return false;
             };
-            let (lit, dark) = if s {
-                (other, truth.rgb[i])
-            } else {
-                (truth.rgb[i], other)
-            };
+            let (lit, dark) = (sh.lit, sh.dark);
             let f: [f64; 3] = core::array::from_fn(|c| f64::from(rgb[3 * i + c]));
             let d: [f64; 3] = core::array::from_fn(|c| lit[c] - dark[c]);
             let dd: f64 = d.iter().map(|v| v * v).sum();
@@ -363,8 +451,7 @@ fn breakdown(frames: &[Owned], truths: &[SceneTruth]) -> Result<Breakdown, Strin
             let off_line = (0..3)
                 .map(|c| (f[c] - dark[c] - v * d[c]).abs())
                 .fold(0.0, f64::max);
-            let truth_v = if s { 0.0 } else { 1.0 };
-            off_line <= 1.5 && (v - truth_v).abs() > 0.01
+            off_line <= 1.5 && (v - sh.visibility).abs() > 0.01
         };
         let scene = o.scene();
         for y in 0..h {
@@ -509,7 +596,7 @@ fn main() -> Result<(), String> {
     // ---- S1 ----
     eprintln!("S1 references ({} frames x 3 variants)", S1_FRAMES.len());
     let flat = s1_sweep(Variant::Flat, vec![0])?;
-    let gouraud = s1_sweep(Variant::Gouraud, vec![0, 1])?;
+    let gouraud = s1_sweep(Variant::Gouraud, vec![0, 1, 2, 3])?;
     let lit = s1_sweep(Variant::Lit, vec![0, 2, 3, 4])?;
     let mut flat_cases = flat.cases()?;
     let mut gouraud_cases = gouraud.cases()?;
@@ -517,8 +604,16 @@ fn main() -> Result<(), String> {
 
     // Core API and peers: errors now, times below in the same interleaved run.
     eprintln!("S1 core API and peers");
-    let core_flat = measure_frames(&flat.truths, |k| s1::FixelCore::new().frame(k, false))?;
-    let core_gouraud = measure_frames(&gouraud.truths, |k| s1::FixelCore::new().frame(k, true))?;
+    let core = |c: s1::Core| move |k| s1::FixelCore::new().frame(k, c);
+    let core_flat = measure_frames(&flat.truths, core(s1::Core::Flat))?;
+    let core_gouraud = measure_frames(&gouraud.truths, core(s1::Core::Gouraud))?;
+    let core_gouraud_exact = measure_frames(&gouraud.truths, core(s1::Core::GouraudExact))?;
+    // Coverage against the ideal geometry (unrounded clip positions, no snapping).
+    let unsnapped_core = unsnapped_mismatches(&flat.truths, |k| {
+        s1::FixelCore::new().frame(k, s1::Core::Flat).covered
+    });
+    let unsnapped_euc =
+        unsnapped_mismatches(&flat.truths, |k| s1::Euc::new().frame(k, true).covered);
     let mut euc = s1::Euc::new();
     let euc_flat = measure_frames(&flat.truths, |k| euc.frame(k, true))?;
     let euc_gouraud = measure_frames(&gouraud.truths, |k| euc.frame(k, false))?;
@@ -529,8 +624,9 @@ fn main() -> Result<(), String> {
     let mut jobs = flat.jobs(&flat_cases)?;
     jobs.extend(gouraud.jobs(&gouraud_cases)?);
     jobs.extend(lit.jobs(&lit_cases)?);
-    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, false));
-    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, true));
+    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, s1::Core::Flat));
+    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, s1::Core::Gouraud));
+    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, s1::Core::GouraudExact));
     jobs.push(s1::Euc::new().into_job(&S1_FRAMES, true));
     jobs.push(s1::Euc::new().into_job(&S1_FRAMES, false));
     jobs.push(s1::Emb3d::new().into_job(&S1_FRAMES));
@@ -545,8 +641,8 @@ fn main() -> Result<(), String> {
         c.time = t.next().ok_or("missing time")?;
     }
     let mut next = || t.next().ok_or("missing time");
-    let (t_core_flat, t_core_gouraud, t_euc_flat, t_euc_gouraud, t_emb) =
-        (next()?, next()?, next()?, next()?, next()?);
+    let (t_core_flat, t_core_gouraud, t_core_gouraud_exact) = (next()?, next()?, next()?);
+    let (t_euc_flat, t_euc_gouraud, t_emb) = (next()?, next()?, next()?);
     let (flat_rows, gouraud_rows, lit_rows) = (
         rows_of("S1 flat", &flat_cases),
         rows_of("S1 gouraud", &gouraud_cases),
@@ -564,6 +660,7 @@ fn main() -> Result<(), String> {
             peer,
         };
     let core_name = "fixel, vertex cache (benches/s1.rs)";
+    let core_exact_name = "fixel, vertex cache, perspective-correct colour (exact)";
     let peer_rows = [
         peer(
             "S1 flat",
@@ -603,6 +700,15 @@ fn main() -> Result<(), String> {
         ),
         peer(
             "S1 gouraud",
+            "core API",
+            core_exact_name,
+            t_core_gouraud_exact,
+            gouraud_default,
+            core_gouraud_exact,
+            false,
+        ),
+        peer(
+            "S1 gouraud",
             "peer",
             "euc 0.5",
             t_euc_gouraud,
@@ -620,12 +726,16 @@ fn main() -> Result<(), String> {
     eprintln!("S3 reference");
     let s3_base = Owned::s3();
     let t = Instant::now();
-    let s3_truth = reference::render(&s3_base.scene())?;
+    let s3_truth = reference::render(
+        &s3_base.scene(),
+        ShadowTruth::Map(s3_base.settings.shadow_filter),
+    )?;
     eprintln!(
-        "  reference in {:.1} s: {} receiver pixels, {} in shadow; pane over {} pixels, {} cut",
+        "  reference in {:.1} s: {} receiver pixels, {} in shadow, {} in a penumbra; pane over {} pixels, {} cut",
         t.elapsed().as_secs_f64(),
         s3_truth.receivers,
         s3_truth.shadowed,
+        s3_truth.penumbra,
         s3_truth.blended,
         s3_truth.cut
     );
@@ -650,12 +760,38 @@ fn main() -> Result<(), String> {
         c.time = t;
     }
     let s3_rows = rows_of("S3", &s3_cases);
+    // fixel's coverage equals the snapped reference's (target 1), so the grid's cost on S3 is
+    // the difference between the reference's snapped and ideal opaque geometry.
+    let s3_unsnapped = {
+        let t = &s3.truths[0];
+        t.snapped
+            .iter()
+            .zip(&t.unsnapped)
+            .filter(|(a, b)| a != b)
+            .count()
+    };
+    eprintln!("S3 against hard shadows");
+    let hard_truth = reference::render(&s3_base.scene(), ShadowTruth::Ray)?;
+    let mut hard_shadows = Vec::new();
+    for c in s3_cases
+        .iter()
+        .filter(|c| c.knob == "default" || c.knob == "shadow filter")
+    {
+        let o = &s3.configured(&c.knobs)[0];
+        let name = if c.knob == "default" {
+            format!(
+                "{} (default)",
+                Knob::Shadow(o.settings.shadow_filter).setting()
+            )
+        } else {
+            c.setting.clone()
+        };
+        hard_shadows.push((name, fixel_run::measure(o, &hard_truth, true)?));
+    }
 
     // ---- where the errors are ----
     eprintln!("breakdowns");
-    let s3_accurate_cfg = s3.configured(&s3_cases[s3_cases.len() - 1].knobs);
     let bd_s3 = breakdown(&s3.frames, &s3.truths)?;
-    let bd_s3_acc = breakdown(&s3_accurate_cfg, &s3.truths)?;
     let bd_flat = breakdown(&flat.frames, &flat.truths)?;
     let bd_gouraud = breakdown(&gouraud.frames, &gouraud.truths)?;
     let bd_lit = breakdown(&lit.frames, &lit.truths)?;
@@ -706,10 +842,9 @@ fn main() -> Result<(), String> {
     md.push_str(&measure::markdown_table(&rows));
     let _ = writeln!(
         md,
-        "\nKnobs without a code path in a scene are not listed for it: S1 flat and gouraud \
-         interpolate no perspective-corrected lane (unlit colour is screen-linear by design), \
-         so perspective, attribute precision, texture and shadow filters do nothing there; S1 \
-         has no texture or shadow.\n"
+        "\nKnobs without a code path in a scene are not listed for it: S1 flat interpolates no \
+         lane, so perspective and attribute precision do nothing there; S1 has no texture or \
+         shadow.\n"
     );
 
     // Targets.
@@ -726,23 +861,24 @@ fn main() -> Result<(), String> {
     let _ = writeln!(
         md,
         "1. **Exact settings give zero coverage mismatches on S1 and S3: {}.** Default \
-         settings (8 sub-pixel bits, exact perspective): S1 frame 0 {} (flat), {} (gouraud); \
-         over the 20 frames {} in each variant (the same geometry): {}. S3: {}. The \
-         reference engineer measured 0 on frame 0 and 16 over these 20 frames: {}. \
-         These pixels are the price of snapping vertices to 1/256 px after rounding clip \
-         coordinates to Q16.16: a centre that close to an edge can change sides. Fewer \
-         sub-pixel bits multiply them (table).",
+         settings (8 sub-pixel bits, exact perspective), against the reference that follows \
+         fixel's rasterization rules (the vertex stage's Q16.16 clip positions, snapped to \
+         1/256 px, top-left rule): S1 frame 0 {} (flat), {} (gouraud); over the 20 frames {} \
+         in each variant (the same geometry): {}; S3: {}. `tests/reference.rs` checks the same \
+         on all 200 S1 frames. Against the *ideal* geometry (unrounded clip positions, no \
+         snapping) fixel's core path has {} mismatches over the 20 S1 frames and S3 {}, every \
+         one within a few thousandths of a pixel of an edge: that is what the 1/256 grid and \
+         the Q16.16 clip coordinates cost, and euc, which rasterizes unsnapped `f32` \
+         vertices, has {} there. Fewer sub-pixel bits multiply the mismatches (table).",
         if zero_cov { "met" } else { "not met" },
         s1_frame0.mismatches(),
         s1_frame0_gouraud.mismatches(),
         flat_rows[0].metrics.mismatches(),
         bd_flat.coverage(),
         bd_s3.coverage(),
-        if s1_frame0.mismatches() == 0 && flat_rows[0].metrics.mismatches() == 16 {
-            "reproduced"
-        } else {
-            "not reproduced"
-        },
+        unsnapped_core,
+        s3_unsnapped,
+        unsnapped_euc,
     );
     let within_ok =
         s1_exact.iter().all(|r| r.metrics.within_1 >= 0.999) && s3_exact.metrics.within_1 >= 0.999;
@@ -757,30 +893,46 @@ fn main() -> Result<(), String> {
     let _ = writeln!(
         md,
         "2. **Colour error at most 1 LSB per channel on 99.9% of pixels (exact settings): {}.** \
-         Within 1 LSB in every channel: S1 flat {}, S1 gouraud {}, S1 lit {}, S3 {} (S3's \
-         most accurate corner {}). The rest:\n\
-         \x20   - S1 gouraud: {}. fixel interpolates Gouraud colour linearly in screen space by \
-         design; the reference is perspective-correct, and the two differ by up to {:.2} LSB \
-         across the sphere's larger triangles.\n\
+         Within 1 LSB in every channel: S1 flat {}, S1 gouraud {}, S1 lit {}, S3 {}. The \
+         rest:\n\
+         \x20   - S1 gouraud: {}.\n\
          \x20   - S1 lit: {}.\n\
-         \x20   - S3 default: {}. At shadow edges the 2x2 PCF gives partial visibility where \
-         the exact ray test gives 0 or 1, and the 256² map moves the edge by up to about a map \
-         texel. The pixels elsewhere, on the textured floor, are \
-         consistent with two roundings: bilinear filtering rounds the texel to 8 bits (and its \
-         weights to 1/256) before lighting scales it and rounds again, up to about 1.5 LSB.\n\
-         \x20   - S3 most accurate corner (1-tap shadows): {}.",
+         \x20   - S3: {}. Largest error {:.1} LSB.",
         if within_ok { "met" } else { "not met" },
         within(s1_exact[0]),
         within(s1_exact[1]),
         within(s1_exact[2]),
         within(s3_exact),
-        within(s3_accurate),
         bd_gouraud.colour(&["sphere"]),
-        s1_exact[1].metrics.max_error,
         bd_lit.colour(&["sphere"]),
         bd_s3.colour(&s3_names),
-        bd_s3_acc.colour(&s3_names),
+        s3_exact.metrics.max_error,
     );
+    let _ = writeln!(
+        md,
+        "\n   The S3 reference's shadows are an exact shadow map: fixel's light matrix and \
+         256² grid, each tap lit when the ray from the receiver plane under its texel centre \
+         to the light meets no caster, filtered with the setting's weights (2x2 bilinear by \
+         default). Against exact *hard* shadows (one ray from each pixel), which no 256² map \
+         reproduces, the shadow filters measure:\n"
+    );
+    let _ = writeln!(
+        md,
+        "   | shadow filter | max err | mean err | PSNR dB | >1 LSB | within 1 LSB |\n   \
+         |---|---:|---:|---:|---:|---:|"
+    );
+    for (name, m) in &hard_shadows {
+        let _ = writeln!(
+            md,
+            "   | {name} | {:.2} | {:.3} | {:.2} | {} | {:.3}% |",
+            m.max_error,
+            m.mean_error,
+            m.psnr,
+            m.off_by_more_than_1,
+            100.0 * m.within_1
+        );
+    }
+    let _ = writeln!(md);
     let speed = s3_accurate.time.min / s3_fast.time.min;
     let speed_median = s3_accurate.time.median / s3_fast.time.median;
     let _ = writeln!(
@@ -796,12 +948,13 @@ fn main() -> Result<(), String> {
         s3_accurate.time.median,
         s3_exact.time.min,
     );
-    let (core_flat, euc_flat, emb_flat, core_g, euc_g) = (
+    let (core_flat, euc_flat, emb_flat, core_linear, core_g, euc_g) = (
         &peer_rows[0],
         &peer_rows[1],
         &peer_rows[2],
         &peer_rows[3],
         &peer_rows[4],
+        &peer_rows[5],
     );
     let errs = |r: &Row| {
         r.metrics.mismatches()
@@ -817,18 +970,24 @@ fn main() -> Result<(), String> {
     let _ = writeln!(
         md,
         "4. **fixel at exact settings faster than both peers on S1, with fewer errors: {}** \
-         (faster: {}; fewer errors: {}). Fastest frames, flat: fixel {:.3} ms (scene path \
-         {:.3} ms), euc {:.3} ms ({:.1}x fixel), embedded-3dgfx {:.3} ms ({:.1}x); gouraud: \
-         fixel {:.3} ms (scene path {:.3} ms), euc {:.3} ms ({:.1}x); embedded-3dgfx has no \
-         vertex-colour mode. Errors over the 20 frames, counted as coverage mismatches + \
-         pixels written twice + pixels over 1 LSB: flat fixel {}, euc {}, embedded-3dgfx {}; \
-         gouraud fixel {}, euc {}. euc rasterizes the `f32` vertices without snapping and \
-         interpolates colour perspective-correctly: on these frames it has {} mismatches and \
-         {} pixels written twice (its edge test is inclusive: a centre exactly on a shared edge \
-         is drawn twice). embedded-3dgfx truncates vertices to whole pixels and writes \
-         Rgb565, so its colour is off by 2 LSB everywhere (the flat colour's green, 128, is \
-         130 in Rgb565), and its coverage is off by thousands of pixels with {} pixels \
-         written twice.\n",
+         (faster: {}; fewer errors: {}). Exact settings on the core path: 8 sub-pixel bits, \
+         and for gouraud perspective-correct colour (`PerspectiveFs<_, Exact, 5>`). Fastest \
+         frames, flat: fixel {:.3} ms (scene path {:.3} ms), euc {:.3} ms ({:.1}x fixel), \
+         embedded-3dgfx {:.3} ms ({:.1}x); gouraud: fixel {:.3} ms (scene path {:.3} ms), \
+         euc {:.3} ms ({:.1}x); embedded-3dgfx has no vertex-colour mode. Errors over the 20 \
+         frames, counted as coverage mismatches + pixels written twice + pixels over 1 LSB: \
+         flat fixel {}, euc {}, embedded-3dgfx {}; gouraud fixel {}, euc {}.\n\
+         \x20   - fixel's screen-linear Gouraud (`GouraudFs`, as `benches/s1.rs` draws it): \
+         {:.3} ms, {} pixels over 1 LSB (by up to {:.2} LSB): perspective correction costs \
+         {:.0}% on this path and removes them.\n\
+         \x20   - euc rasterizes the unsnapped `f32` vertices and interpolates colour \
+         perspective-correctly: its coverage errors are the {} pixels whose centres lie within \
+         1/512 px of an edge, on the other side of it from the snapped edge (against the \
+         ideal geometry it has {}; fixel {}). It wrote no pixel twice on these frames (its \
+         edge test is inclusive: a centre exactly on a shared edge would be drawn twice).\n\
+         \x20   - embedded-3dgfx truncates vertices to whole pixels and writes Rgb565, so its \
+         colour is off by 2 LSB everywhere (the flat colour's green, 128, is 130 in Rgb565), \
+         and its coverage is off by thousands of pixels with {} pixels written twice.\n",
         if faster && fewer { "met" } else { "not met" },
         if faster { "yes" } else { "no" },
         if fewer { "yes" } else { "no" },
@@ -847,11 +1006,17 @@ fn main() -> Result<(), String> {
         errs(emb_flat),
         errs(core_g),
         errs(euc_g),
-        euc_flat.metrics.mismatches() + euc_g.metrics.mismatches(),
-        euc_flat.metrics.double_hits_measured.unwrap_or(0)
-            + euc_g.metrics.double_hits_measured.unwrap_or(0),
+        core_linear.time.min,
+        core_linear.metrics.off_by_more_than_1,
+        core_linear.metrics.max_error,
+        100.0 * (core_g.time.min / core_linear.time.min - 1.0),
+        euc_flat.metrics.mismatches(),
+        unsnapped_euc,
+        unsnapped_core,
         emb_flat.metrics.double_hits_measured.unwrap_or(0),
     );
+
+    md.push_str(&cortex_m4_section(&rows));
 
     // Reading.
     let _ = writeln!(md, "## Reading: what each accuracy step costs\n");

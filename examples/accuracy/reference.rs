@@ -1,11 +1,17 @@
 //! The exact `f64` reference of a whole [`Scene`] (S1 in its scene form, and S3): coverage
 //! and depth from [`ReferenceFrame`] (exact edge functions, top-left rule, perspective-correct
-//! interpolation, no snapping), and every pixel shaded in `f64` by [`super::shading`].
+//! interpolation, 1/256-pixel snapping), and every pixel shaded in `f64` by [`super::shading`].
 //!
 //! # What the reference computes
 //!
 //! - **Geometry.** World positions `model·p` and normals (cofactor matrix of the model) in
-//!   `f64`; clip positions from the Q16.16 matrix fixel uses ([`super::shading::fixel_mvp`]).
+//!   `f64`. Clip positions are the vertex stage's output: `M·p` of the Q16.16 matrix fixel
+//!   uses ([`super::shading::fixel_mvp`]), computed exactly and rounded once to Q16.16
+//!   ([`super::shading::clip_q16`]); the reference re-derives everything after that point.
+//!   Vertices are snapped to the 1/256-pixel grid (half up), the rule of fixel's exact
+//!   settings and of Direct3D: coverage is then exact rasterization of the snapped triangles.
+//!   A second, coverage-only frame of the *ideal* geometry (unrounded clip positions, no
+//!   snapping) gives [`SceneTruth::unsnapped`], what the 1/256 grid itself costs.
 //!   Attributes per vertex: world position, world normal, `uv`, colour, all interpolated
 //!   perspective-correctly at the pixel centre.
 //! - **Lighting.** Every lit material (flat, Gouraud or Phong in the scene) is lit per pixel
@@ -34,18 +40,42 @@
 //! effect switches other than all on. None of the scenes measured uses them.
 
 use super::shading::{
-    blend, cross, dot, fixel_mvp, light, normalize, reflect, sub, v2, v3, CubeF, DirLight,
-    LitMaterial, TexF, Wrap, V3,
+    blend, clip_exact as clip_exact_of, clip_q16, cross, dot, fixel_mvp, light, normalize, reflect,
+    sub, v2, v3, CubeF, DirLight, LitMaterial, TexF, Wrap, V3,
 };
 use fixel::host::reference::{ClipMesh, DepthMode, DrawOptions, Mat4d, ReferenceFrame};
 use fixel::mesh::Indices;
 use fixel::scene::{
-    Effects, LightSource, Object, Opacity, Reflection, Scene, SceneTexture, Shading, WrapMode,
+    shadow_light_space, Effects, LightSource, Object, Opacity, Reflection, Scene, SceneTexture,
+    Shading, ShadowFilter, WrapMode,
 };
 use fixel::texture::{TexelFormat, Texture};
 
 /// Attributes per vertex: world position (3), world normal (3), uv (2), colour (3).
 const ATTRS: usize = 11;
+
+/// A receiver pixel's shadow in the reference.
+#[derive(Debug, Clone, Copy)]
+pub struct Shadowing {
+    /// Light visibility `0..=1`.
+    pub visibility: f64,
+    /// The pixel's colour with visibility 1 and with visibility 0.
+    pub lit: V3,
+    pub dark: V3,
+}
+
+/// How the reference decides shadows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShadowTruth {
+    /// An exact shadow map filtered like fixel's [`ShadowFilter`] (module docs): the truth of
+    /// the shadow-mapping algorithm at the map's resolution.
+    Map(ShadowFilter),
+    /// Exact hard shadows: one ray from the pixel's surface point toward the light.
+    Ray,
+}
+
+/// The sub-pixel grid of fixel's exact settings (and of Direct3D): `1/256` pixel.
+pub const SUBPIXEL_BITS: u8 = 8;
 
 /// The truth of a scene, per pixel, and what the reference counted.
 pub struct SceneTruth {
@@ -56,14 +86,17 @@ pub struct SceneTruth {
     pub ids: Vec<Option<u32>>,
     /// Opaque polygons covering each centre (culling applied, before the depth test).
     pub hits: Vec<u32>,
-    /// Per pixel: `Some(in shadow)` on a receiver, `None` elsewhere.
-    pub shadow: Vec<Option<bool>>,
-    /// Per receiver pixel: the colour it would have with the other visibility (blended
-    /// objects in front included).
-    pub other_visibility: Vec<Option<V3>>,
-    /// Receiver pixels, and those of them in shadow.
+    /// Coverage of the opaque objects' ideal geometry (unrounded clip positions, no
+    /// snapping), and of the same objects as the reference draws them (snapped).
+    pub unsnapped: Vec<bool>,
+    pub snapped: Vec<bool>,
+    /// Per receiver pixel, its visibility and its colours fully lit and fully shadowed
+    /// (blended objects in front included); `None` off receivers.
+    pub shadow: Vec<Option<Shadowing>>,
+    /// Receiver pixels, those of them fully in shadow, and those partly (a penumbra).
     pub receivers: usize,
     pub shadowed: usize,
+    pub penumbra: usize,
     /// Pixels where a blended object is in front (kept by the alpha test / discarded).
     pub blended: usize,
     pub cut: usize,
@@ -107,7 +140,10 @@ fn wrap(w: WrapMode) -> Result<Wrap, String> {
 /// One object ready for the reference: clip positions, attributes, triangles and, for casters,
 /// world triangles.
 struct Prepared {
+    /// Q16.16 clip positions (the vertex stage's output).
     clip: Vec<[f64; 4]>,
+    /// Unrounded clip positions (ideal geometry).
+    clip_exact: Vec<[f64; 4]>,
     attrs: Vec<f64>,
     tris: Vec<[u32; 3]>,
     world: Vec<V3>,
@@ -128,6 +164,7 @@ fn prepare(scene: &Scene<'_>, o: &Object<'_>) -> Result<Prepared, String> {
     let sign = if det < 0.0 { -1.0 } else { 1.0 };
     let mesh = &o.mesh;
     let n = mesh.vertex_count();
+    let mut clip_exact = Vec::with_capacity(n);
     let (mut clip, mut attrs, mut world) = (
         Vec::with_capacity(n),
         Vec::with_capacity(n * ATTRS),
@@ -136,7 +173,8 @@ fn prepare(scene: &Scene<'_>, o: &Object<'_>) -> Result<Prepared, String> {
     for i in 0..n as u32 {
         let v = mesh.vertex(i).ok_or("vertex out of range")?;
         let p = v3(&v.position);
-        clip.push(mvp.transform_point(p));
+        clip.push(clip_q16(&mvp, &v.position));
+        clip_exact.push(clip_exact_of(&mvp, &v.position));
         let w = model.transform_point(p);
         let wp = [w[0], w[1], w[2]];
         world.push(wp);
@@ -172,6 +210,7 @@ fn prepare(scene: &Scene<'_>, o: &Object<'_>) -> Result<Prepared, String> {
     let c = model.transform_point([0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])));
     Ok(Prepared {
         clip,
+        clip_exact,
         attrs,
         tris,
         world,
@@ -300,14 +339,90 @@ struct Lighting {
     eye: V3,
     /// The shadowing light's direction toward it, and the casters.
     shadow: Option<(V3, Vec<Caster>)>,
+    /// The map the reference models (`None`: exact hard shadows).
+    map: Option<MapModel>,
+}
+
+/// The shadow map as the reference models it: fixel's light matrix and size, exact caster
+/// depths, fixel's filter.
+struct MapModel {
+    /// Rows 0 and 1 of the light's orthographic matrix (`ndc = row·(p, 1)`), as `f64`.
+    rows: [[f64; 4]; 2],
+    size: f64,
+    filter: ShadowFilter,
+}
+
+impl MapModel {
+    /// The point on the plane through `p` with normal `n` whose light-space `x, y` are at the
+    /// centre of map texel `(i, j)`; `None` when the plane is parallel to the light.
+    fn tap_point(&self, p: V3, n: V3, i: f64, j: f64) -> Option<V3> {
+        let ndc_x = 2.0 * (i + 0.5) / self.size - 1.0;
+        let ndc_y = 1.0 - 2.0 * (j + 0.5) / self.size;
+        let [a, b] = self.rows;
+        // Solve [a_xyz; b_xyz; n]·X = [ndc_x - a_w, ndc_y - b_w, n·p] by Cramer's rule.
+        let m = [[a[0], a[1], a[2]], [b[0], b[1], b[2]], n];
+        let r = [ndc_x - a[3], ndc_y - b[3], dot(n, p)];
+        let det = dot(m[0], cross(m[1], m[2]));
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        let solve = |k: usize| {
+            let mut c = m;
+            for (row, v) in c.iter_mut().zip(r) {
+                row[k] = v;
+            }
+            dot(c[0], cross(c[1], c[2])) / det
+        };
+        let x = [solve(0), solve(1), solve(2)];
+        Some(x)
+    }
+
+    /// Visibility at the receiver point `p` (normal `n`): the filter's taps, each lit when the
+    /// ray from its point on the receiver plane toward the light meets no caster.
+    fn visibility(&self, p: V3, n: V3, toward: V3, casters: &[Caster]) -> f64 {
+        let [a, b] = self.rows;
+        let tx = (dot([a[0], a[1], a[2]], p) + a[3] + 1.0) * 0.5 * self.size;
+        let ty = (1.0 - (dot([b[0], b[1], b[2]], p) + b[3])) * 0.5 * self.size;
+        let lit = |i: f64, j: f64| -> f64 {
+            if i < 0.0 || j < 0.0 || i >= self.size || j >= self.size {
+                return 1.0;
+            }
+            match self.tap_point(p, n, i, j) {
+                Some(q) if !casters.iter().any(|c| c.blocks(q, toward)) => 1.0,
+                Some(_) => 0.0,
+                None => 1.0,
+            }
+        };
+        match self.filter {
+            ShadowFilter::None => lit(tx.floor(), ty.floor()),
+            ShadowFilter::Pcf2x2 => {
+                let (x, y) = (tx - 0.5, ty - 0.5);
+                let (i, j) = (x.floor(), y.floor());
+                let (fx, fy) = (x - i, y - j);
+                (1.0 - fx) * (1.0 - fy) * lit(i, j)
+                    + fx * (1.0 - fy) * lit(i + 1.0, j)
+                    + (1.0 - fx) * fy * lit(i, j + 1.0)
+                    + fx * fy * lit(i + 1.0, j + 1.0)
+            }
+            ShadowFilter::Pcf3x3 => {
+                let (i, j) = (tx.floor(), ty.floor());
+                let mut n = 0.0;
+                for dj in -1..=1 {
+                    for di in -1..=1 {
+                        n += lit(i + f64::from(di), j + f64::from(dj));
+                    }
+                }
+                n / 9.0
+            }
+        }
+    }
 }
 
 impl Look {
     /// Colour and alpha at a pixel with attributes `a`; the flag says whether the pixel is a
     /// receiver in shadow (`None`: not a receiver).
-    /// Returns the colour, the alpha and, on a receiver, whether it is in shadow and the
-    /// colour it would have with the other visibility.
-    fn shade(&self, a: &[f64], env: &Lighting) -> (V3, f64, Option<(bool, V3)>) {
+    /// Returns the colour, the alpha and, on a receiver, its shadowing.
+    fn shade(&self, a: &[f64], env: &Lighting) -> (V3, f64, Option<Shadowing>) {
         let p = [a[0], a[1], a[2]];
         let n = [a[3], a[4], a[5]];
         if let Some(cube) = &self.mirror {
@@ -331,18 +446,31 @@ impl Look {
         let lit = |vis: f64| light(base, env.ambient, &env.lights, m, env.eye, n, p, vis);
         match (&env.shadow, self.receives) {
             (Some((l, casters)), true) => {
-                let facing_away = dot(normalize(n), *l) <= 0.0;
-                let s = facing_away || casters.iter().any(|c| c.blocks(p, *l));
-                let (vis, other) = if s { (0.0, 1.0) } else { (1.0, 0.0) };
-                (lit(vis), alpha, Some((s, lit(other))))
+                let un = normalize(n);
+                let vis = if dot(un, *l) <= 0.0 {
+                    0.0
+                } else if let Some(map) = &env.map {
+                    map.visibility(p, un, *l, casters)
+                } else if casters.iter().any(|c| c.blocks(p, *l)) {
+                    0.0
+                } else {
+                    1.0
+                };
+                let s = Shadowing {
+                    visibility: vis,
+                    lit: lit(1.0),
+                    dark: lit(0.0),
+                };
+                (lit(vis), alpha, Some(s))
             }
             _ => (lit(1.0), alpha, None),
         }
     }
 }
 
-/// Renders the reference of `scene` (see the module docs for what is supported).
-pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
+/// Renders the reference of `scene` with shadows decided by `shadows` (see the module docs
+/// for what is supported).
+pub fn render(scene: &Scene<'_>, shadows: ShadowTruth) -> Result<SceneTruth, String> {
     use embedded_graphics_core::pixelcolor::RgbColor;
     let s = &scene.settings;
     if s.effects != Effects::ALL {
@@ -358,7 +486,7 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
             LightSource::Directional { direction } => {
                 let d = DirLight::new(direction, rgb);
                 if l.casts_shadow && shadow_dir.is_none() {
-                    shadow_dir = Some(d.toward);
+                    shadow_dir = Some((d.toward, direction));
                 }
                 lights.push(d);
             }
@@ -381,17 +509,32 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
         .filter(|(o, _)| o.casts_shadow)
         .map(|(_, p)| Caster::new(p))
         .collect();
+    let map = match (shadows, shadow_dir) {
+        (ShadowTruth::Map(filter), Some((_, direction))) => {
+            let ls = shadow_light_space(scene, direction).map_err(|e| format!("{e:?}"))?;
+            let m = Mat4d::from_fixed(ls.matrix()).0;
+            Some(MapModel {
+                rows: [m[0], m[1]],
+                size: f64::from(s.shadow_map_size),
+                filter,
+            })
+        }
+        _ => None,
+    };
     let env = Lighting {
         ambient: f64::from(scene.ambient),
         lights,
         eye: scene.camera.eye.map(f64::from),
+        map,
         shadow: shadow_dir
+            .map(|(t, _)| t)
             .filter(|_| any_receiver && !casters.is_empty())
             .map(|d| (d, casters)),
     };
 
     // Opaque objects, one frame; triangle ids map back to objects.
     let mut opaque = ReferenceFrame::new(w, h, ATTRS);
+    let mut unsnapped = ReferenceFrame::new(w, h, ATTRS);
     let mut owner: Vec<(u32, usize)> = Vec::new();
     for (i, (o, p)) in scene.objects.iter().zip(&prepared).enumerate() {
         if o.material.opacity == Opacity::Blend {
@@ -404,10 +547,21 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
         };
         let opts = DrawOptions {
             cull: o.cull,
+            subpixel_bits: Some(SUBPIXEL_BITS),
             ..DrawOptions::default()
         };
         let first = opaque.draw(&mesh, &opts).map_err(|e| e.to_string())?;
         owner.push((first, i));
+        let ideal = ClipMesh {
+            positions: &p.clip_exact,
+            attributes: &p.attrs,
+            triangles: &p.tris,
+        };
+        let opts = DrawOptions {
+            cull: o.cull,
+            ..DrawOptions::default()
+        };
+        unsnapped.draw(&ideal, &opts).map_err(|e| e.to_string())?;
     }
     let object_of = |id: u32| {
         owner
@@ -421,10 +575,12 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
         rgb: vec![clear; npix],
         ids: vec![None; npix],
         hits: opaque.hit_counts().to_vec(),
+        unsnapped: unsnapped.coverage(),
+        snapped: opaque.coverage(),
         shadow: vec![None; npix],
-        other_visibility: vec![None; npix],
         receivers: 0,
         shadowed: 0,
+        penumbra: 0,
         blended: 0,
         cut: 0,
     };
@@ -438,11 +594,11 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
                 continue;
             };
             let (c, _, shadowed) = looks[obj].shade(sample.attributes, &env);
-            truth.shadow[i] = shadowed.map(|s| s.0);
-            truth.other_visibility[i] = shadowed.map(|s| s.1);
-            if let Some((sh, _)) = shadowed {
+            truth.shadow[i] = shadowed;
+            if let Some(sh) = shadowed {
                 truth.receivers += 1;
-                truth.shadowed += sh as usize;
+                truth.shadowed += (sh.visibility == 0.0) as usize;
+                truth.penumbra += (sh.visibility > 0.0 && sh.visibility < 1.0) as usize;
             }
             truth.rgb[i] = c;
             truth.ids[i] = Some(obj as u32);
@@ -469,6 +625,7 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
         let opts = DrawOptions {
             cull: o.cull,
             depth: DepthMode::Less,
+            subpixel_bits: Some(SUBPIXEL_BITS),
             ..DrawOptions::default()
         };
         frame.draw(&mesh, &opts).map_err(|e| e.to_string())?;
@@ -490,8 +647,9 @@ pub fn render(scene: &Scene<'_>) -> Result<SceneTruth, String> {
                 }
                 truth.blended += 1;
                 truth.rgb[k] = blend(c, truth.rgb[k], a);
-                if let Some(o) = truth.other_visibility[k] {
-                    truth.other_visibility[k] = Some(blend(c, o, a));
+                if let Some(sh) = &mut truth.shadow[k] {
+                    sh.lit = blend(c, sh.lit, a);
+                    sh.dark = blend(c, sh.dark, a);
                 }
                 if truth.ids[k].is_none() {
                     truth.ids[k] = Some(i as u32);

@@ -132,9 +132,20 @@ impl FragmentShader<0, Rgb888> for CountFs {
     }
 }
 
+/// What the core path draws S1 with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Core {
+    /// `TransformVs` + `ConstantColor`.
+    Flat,
+    /// `GouraudVs` + `GouraudFs`: colour linear in screen space (`benches/s1.rs`).
+    Gouraud,
+    /// The same colours perspective-corrected: `GouraudPerspectiveVs` (the clip `w`
+    /// appended) and `PerspectiveFs<GouraudFs, Exact, 5>` (the exact setting).
+    GouraudExact,
+}
+
 /// fixel's core API on S1, as `benches/s1.rs` runs it: a full-frame Rgb888 tile, 16-bit
-/// depth, the vertex cache (`ShadedMesh`), `TransformVs` + `ConstantColor` or `GouraudVs` +
-/// `GouraudFs`.
+/// depth, the vertex cache (`ShadedMesh`) and the shaders of [`Core`].
 pub struct FixelCore {
     vp: Viewport,
     color: Vec<Rgb888>,
@@ -142,6 +153,7 @@ pub struct FixelCore {
     fb: FrameBuffer<Rgb888>,
     cache0: Vec<PostVertex<0>>,
     cache3: Vec<PostVertex<3>>,
+    cache4: Vec<PostVertex<4>>,
 }
 
 impl FixelCore {
@@ -154,11 +166,12 @@ impl FixelCore {
             fb: FrameBuffer::new(W, H),
             cache0: vec![PostVertex::<0>::EMPTY; SPHERE_POSITIONS.len()],
             cache3: vec![PostVertex::<3>::EMPTY; SPHERE_POSITIONS.len()],
+            cache4: vec![PostVertex::<4>::EMPTY; SPHERE_POSITIONS.len()],
         }
     }
 
     /// Renders frame `k` into the frame buffer.
-    pub fn draw(&mut self, k: u32, gouraud: bool) {
+    pub fn draw(&mut self, k: u32, shading: Core) {
         let mut r = Renderer::<Rgb888, Depth16>::new(
             self.vp,
             Size::new(W, H),
@@ -170,23 +183,35 @@ impl FixelCore {
         let mvp = s1_mvp(k, W, H).expect("S1 matrix");
         let state = RenderState::default();
         let vp = self.vp;
-        if gouraud {
-            let vs = GouraudVs { mvp };
-            let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache3).expect("cache");
-            r.render(&mut self.fb, |t| t.draw_source(&sm, &GouraudFs, &state))
-                .expect("S1 renders");
-        } else {
-            let vs = TransformVs { mvp };
-            let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache0).expect("cache");
-            let fs = ConstantColor(S1_FLAT_COLOR);
-            r.render(&mut self.fb, |t| t.draw_source(&sm, &fs, &state))
-                .expect("S1 renders");
+        match shading {
+            Core::Gouraud => {
+                let vs = GouraudVs { mvp };
+                let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache3).expect("cache");
+                r.render(&mut self.fb, |t| t.draw_source(&sm, &GouraudFs, &state))
+                    .expect("S1 renders");
+            }
+            Core::GouraudExact => {
+                let vs = fixel::shader::GouraudPerspectiveVs { mvp };
+                let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache4).expect("cache");
+                let fs = fixel::perspective::PerspectiveFs::<_, fixel::perspective::Exact, 5>::new(
+                    GouraudFs,
+                );
+                r.render(&mut self.fb, |t| t.draw_source(&sm, &fs, &state))
+                    .expect("S1 renders");
+            }
+            Core::Flat => {
+                let vs = TransformVs { mvp };
+                let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache0).expect("cache");
+                let fs = ConstantColor(S1_FLAT_COLOR);
+                r.render(&mut self.fb, |t| t.draw_source(&sm, &fs, &state))
+                    .expect("S1 renders");
+            }
         }
     }
 
     /// Frame `k` with its fragment counts (back faces culled, no depth test).
-    pub fn frame(&mut self, k: u32, gouraud: bool) -> Frame {
-        self.draw(k, gouraud);
+    pub fn frame(&mut self, k: u32, shading: Core) -> Frame {
+        self.draw(k, shading);
         let rgb = self.fb.to_rgb8();
         let covered = fixel::host::metrics::mask_not_clear(&rgb, [0, 0, 0]);
         let mut r = Renderer::<Rgb888, Depth16>::new(
@@ -218,11 +243,11 @@ impl FixelCore {
         }
     }
 
-    pub fn into_job<'a>(mut self, frames: &[u32], gouraud: bool) -> Job<'a> {
+    pub fn into_job<'a>(mut self, frames: &[u32], shading: Core) -> Job<'a> {
         Job {
             frames: frames.to_vec(),
             run: Box::new(move |k| {
-                self.draw(k, gouraud);
+                self.draw(k, shading);
                 std::hint::black_box(self.fb.pixels().len());
             }),
         }

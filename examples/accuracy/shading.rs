@@ -6,7 +6,7 @@
 
 use fixel::host::reference::Mat4d;
 use fixel::light::Transforms;
-use fixel::math::{Mat4F, MatrixError, Scalar, Vec3};
+use fixel::math::{Mat4, Mat4F, MatrixError, Scalar, Vec3};
 use fixel::scene::Camera;
 
 pub type V3 = [f64; 3];
@@ -55,16 +55,33 @@ pub fn v2(v: &[Scalar; 2]) -> [f64; 2] {
     v.map(|c| c.to_num::<f64>())
 }
 
-/// The model-view-projection matrix fixel draws an object of `camera` with, as `f64`: the
-/// scene's `f32` camera (`perspective · look_at`, the order of `scene::render`), times `model`,
-/// rounded to Q16.16 by [`Transforms`]. Feeding the reference the transform fixel applies
-/// leaves only fixel's own rounding (clip coordinates, snapping, lanes) in the comparison.
-pub fn fixel_mvp(camera: &Camera, w: u32, h: u32, model: &Mat4F) -> Result<Mat4d, MatrixError> {
+/// The model-view-projection matrix fixel draws an object of `camera` with: the scene's `f32`
+/// camera (`perspective · look_at`, the order of `scene::render`), times `model`, rounded to
+/// Q16.16 by [`Transforms`]. Feeding the reference the transform fixel applies leaves only
+/// fixel's own arithmetic (lanes, interpolation, shading) in the comparison.
+pub fn fixel_mvp(camera: &Camera, w: u32, h: u32, model: &Mat4F) -> Result<Mat4, MatrixError> {
     let fov = camera.fov_y_degrees * (core::f32::consts::PI / 180.0);
     let proj = Mat4F::perspective(fov, w as f32 / h as f32, camera.near, camera.far)?;
     let view = Mat4F::look_at(camera.eye, camera.target, camera.up)?;
     let t = Transforms::new(model, &proj.mul(&view))?;
-    Ok(Mat4d::from_fixed(&t.mvp()))
+    Ok(t.mvp())
+}
+
+/// `M·(p, 1)` in `f64`, unrounded (relative error about `2^-53`): the clip position of ideal
+/// geometry, before the vertex stage rounds it.
+pub fn clip_exact(m: &Mat4, p: &Vec3) -> [f64; 4] {
+    Mat4d::from_fixed(m).transform_point(v3(p))
+}
+
+/// The clip position in the vertex stage's output format: `M·(p, 1)` computed exactly
+/// (`i128`) and rounded once to Q16.16, half up (the format's rule, recomputed here). This is
+/// the input of the rasterization stage, the part of the pipeline the reference re-derives.
+pub fn clip_q16(m: &Mat4, p: &Vec3) -> [f64; 4] {
+    let v = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()].map(i128::from);
+    m.to_bits().map(|r| {
+        let acc = (0..3).map(|c| i128::from(r[c]) * v[c]).sum::<i128>() + (i128::from(r[3]) << 16);
+        (acc + (1 << 15)).div_euclid(1 << 16) as f64 / 65536.0
+    })
 }
 
 /// A directional light: the unit vector toward it and its colour (`0..1` per channel).
