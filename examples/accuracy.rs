@@ -37,7 +37,7 @@ mod s1;
 #[path = "accuracy/shading.rs"]
 mod shading;
 
-use fixel::host::metrics::{compare, Measured, Metrics, Truth};
+use fixel::host::metrics::Metrics;
 use fixel::scene::{
     AttributePrecision, DepthMode, FilterMode, PerspectiveChoice, Shading, ShadowFilter,
 };
@@ -330,24 +330,7 @@ fn measure_frames(
     let per: Vec<Metrics> = S1_FRAMES
         .iter()
         .zip(truths)
-        .map(|(&k, t)| {
-            let f = frame(k);
-            let m = Measured {
-                rgb: &f.rgb,
-                covered: &f.covered,
-                ids: None,
-                writes: f.writes.as_deref(),
-            };
-            compare(
-                &m,
-                &Truth {
-                    rgb: &t.rgb,
-                    ids: &t.ids,
-                    hits: &t.hits,
-                },
-            )
-            .map_err(|e| e.to_string())
-        })
+        .map(|(&k, t)| frame(k).measure(t))
         .collect::<Result<_, _>>()?;
     combine(&per).ok_or_else(|| "no frames".into())
 }

@@ -15,7 +15,7 @@ mod s1;
 #[path = "../examples/accuracy/shading.rs"]
 mod shading;
 
-use fixel::host::metrics::{compare, Measured, Metrics, Truth};
+use fixel::host::metrics::Metrics;
 use fixel::scene::ShadowFilter;
 use fixel_run::Owned;
 use reference::{SceneTruth, ShadowTruth};
@@ -25,21 +25,7 @@ fn truth_of(o: &Owned) -> SceneTruth {
 }
 
 fn against(truth: &SceneTruth, f: &s1::Frame) -> Metrics {
-    let m = Measured {
-        rgb: &f.rgb,
-        covered: &f.covered,
-        ids: None,
-        writes: f.writes.as_deref(),
-    };
-    compare(
-        &m,
-        &Truth {
-            rgb: &truth.rgb,
-            ids: &truth.ids,
-            hits: &truth.hits,
-        },
-    )
-    .unwrap()
+    f.measure(truth).unwrap()
 }
 
 #[test]

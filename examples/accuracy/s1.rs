@@ -3,8 +3,10 @@
 
 use super::fixel_run::Owned;
 use super::measure::Job;
+use super::reference::SceneTruth;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
+use fixel::host::metrics::{compare, Measured, Metrics, Truth};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4F, Scalar};
 use fixel::prelude::*;
@@ -114,6 +116,24 @@ pub struct Frame {
     pub rgb: Vec<u8>,
     pub covered: Vec<bool>,
     pub writes: Option<Vec<u32>>,
+}
+
+impl Frame {
+    /// The frame against the reference's `truth` (coverage, colour, double writes).
+    pub fn measure(&self, truth: &SceneTruth) -> Result<Metrics, String> {
+        let m = Measured {
+            rgb: &self.rgb,
+            covered: &self.covered,
+            ids: None,
+            writes: self.writes.as_deref(),
+        };
+        let t = Truth {
+            rgb: &truth.rgb,
+            ids: &truth.ids,
+            hits: &truth.hits,
+        };
+        compare(&m, &t).map_err(|e| e.to_string())
+    }
 }
 
 /// Counts fragments: each fragment adds one to the red channel of what is below it.
