@@ -797,6 +797,10 @@ const NO_LIGHT: Prepared = Prepared {
     specular: [0; 3],
 };
 
+/// Where [`Lighting::evaluate_split`] saturates the white-base diffuse light: twice full white,
+/// `510 << 16` Q16.16 colour units (below `2^25` raw).
+pub const SPLIT_DIFFUSE_MAX: u32 = 510 << 16;
+
 /// Lights, material and eye combined once (per frame, or whenever one of them changes) into
 /// what the lighting formula needs per evaluation (module docs).
 ///
@@ -949,12 +953,18 @@ impl<const K: usize> Lighting<K> {
     #[inline]
     pub fn evaluate_q8(&self, base: [u16; 3], spec_scale: u8, n: Unit3, p: [i32; 3]) -> [u32; 3] {
         let (dsum, ssum) = self.sums(n, p);
-        Self::channels(&dsum, &ssum, base, spec_scale)
+        Self::channels(&dsum, &ssum, base, spec_scale, 256 << 16)
     }
 
     /// The diffuse light for a white base and the specular light, from one pass over the
-    /// lights: exactly `(evaluate(WHITE, 0, n, p), evaluate(BLACK, 255, n, p))`, for shaders
-    /// that scale the diffuse part per pixel (a texel, a shadow) and add the specular part.
+    /// lights, for shaders that scale the diffuse part per pixel (a texel, a shadow) and add
+    /// the specular part: the specular part is exactly `evaluate(BLACK, 255, n, p)`; the
+    /// diffuse part is `evaluate(WHITE, 0, n, p)` saturated at *twice* full white
+    /// ([`SPLIT_DIFFUSE_MAX`], `510 << 16`) instead of at full white. A base `b` times the
+    /// light `L` must saturate at the end, not in the light: `b·L` reaches 255 only at
+    /// `L = 255/b`, so the light must be kept above full white; at twice full white the
+    /// product is exact for every base of at least 128, and the lane stays below `2^25` raw
+    /// (the perspective headroom's bound).
     ///
     /// ```
     /// use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
@@ -966,17 +976,19 @@ impl<const K: usize> Lighting<K> {
     /// ).unwrap();
     /// let m = Material::new(Rgb888::new(200, 60, 40), 1.0, 0.5, 32).unwrap();
     /// let l = Lighting::new(&lights, &m, Vec3::from_f32(0.0, 0.0, 5.0).unwrap()).unwrap();
+    /// // Facing the light: 0.2 + 1.0 = 1.2 times full white.
     /// let (n, p) = (normalize([0, 1 << 16, 1 << 16]), [0; 3]);
     /// let (d, s) = l.evaluate_split(n, p);
-    /// assert_eq!(d, l.evaluate(Rgb888::WHITE, 0, n, p));
     /// assert_eq!(s, l.evaluate(Rgb888::BLACK, 255, n, p));
+    /// assert_eq!(l.evaluate(Rgb888::WHITE, 0, n, p), [256 << 16; 3]); // saturated
+    /// assert!(d.iter().all(|&c| (c as i64 - (306 << 16)).abs() < 64)); // 1.2 · 255
     /// ```
     #[inline]
     pub fn evaluate_split(&self, n: Unit3, p: [i32; 3]) -> ([u32; 3], [u32; 3]) {
         let (dsum, ssum) = self.sums(n, p);
         (
-            Self::channels(&dsum, &ssum, [255 << 8; 3], 0),
-            Self::channels(&dsum, &ssum, [0; 3], 255),
+            Self::channels(&dsum, &ssum, [255 << 8; 3], 0, SPLIT_DIFFUSE_MAX),
+            Self::channels(&dsum, &ssum, [0; 3], 255, 256 << 16),
         )
     }
 
@@ -1020,14 +1032,20 @@ impl<const K: usize> Lighting<K> {
     }
 
     /// The result channels from the sums: base (Q8) times diffuse plus `spec_scale` times
-    /// specular, Q16.16 colour units, saturated at `256 << 16`.
+    /// specular, Q16.16 colour units, saturated at `max`.
     #[inline(always)]
-    fn channels(dsum: &[u64; 3], ssum: &[u64; 3], base: [u16; 3], spec_scale: u8) -> [u32; 3] {
+    fn channels(
+        dsum: &[u64; 3],
+        ssum: &[u64; 3],
+        base: [u16; 3],
+        spec_scale: u8,
+        max: u32,
+    ) -> [u32; 3] {
         let w = spec_scale as u64 + (spec_scale as u64 >> 7); // 0..=256
         let ch = |k: usize| -> u32 {
             // base < 2^16 (Q8), dsum >> 24 < 2^39 (module docs): the product is below 2^55.
             let total = ((base[k] as u64 * (dsum[k] >> 24)) >> 8) + (((ssum[k] >> 16) * w) >> 8);
-            (total >> 14).min(256 << 16) as u32
+            (total >> 14).min(max as u64) as u32
         };
         [ch(0), ch(1), ch(2)]
     }

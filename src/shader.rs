@@ -175,7 +175,7 @@ impl VertexShader<3> for GouraudVs {
 /// use fixel::mesh::VertexAttributes;
 /// use fixel::shader::{GouraudPerspectiveVs, VertexShader};
 /// let vs = GouraudPerspectiveVs { mvp: Mat4::IDENTITY };
-/// let at = VertexAttributes { position: fixel::math::Vec3::ZERO, color: None, normal: None, uv: None };
+/// let at = VertexAttributes { position: fixel::math::Vec3::from_bits(0, 0, 0), color: None, normal: None, uv: None };
 /// let v = vs.shade(&at).unwrap(); // no colour: white; w = 1
 /// assert_eq!(v.varyings.map(|l| l.to_bits()), [255 << 16, 255 << 16, 255 << 16, 1 << 16]);
 /// ```

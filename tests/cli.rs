@@ -276,8 +276,8 @@ fn shipped_scenes_render_to_their_pinned_hashes() {
         ("s1-flat", 0, 0xcdb1_002e_9116_6909),
         ("s1-gouraud", 0, 0x6357_8d16_e370_6da8),
         ("s3", 0, 0xd118_7c96_003e_bd21),
-        ("showcase", 0, 0x582b_fdce_27e3_cf81),
-        ("showcase", 30, 0xd108_3a09_743f_2752),
+        ("showcase", 0, 0xfc66_4c84_2b89_f7d8),
+        ("showcase", 30, 0xdefe_9f20_cd7a_9d52),
     ];
     let d = out_dir("hashes");
     let mut listed: Vec<String> = std::fs::read_dir(root().join("examples/scenes"))

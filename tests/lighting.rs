@@ -421,6 +421,7 @@ fn formula_matches_f64() {
     let mut rng = Rng(0x0bad_cafe_1234_5678);
     let mut worst = 0f64;
     let mut cases = 0;
+    let mut saturated_split = 0;
     for i in 0..60_000u32 {
         let amb = [rng.f(0.0, 0.6), rng.f(0.0, 0.6), rng.f(0.0, 0.6)].map(|c| c as f32);
         let mut lights = Lights::<4>::new(Intensity::rgb(amb).unwrap());
@@ -487,13 +488,30 @@ fn formula_matches_f64() {
                 "case {i}: {a:?} {between:?} {b:?}"
             );
         }
+        // The split light: the specular part exactly, the white-base diffuse part saturated
+        // at twice full white instead of full white.
+        let (sd, ss) = lighting.evaluate_split(normalize(nr), pr);
+        assert_eq!(
+            ss,
+            lighting.evaluate(Rgb888::BLACK, 255, normalize(nr), pr),
+            "case {i}"
+        );
+        assert_eq!(
+            sd.map(|c| c.min(256 << 16)),
+            lighting.evaluate(Rgb888::WHITE, 0, normalize(nr), pr),
+            "case {i}"
+        );
+        assert!(sd.iter().all(|&c| c <= SPLIT_DIFFUSE_MAX), "case {i}");
+        saturated_split += sd.iter().any(|&c| c > 256 << 16) as usize;
         if s == 255 && tex == m.base() {
             assert_eq!(lighting.shade(nr, pr), rgb);
         }
         worst = worst.max(check_channels(got, rgb, want, tol, &format!("case {i}")));
         cases += 1;
     }
-    println!("formula: {cases} cases, worst error {worst:.5} colour units");
+    println!("formula: {cases} cases, worst error {worst:.5} colour units, {saturated_split} above full white");
+    // The random lights exceed full white often enough to exercise the difference.
+    assert!(saturated_split > 1000, "{saturated_split}");
 }
 
 /// The error allowance is needed only for an ill-conditioned half vector: with `l` and `v`

@@ -144,7 +144,7 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     let plan = Plan::new(&s.scene(), 4).unwrap();
     assert_eq!(plan.draws[1].lighting, LightingKind::Gouraud);
 
-    // Everything off: one opaque pass of plain Gouraud colour lanes, nothing else.
+    // Everything off: one opaque pass of plain Gouraud draws, nothing else.
     let s = s3::scene(Effects::NONE).unwrap();
     let out = render_scene::<Rgb888>(&s.scene()).unwrap();
     assert_eq!(
@@ -395,4 +395,56 @@ fn impossible_scenes_are_refused_with_the_limit() {
         Plan::new(&scene, 4),
         Err(SceneError::TooManyLights { count: 17, .. })
     ));
+}
+
+#[test]
+fn interpolated_colour_is_screen_linear_only_at_the_affine_setting() {
+    use fixel::scene::PerspectiveChoice;
+    // S3 with every effect off: the floor, torus and ball are plain Gouraud draws.
+    let mut s = s3::scene(Effects::NONE).unwrap();
+    let lanes = |s: &s3::S3| Plan::new(&s.scene(), 4).unwrap().draws[0].lanes;
+    // Exact (the default), every 8 and every 16 px: the light lanes and `w` in the general
+    // shader, stepped as its 7-lane class.
+    for p in [
+        PerspectiveChoice::Exact,
+        PerspectiveChoice::Every8,
+        PerspectiveChoice::Every16,
+    ] {
+        s.settings.perspective = p;
+        let l = lanes(&s);
+        assert_eq!((l.color, l.light, l.w, l.stepped()), (0, 6, 1, 7), "{p:?}");
+    }
+    // Affine: the three-lane screen-linear fast path.
+    s.settings.perspective = PerspectiveChoice::Affine;
+    let l = lanes(&s);
+    assert_eq!((l.color, l.light, l.w, l.stepped()), (3, 0, 0, 3));
+    // The two paths draw different pixels (screen-linear colour, saturated per vertex; the
+    // general shader's corrected light, saturated per pixel), and the corrected ones are
+    // within a few LSB of each other: every 16 px against exact.
+    let diff = |a: &FrameBuffer<Rgb888>, b: &FrameBuffer<Rgb888>| {
+        let mut n = 0;
+        let mut worst = 0;
+        for (a, b) in a.pixels().iter().zip(b.pixels()) {
+            let d = [
+                a.r().abs_diff(b.r()),
+                a.g().abs_diff(b.g()),
+                a.b().abs_diff(b.b()),
+            ]
+            .into_iter()
+            .max()
+            .unwrap();
+            n += (d > 0) as usize;
+            worst = worst.max(d);
+        }
+        (n, worst)
+    };
+    let affine = frame(&s.scene());
+    s.settings.perspective = PerspectiveChoice::Exact;
+    let exact = frame(&s.scene());
+    s.settings.perspective = PerspectiveChoice::Every16;
+    let every16 = frame(&s.scene());
+    // Measured: 2,473 pixels differ between affine and exact; every 16 px is 1 LSB off exact
+    // in 26.
+    assert_eq!(diff(&affine, &exact).0, 2_473);
+    assert_eq!(diff(&every16, &exact), (26, 1));
 }

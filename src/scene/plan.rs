@@ -91,13 +91,14 @@ pub struct Lanes {
 }
 
 impl Lanes {
-    /// The lanes the general shader steps per pixel: the next lane class (0, 3, 7 or 13)
-    /// at or above [`Lanes::total`] (see [`crate::scene`]'s render module docs).
+    /// The lanes the draw steps per pixel: 0, 3 for the screen-linear colour fast path, else
+    /// the general shader's next lane class (7 or 13) at or above [`Lanes::total`] (see
+    /// [`crate::scene`]'s render module docs).
     pub const fn stepped(&self) -> usize {
         let t = self.total();
         if t == 0 {
             0
-        } else if self.color == 3 {
+        } else if self.color == 3 && self.w == 0 {
             3
         } else if t <= 7 {
             7

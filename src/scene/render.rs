@@ -17,7 +17,10 @@
 //! "Plain" is untextured, unshadowed and opaque; "affine" is [`PerspectiveChoice::Affine`]:
 //! interpolated colour is screen-linear only there (the classic Gouraud look), and every other
 //! perspective setting corrects it through the general shader, like every other lane. In the
-//! general shader unlit vertex colours are three Q16.16 colour lanes; the lighting lanes
+//! general shader unlit vertex colours are three Q16.16 colour lanes. The two Gouraud paths
+//! also saturate in different places: the fast path interpolates each vertex's finished
+//! (saturated) colour, the general shader interpolates the light and saturates the colour per
+//! pixel, which is closer to per-pixel lighting near highlights. The lighting lanes
 //! carry, for flat and Gouraud, the white-base light `255·(A + Σ kd·L·n·l)` and the specular
 //! light per channel (so that a texel or the shadow can scale them per pixel); for Phong and
 //! reflection, the world normal and position. A fragment's colour is
@@ -28,7 +31,8 @@
 //! | value | format | range | why it fits |
 //! |---|---|---|---|
 //! | base colour `b` (texel × material) | 8 fraction bits (`255 << 8` = full) | `< 2^16` | [`crate::texture::Texture::bilinear_q8`]; `tx·m < 2^24` before `/ 255` |
-//! | light lanes `d`, `s` (flat, Gouraud) | Q16.16 colour units | `<= 256 << 16 = 2^24` | saturated by [`Lighting::evaluate`] |
+//! | white-base diffuse lane `d` (flat, Gouraud) | Q16.16 colour units | `<= 510 << 16 < 2^25` | saturated at twice full white by [`Lighting::evaluate_split`], so that `b·d` saturates at the end, not in the light |
+//! | specular lane `s` | Q16.16 colour units | `<= 256 << 16 = 2^24` | its saturation saturates the colour anyway |
 //! | `lit = amb + vis·(d - amb)/255` | Q16.16, `i64` | `|·| < 2^25` | `vis <= 255`, `|d - amb| < 2^25` |
 //! | `b·lit / (255·2^8)` | `i64` | product `< 2^16·2^25 = 2^41` | |
 //! | `vis·s / 255` | `i64` | `< 2^32` | |
