@@ -10,11 +10,11 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
 use fixel::host::FrameBuffer;
+use fixel::order::SortEntry;
 use fixel::scene::{
     render, Effects, FilterMode, Object, PerspectiveChoice, Plan, Scene, SceneBuffers, Shading,
 };
 use fixel::scenes::s3;
-use fixel::sort::SortEntry;
 use std::hint::black_box;
 
 /// Owned buffers for one scene's plan.

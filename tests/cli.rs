@@ -109,7 +109,7 @@ where
         + Default
         + From<Rgb888>
         + Into<Rgb888>
-        + fixel::sort::Blend,
+        + fixel::shade::blend::Blend,
 {
     let mut s3 = fixel::scenes::s3::scene(effects).unwrap();
     s3.settings.tile_width = tile.0;
@@ -123,7 +123,7 @@ where
     let mut environment = vec![0u16; plan.environment_texels];
     let mut band = vec![Rgb565::default(); plan.environment_band_texels];
     let mut env_depth = vec![0u16; plan.environment_band_texels];
-    let mut sort = vec![fixel::sort::SortEntry::EMPTY; plan.sort_entries];
+    let mut sort = vec![fixel::order::SortEntry::EMPTY; plan.sort_entries];
     let mut buffers = SceneBuffers {
         color: &mut color,
         depth16: &mut depth16,

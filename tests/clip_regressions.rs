@@ -7,9 +7,9 @@ mod common;
 mod hard;
 
 use common::*;
-use fixel::clip::clip_triangle;
+use fixel::pipeline::clip::clip_triangle;
+use fixel::pipeline::viewport::Outcode;
 use fixel::prelude::*;
-use fixel::viewport::Outcode;
 use hard::*;
 
 /// Bug (src/clip.rs, `clip_triangle` and `Plane::clamp`): the module promises that every output

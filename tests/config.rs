@@ -6,13 +6,13 @@ use common::*;
 use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::{FrameBuffer, StrictError, StrictTarget};
+use fixel::pipeline::{ConfigError, RenderError};
 use fixel::prelude::*;
-use fixel::{ConfigError, RenderError};
 
 fn buffer_bytes<C, D>(w: u32, h: u32, tw: u32, th: u32) -> usize
 where
     C: embedded_graphics_core::pixelcolor::PixelColor + Default,
-    D: fixel::DepthFormat,
+    D: fixel::pipeline::DepthFormat,
 {
     let vp = Viewport::new(w, h, SubPixelBits::DEFAULT).unwrap();
     let n = (tw * th) as usize;

@@ -3,12 +3,10 @@
 //! errors, and the procedural sky's colours.
 
 use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565, Rgb888};
-use fixel::cubemap::{
-    face_coords, fill_sky, CubeMap, CubeMapError, Face, FaceCoords, SkyFaces, SKY_BOTTOM, SKY_SIZE,
-    SKY_TOP, SUN,
-};
 use fixel::math::{Scalar, Vec3};
-use fixel::texture::{format, Rgba8, Texture, TextureError};
+use fixel::scenes::sky::{fill_sky, SkyFaces, SKY_BOTTOM, SKY_SIZE, SKY_TOP, SUN};
+use fixel::shade::cubemap::{face_coords, CubeMap, CubeMapError, Face, FaceCoords};
+use fixel::shade::texture::{format, Rgba8, Texture, TextureError};
 
 const HALF: i32 = 1 << 15;
 const ONE: i32 = 1 << 16;

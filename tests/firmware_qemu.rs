@@ -401,12 +401,12 @@ impl DrawTarget for Recorder {
     }
 }
 
-fn render_on_host(frame: u32, shading: SphereShading) -> (Vec<u8>, fixel::Stats) {
+fn render_on_host(frame: u32, shading: SphereShading) -> (Vec<u8>, fixel::pipeline::Stats) {
     let band = (S2_WIDTH * S2_BAND_HEIGHT) as usize;
     let mut color = vec![Rgb565::new(0, 0, 0); band];
     let mut depth = vec![0u16; band];
     let mut target = Recorder { bytes: Vec::new() };
-    let mut stats = fixel::Stats::default();
+    let mut stats = fixel::pipeline::Stats::default();
     if render_s2_frame(
         frame,
         shading,

@@ -100,11 +100,11 @@ fn s1_flat_golden_frame_is_the_flat_colour_on_black() {
     assert_eq!(fb.get(319, 239), Some(Rgb888::BLACK));
 }
 
-fn s2_hash(shading: SphereShading) -> (u64, fixel::Stats) {
+fn s2_hash(shading: SphereShading) -> (u64, fixel::pipeline::Stats) {
     let mut color = vec![Rgb565::BLACK; 240 * 16];
     let mut depth = vec![0u16; 240 * 16];
     let mut fb = FrameBuffer::<Rgb565>::new(240, 240);
-    let mut stats = fixel::Stats::default();
+    let mut stats = fixel::pipeline::Stats::default();
     render_s2_frame(0, shading, &mut color, &mut depth, &mut fb, &mut stats).unwrap();
     // Full-width bands flushed top to bottom: flush order is row-major pixel order.
     let bytes: Vec<u8> = fb

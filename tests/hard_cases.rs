@@ -16,10 +16,10 @@ mod common;
 mod hard;
 
 use common::*;
-use fixel::clip::clip_triangle;
 use fixel::math::Vec3;
+use fixel::pipeline::clip::clip_triangle;
+use fixel::pipeline::viewport::Outcode;
 use fixel::prelude::*;
-use fixel::viewport::Outcode;
 use hard::*;
 
 /// Renders `tris` over `verts` triangle by triangle and as one draw in three tile shapes;

@@ -14,12 +14,12 @@ mod common;
 mod hard;
 
 use common::*;
-use fixel::clip::clip_triangle;
 use fixel::math::{sin_cos, to_scalar, FloatError, Mat4, MatrixError, Vec3, Vec4};
 use fixel::mesh::VertexAttributes;
+use fixel::pipeline::clip::clip_triangle;
+use fixel::pipeline::viewport::Outcode;
+use fixel::pipeline::Depth32;
 use fixel::prelude::*;
-use fixel::viewport::Outcode;
-use fixel::Depth32;
 use hard::*;
 
 const L: i32 = 1 << 30; // the varying limit 2^14 in Q16.16
@@ -110,7 +110,7 @@ fn check_interpolation<const N: usize, D>(
     what: &str,
 ) -> f64
 where
-    D: fixel::DepthFormat,
+    D: fixel::pipeline::DepthFormat,
     D::Stored: Into<u64>,
 {
     let pieces = pipeline_pieces(scr, tri);

@@ -1,4 +1,4 @@
-//! Lighting (`fixel::light`) against an `f64` evaluation of the formula in the module docs:
+//! Lighting (`fixel::shade::light`) against an `f64` evaluation of the formula in the module docs:
 //! normalisation and reciprocal square root bounds, specular powers, the formula itself,
 //! validation, vertex normals, and the flat, Gouraud and Phong shaders in rendered frames.
 
@@ -6,12 +6,12 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::raw::RawData;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
-use fixel::light::*;
 use fixel::math::{FloatError, Mat4F, MatrixError, Vec3};
 use fixel::mesh::{Indices, Mesh, VertexAttributes};
-use fixel::perspective::{Exact, PerspectiveFs};
 use fixel::prelude::*;
-use fixel::shader::GouraudRgb565Fs;
+use fixel::shade::light::*;
+use fixel::shade::perspective::{Exact, PerspectiveFs};
+use fixel::shade::GouraudRgb565Fs;
 use std::collections::BTreeSet;
 
 // ---- helpers --------------------------------------------------------------------------------
@@ -85,7 +85,7 @@ fn intensity(i: Intensity) -> f64 {
     i.to_bits() as f64 / Q
 }
 
-/// The formula of `fixel::light`'s module docs in `f64`, on the stored (quantised) parameters,
+/// The formula of `fixel::shade::light`'s module docs in `f64`, on the stored (quantised) parameters,
 /// with exact normalisations: the reference for every colour test. Also returns, per channel,
 /// the error allowance of the module docs: `EVALUATE_ERROR + Σ_i e·S_ic·2^-25 / |l_i + v|`.
 fn reference<const K: usize>(

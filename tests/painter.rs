@@ -18,11 +18,11 @@
 
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
-use fixel::depth::DepthFormat;
 use fixel::host::StrictTarget;
+use fixel::order::{DepthKey, SortEntry, SortedMesh};
+use fixel::pipeline::DepthFormat;
+use fixel::pipeline::{DrawError, NoDepth};
 use fixel::prelude::*;
-use fixel::sort::{DepthKey, SortEntry, SortedMesh};
-use fixel::{DrawError, NoDepth};
 
 type Frame = Vec<Rgb888>;
 

@@ -13,8 +13,8 @@ mod common;
 mod hard;
 
 use common::*;
+use fixel::pipeline::Depth32;
 use fixel::prelude::*;
-use fixel::Depth32;
 use hard::*;
 use proptest::prelude::*;
 
@@ -225,12 +225,13 @@ proptest! {
 /// exact plane's direction (where the exact change between neighbours exceeds the error).
 fn monotone<const N: usize>(
     scr: Screen,
-    p: &[fixel::viewport::ScreenVertex<N>; 3],
+    p: &[fixel::pipeline::viewport::ScreenVertex<N>; 3],
     depth: &[u64],
     mask: &[u32],
 ) -> Result<(), TestCaseError> {
     let v = p.map(|q| [q.x as i128, q.y as i128]);
-    let a = p.map(|q| <Depth16 as fixel::DepthFormat>::lane_from_q32(q.depth as u64) as i128);
+    let a =
+        p.map(|q| <Depth16 as fixel::pipeline::DepthFormat>::lane_from_q32(q.depth as u64) as i128);
     for j in 0..scr.h as i64 {
         for i in 0..scr.w as i64 {
             let k = (j * scr.w as i64 + i) as usize;

@@ -7,7 +7,7 @@ use fixel::host::reference::{
     ClipMesh, DepthMode, DrawOptions, Interpolation, Mat4d, ReferenceError, ReferenceFrame,
 };
 use fixel::math::Mat4F;
-use fixel::raster::CullMode;
+use fixel::pipeline::CullMode;
 use std::f64::consts::PI;
 
 const NO_CULL: DrawOptions = DrawOptions {

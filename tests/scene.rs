@@ -10,7 +10,7 @@ use fixel::scene::{
     Shading,
 };
 use fixel::scenes::s3;
-use fixel::sort::blend_channel;
+use fixel::shade::blend::blend_channel;
 
 fn frame(scene: &Scene<'_>) -> FrameBuffer<Rgb888> {
     render_scene::<Rgb888>(scene).expect("render").frame

@@ -16,9 +16,9 @@ use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4, Mat4F, Scalar, Vec3};
 use fixel::mesh::{Indices, Mesh, VertexAttributes};
-use fixel::perspective::{with_clip_w, Exact, PerspectiveFs};
 use fixel::prelude::*;
-use fixel::shadow::{
+use fixel::shade::perspective::{with_clip_w, Exact, PerspectiveFs};
+use fixel::shade::shadow::{
     LightSpace, Nearest, Pcf2x2, Pcf3x3, ShadowBias, ShadowError, ShadowFilter, ShadowMap,
     ShadowStats, ShadowView, CLEAR,
 };
@@ -116,7 +116,7 @@ fn floor_cos(l: &LightSpace) -> Scalar {
     l.toward_light().y
 }
 
-/// The filter's reach `k` in texels (see the module docs of `fixel::shadow`).
+/// The filter's reach `k` in texels (see the module docs of `fixel::shade::shadow`).
 fn reach<F: ShadowFilter>() -> f64 {
     match F::REACH_Q8 {
         193 => 0.5,

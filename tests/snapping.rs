@@ -5,8 +5,8 @@ mod common;
 
 use common::*;
 use fixel::math::Vec4;
-use fixel::shader::ClipVertex;
-use fixel::viewport::{SubPixelBits, Viewport};
+use fixel::pipeline::ClipVertex;
+use fixel::pipeline::{SubPixelBits, Viewport};
 
 fn project(vp: &Viewport, p: Clip) -> (i64, i64) {
     let v = ClipVertex::<0> {

@@ -1,14 +1,15 @@
-//! `fixel::sort`: the order of a [`SortedMesh`] (back to front, deterministic, the documented
+//! `fixel::order`: the order of a [`SortedMesh`] (back to front, deterministic, the documented
 //! keys), its bounded storage, its counters, and transparency with [`AlphaBlend`].
 
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
+use fixel::order::{DepthKey, SortEntry, SortStats, SortedMesh};
+use fixel::pipeline::ClipVertex;
 use fixel::pipeline::{BinnedMesh, TriangleBin};
+use fixel::pipeline::{DrawError, NoDepth};
 use fixel::prelude::*;
-use fixel::shader::ClipVertex;
-use fixel::sort::{AlphaBlend, DepthKey, GouraudBlend, SortEntry, SortStats, SortedMesh};
-use fixel::{DrawError, NoDepth};
+use fixel::shade::blend::{AlphaBlend, GouraudBlend};
 
 const S1: (u32, u32) = (320, 240);
 /// Front faces of S1 frame 0 at 320x240 that reach a pixel row: the entries a back-culled sort

@@ -1,9 +1,9 @@
 //! Textures: wrap modes, nearest and bilinear filtering, formats, construction errors and the
-//! per-triangle rebasing, each against the definitions in `fixel::texture`'s module docs
+//! per-triangle rebasing, each against the definitions in `fixel::shade::texture`'s module docs
 //! (a slow `i64` reference for the sampling rules).
 
 use fixel::math::Scalar;
-use fixel::texture::{
+use fixel::shade::texture::{
     format, rebase_lane, Bilinear, ClampToEdge, MirroredRepeat, Nearest, Repeat, Rgba8, Sampler,
     TexelFormat, Texture, TextureError, Wrap, MAX_SIZE,
 };
@@ -34,7 +34,7 @@ fn sample<F: TexelFormat>(
     u: i32,
     v: i32,
 ) -> Rgba8 {
-    fn with_v<F: TexelFormat, Fi: fixel::texture::Filter, WU: Wrap>(
+    fn with_v<F: TexelFormat, Fi: fixel::shade::texture::Filter, WU: Wrap>(
         t: &Texture<'_, F>,
         mv: Mode,
         u: Scalar,
@@ -46,7 +46,7 @@ fn sample<F: TexelFormat>(
             Mode::Mirror => t.sample::<Fi, WU, MirroredRepeat>(u, v),
         }
     }
-    fn with_u<F: TexelFormat, Fi: fixel::texture::Filter>(
+    fn with_u<F: TexelFormat, Fi: fixel::shade::texture::Filter>(
         t: &Texture<'_, F>,
         mu: Mode,
         mv: Mode,
@@ -645,7 +645,7 @@ fn static_texture_is_usable() {
 }
 
 /// Every point a rasterizer lane could hold between the three vertices, as the rasterizer forms
-/// it: vertex 0's value plus terms in the differences (`fixel::raster`), here with weights
+/// it: vertex 0's value plus terms in the differences (`fixel::pipeline::raster`), here with weights
 /// `α, β` in 1/256.
 fn interpolated(c: [i32; 3]) -> Vec<i32> {
     let mut out = Vec::new();
@@ -767,9 +767,9 @@ mod pipeline {
     use fixel::host::FrameBuffer;
     use fixel::math::{Mat4, Mat4F, Scalar, Vec3};
     use fixel::mesh::{Indices, Mesh, VertexAttributes};
+    use fixel::pipeline::ClipVertex;
     use fixel::prelude::*;
-    use fixel::shader::ClipVertex;
-    use fixel::texture::{format, Bilinear, MirroredRepeat, Repeat, Sampler, Texture};
+    use fixel::shade::texture::{format, Bilinear, MirroredRepeat, Repeat, Sampler, Texture};
 
     struct UvVs(Mat4);
     impl VertexShader<2> for UvVs {

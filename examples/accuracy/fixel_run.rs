@@ -6,12 +6,12 @@ use super::reference::SceneTruth;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::metrics::{compare, Measured, Metrics, Truth};
 use fixel::host::FrameBuffer;
+use fixel::order::SortEntry;
+use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
     render, AttributePrecision, Camera, DepthMode, FilterMode, Light, Material, Object, Opacity,
     PerspectiveChoice, Plan, Reflection, Scene, SceneBuffers, Settings, Shading, ShadowFilter,
 };
-use fixel::sort::SortEntry;
-use fixel::viewport::SubPixelBits;
 
 /// A scene that owns its object and light lists.
 #[derive(Clone)]

@@ -49,7 +49,7 @@ use fixel::scene::{
     shadow_light_space, Effects, LightSource, Object, Opacity, Reflection, Scene, SceneTexture,
     Shading, ShadowFilter, WrapMode,
 };
-use fixel::texture::{TexelFormat, Texture};
+use fixel::shade::texture::{TexelFormat, Texture};
 
 /// Attributes per vertex: world position (3), world normal (3), uv (2), colour (3).
 const ATTRS: usize = 11;
@@ -305,7 +305,7 @@ fn look(o: &Object<'_>) -> Result<Look, String> {
     let mirror = match m.reflection {
         Reflection::None => None,
         Reflection::Static(c) => Some(CubeF {
-            faces: fixel::cubemap::Face::ALL
+            faces: fixel::shade::cubemap::Face::ALL
                 .iter()
                 .map(|f| tex_of(c.face(*f)))
                 .collect(),

@@ -211,11 +211,13 @@ impl FixelCore {
                     .expect("S1 renders");
             }
             Core::GouraudExact => {
-                let vs = fixel::shader::GouraudPerspectiveVs { mvp };
+                let vs = fixel::shade::GouraudPerspectiveVs { mvp };
                 let sm = ShadedMesh::shade(&vp, &mesh, &vs, &mut self.cache4).expect("cache");
-                let fs = fixel::perspective::PerspectiveFs::<_, fixel::perspective::Exact, 5>::new(
-                    GouraudFs,
-                );
+                let fs = fixel::shade::perspective::PerspectiveFs::<
+                    _,
+                    fixel::shade::perspective::Exact,
+                    5,
+                >::new(GouraudFs);
                 r.render(&mut self.fb, |t| t.draw_source(&sm, &fs, &state))
                     .expect("S1 renders");
             }

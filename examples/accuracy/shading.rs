@@ -5,9 +5,9 @@
 //! approximates.
 
 use fixel::host::reference::Mat4d;
-use fixel::light::Transforms;
 use fixel::math::{Mat4, Mat4F, MatrixError, Scalar, Vec3};
 use fixel::scene::Camera;
+use fixel::shade::light::Transforms;
 
 pub type V3 = [f64; 3];
 

@@ -1,4 +1,4 @@
-//! `fixel::clip::clip_triangle` with arbitrary clip vertices, varyings, viewport and planes.
+//! `fixel::pipeline::clip::clip_triangle` with arbitrary clip vertices, varyings, viewport and planes.
 //!
 //! Invariants: no panic; 0 or 3..=MAX_POLYGON vertices; every output vertex inside every
 //! requested plane exactly, and inside the planes all inputs satisfy up to rounding; varyings between the input values;
@@ -11,9 +11,9 @@ mod common;
 
 use arbitrary::Arbitrary;
 use common::*;
-use fixel::clip::{clip_triangle, MAX_POLYGON};
+use fixel::pipeline::clip::{clip_triangle, MAX_POLYGON};
 use fixel::prelude::*;
-use fixel::viewport::Outcode;
+use fixel::pipeline::viewport::Outcode;
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]

@@ -6,7 +6,7 @@ use embedded_graphics_core::pixelcolor::PixelColor;
 use fixel::math::{Scalar, Vec4};
 use fixel::mesh::VertexAttributes;
 use fixel::prelude::*;
-use fixel::viewport::Outcode;
+use fixel::pipeline::viewport::Outcode;
 
 /// Varying limit 2^14 in raw Q16.16.
 pub const L: i32 = 1 << 30;

@@ -15,7 +15,7 @@ use fixel::host::StrictTarget;
 use fixel::math::{Mat4, MatrixError};
 use fixel::mesh::MeshError;
 use fixel::prelude::*;
-use fixel::{Depth32, DepthFormat, Stats};
+use fixel::pipeline::{Depth32, DepthFormat, Stats};
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]

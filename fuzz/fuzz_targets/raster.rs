@@ -15,7 +15,7 @@ use common::*;
 use embedded_graphics_core::geometry::Size;
 use fixel::host::StrictTarget;
 use fixel::prelude::*;
-use fixel::viewport::Outcode;
+use fixel::pipeline::viewport::Outcode;
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]
@@ -36,7 +36,7 @@ fn render(
     tile: (u32, u32),
     table: &[([i32; 4], [i32; 3])],
     cull: CullMode,
-) -> (Vec<Probe>, fixel::Stats) {
+) -> (Vec<Probe>, fixel::pipeline::Stats) {
     let n = (tile.0 * tile.1) as usize;
     let (mut color, mut depth) = (vec![Probe::default(); n], vec![0u16; n]);
     let mut r =

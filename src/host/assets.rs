@@ -44,7 +44,7 @@
 //! the `Gray8` luma are the ones of embedded-graphics-core 0.4 (`Rgb565::from(Rgb888)`,
 //! `Gray8::from(Rgb888)`), so a baked texel equals the colour the renderer would produce from
 //! the same `Rgb888`. No rounding tie exists: `c·m·2 = 255·(2k+1)` has no solution because the
-//! left side is even. These layouts are the ones [`crate::texture`] reads (its formats table).
+//! left side is even. These layouts are the ones [`crate::shade::texture`] reads (its formats table).
 //!
 //! Integer widths: `c·m + 127 <= 255·63 + 127 = 16192` and `77·255 + 150·255 + 29·255 + 128 =
 //! 65408` are computed in `u32`, far from overflow; the results are at most `m` and `255`.
@@ -104,9 +104,9 @@
 //! assert!(source.contains("pub static TWO_TEXELS: [u16; 2] = [\n    0xFC00, 0x001F,\n];\n"));
 //! ```
 
+use crate::math::VARYING_LIMIT_BITS;
 use crate::math::{to_scalar, FloatError, Scalar, Vec3, POSITION_LIMIT};
 use crate::mesh::{Indices, Mesh, MeshError};
-use crate::shader::VARYING_LIMIT_BITS;
 use std::borrow::ToOwned;
 use std::fmt::{self, Write as _};
 use std::io::{BufRead, Read};
@@ -750,7 +750,7 @@ impl TextureData {
     }
 
     /// The texture over these texels, as a scene material takes it: each format through
-    /// its checked constructor in [`crate::texture`] (the layouts above are the ones it reads).
+    /// its checked constructor in [`crate::shade::texture`] (the layouts above are the ones it reads).
     ///
     /// ```
     /// use fixel::host::assets::{Image, TexelFormat};
@@ -759,9 +759,11 @@ impl TextureData {
     /// let tex = data.texture().unwrap();
     /// assert_eq!(tex.size(), (2, 1));
     /// ```
-    pub fn texture(&self) -> Result<crate::scene::SceneTexture<'_>, crate::texture::TextureError> {
+    pub fn texture(
+        &self,
+    ) -> Result<crate::scene::SceneTexture<'_>, crate::shade::texture::TextureError> {
         use crate::scene::SceneTexture as S;
-        use crate::texture::Texture as T;
+        use crate::shade::texture::Texture as T;
         let (w, h) = (self.width, self.height);
         Ok(match &self.texels {
             Texels::Rgb565(t) => S::Rgb565(T::rgb565(w, h, t)?),

@@ -311,7 +311,10 @@ pub fn render_scene<C>(
     scene: &crate::scene::Scene<'_>,
 ) -> Result<RenderedScene<C>, crate::scene::SceneRenderError<core::convert::Infallible>>
 where
-    C: embedded_graphics_core::pixelcolor::PixelColor + Default + From<Rgb888> + crate::sort::Blend,
+    C: embedded_graphics_core::pixelcolor::PixelColor
+        + Default
+        + From<Rgb888>
+        + crate::shade::blend::Blend,
 {
     use embedded_graphics_core::pixelcolor::Rgb565;
     let plan = crate::scene::Plan::new(scene, core::mem::size_of::<C>())?;
@@ -338,7 +341,7 @@ where
     let mut environment = vec![0u16; plan.environment_texels];
     let mut environment_band = vec![Rgb565::default(); plan.environment_band_texels];
     let mut environment_depth = vec![0u16; plan.environment_band_texels];
-    let mut sort = vec![crate::sort::SortEntry::EMPTY; plan.sort_entries];
+    let mut sort = vec![crate::order::SortEntry::EMPTY; plan.sort_entries];
     let mut buffers = crate::scene::SceneBuffers {
         color: &mut color,
         depth16: &mut depth16,

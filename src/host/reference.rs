@@ -88,7 +88,7 @@
 //!
 //! ```
 //! use fixel::host::reference::{ClipMesh, DrawOptions, ReferenceFrame};
-//! use fixel::raster::CullMode;
+//! use fixel::pipeline::CullMode;
 //!
 //! // Screen triangle (0, 0), (32, 0), (0, 32) px on a 64x64 screen, w = 1, z = 0.
 //! let positions = [[-1.0, 1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0]];
@@ -105,7 +105,7 @@
 //! ```
 
 use crate::math::{Mat4, Mat4F};
-use crate::raster::CullMode;
+use crate::pipeline::CullMode;
 use std::vec;
 use std::vec::Vec;
 

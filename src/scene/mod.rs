@@ -36,18 +36,18 @@ mod render;
 pub use plan::*;
 pub use render::*;
 
-use crate::light::LightError;
 use crate::math::{FloatError, Mat4F};
 use crate::mesh::Mesh;
-use crate::raster::CullMode;
-use crate::texture::{format, Rgba8, Texture};
-use crate::viewport::SubPixelBits;
+use crate::pipeline::CullMode;
+use crate::pipeline::SubPixelBits;
+use crate::shade::light::LightError;
+use crate::shade::texture::{format, Rgba8, Texture};
 use embedded_graphics_core::pixelcolor::Rgb888;
 
 /// At most this many objects in a scene.
 pub const MAX_OBJECTS: usize = 16;
 /// At most this many lights in a scene (the lighting stage's bounded count).
-pub const MAX_LIGHTS: usize = crate::light::MAX_LIGHTS;
+pub const MAX_LIGHTS: usize = crate::shade::light::MAX_LIGHTS;
 
 /// How a surface is lit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -85,7 +85,7 @@ pub enum Reflection<'a> {
     #[default]
     None,
     /// A static cube map (six faces, for example from flash).
-    Static(&'a crate::cubemap::CubeMap<'a, format::Rgb565>),
+    Static(&'a crate::shade::cubemap::CubeMap<'a, format::Rgb565>),
     /// An environment map rendered every frame from the object's centre: six 90-degree views
     /// of the rest of the scene ([`Settings::environment_size`] texels square).
     Dynamic,
@@ -185,7 +185,7 @@ impl Default for Material<'_> {
 #[derive(Debug, Clone, Copy)]
 pub struct Object<'a> {
     /// The mesh (normals are required for lit shading; see
-    /// [`crate::light::vertex_normals`] for meshes without them).
+    /// [`crate::shade::light::vertex_normals`] for meshes without them).
     pub mesh: Mesh<'a>,
     /// Model matrix (rotation, uniform scale and translation).
     pub model: Mat4F,
@@ -254,7 +254,7 @@ pub enum DepthMode {
     Painter,
 }
 
-/// Perspective correction of varyings ([`crate::perspective`]).
+/// Perspective correction of varyings ([`crate::shade::perspective`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PerspectiveChoice {
     /// Screen-space linear.
@@ -268,7 +268,7 @@ pub enum PerspectiveChoice {
     Exact,
 }
 
-/// Precision of the perspective-corrected attribute lanes `a/w` ([`crate::perspective`]'s
+/// Precision of the perspective-corrected attribute lanes `a/w` ([`crate::shade::perspective`]'s
 /// headroom): a real difference in the stored fixed-point format, so a knob of its own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AttributePrecision {
@@ -439,7 +439,7 @@ pub enum SceneError {
     /// A vertex-colour material on a mesh without colours (object index).
     MissingColors(usize),
     /// The shadow map could not be set up.
-    Shadow(crate::shadow::ShadowError),
+    Shadow(crate::shade::shadow::ShadowError),
 }
 
 impl From<crate::math::MatrixError> for SceneError {
@@ -525,7 +525,7 @@ impl SceneTexture<'_> {
 /// time; the core's shaders choose them by type).
 macro_rules! with_wraps {
     ($u:expr, $v:expr, |$wu:ident, $wv:ident| $body:expr) => {{
-        use crate::texture::{ClampToEdge, MirroredRepeat, Repeat};
+        use crate::shade::texture::{ClampToEdge, MirroredRepeat, Repeat};
         macro_rules! arm {
             ($a:ty, $b:ty) => {{
                 type $wu = $a;
@@ -549,7 +549,7 @@ macro_rules! with_wraps {
 
 /// One sample with runtime-chosen filter and wraps.
 #[inline]
-fn sample_any<F: crate::texture::TexelFormat>(
+fn sample_any<F: crate::shade::texture::TexelFormat>(
     t: &Texture<'_, F>,
     filter: FilterMode,
     wrap_u: WrapMode,
@@ -557,7 +557,7 @@ fn sample_any<F: crate::texture::TexelFormat>(
     u: crate::math::Scalar,
     v: crate::math::Scalar,
 ) -> Rgba8 {
-    use crate::texture::{Bilinear, Nearest};
+    use crate::shade::texture::{Bilinear, Nearest};
     match filter {
         FilterMode::Nearest => {
             with_wraps!(wrap_u, wrap_v, |WU, WV| t.sample::<Nearest, WU, WV>(u, v))
@@ -570,7 +570,7 @@ fn sample_any<F: crate::texture::TexelFormat>(
 
 /// [`sample_any`] with 8 fraction bits ([`Texture::bilinear_q8`]; a nearest texel is exact).
 #[inline]
-fn sample_any_q8<F: crate::texture::TexelFormat>(
+fn sample_any_q8<F: crate::shade::texture::TexelFormat>(
     t: &Texture<'_, F>,
     filter: FilterMode,
     wrap_u: WrapMode,
@@ -578,7 +578,7 @@ fn sample_any_q8<F: crate::texture::TexelFormat>(
     u: crate::math::Scalar,
     v: crate::math::Scalar,
 ) -> [u16; 4] {
-    use crate::texture::Nearest;
+    use crate::shade::texture::Nearest;
     match filter {
         FilterMode::Nearest => {
             let c = with_wraps!(wrap_u, wrap_v, |WU, WV| t.sample::<Nearest, WU, WV>(u, v));

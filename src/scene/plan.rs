@@ -13,8 +13,8 @@ pub const MAX_PASSES: usize = MAX_LIGHTS + MAX_OBJECTS + 2;
 /// Largest screen, tile or map side.
 pub const MAX_SIZE: u32 = 4096;
 
-/// Bytes per entry of the back-to-front sort ([`crate::sort`]).
-pub const SORT_ENTRY_BYTES: usize = core::mem::size_of::<crate::sort::SortEntry>();
+/// Bytes per entry of the back-to-front sort ([`crate::order`]).
+pub const SORT_ENTRY_BYTES: usize = core::mem::size_of::<crate::order::SortEntry>();
 
 /// One pass of a frame, in the order they run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -30,13 +30,13 @@
 //!
 //! | value | format | range | why it fits |
 //! |---|---|---|---|
-//! | base colour `b` (texel × material) | 8 fraction bits (`255 << 8` = full) | `< 2^16` | [`crate::texture::Texture::bilinear_q8`]; `tx·m < 2^24` before `/ 255` |
+//! | base colour `b` (texel × material) | 8 fraction bits (`255 << 8` = full) | `< 2^16` | [`crate::shade::texture::Texture::bilinear_q8`]; `tx·m < 2^24` before `/ 255` |
 //! | white-base diffuse lane `d` (flat, Gouraud) | Q16.16 colour units | `<= 510 << 16 < 2^25` | saturated at twice full white by [`Lighting::evaluate_split`], so that `b·d` saturates at the end, not in the light |
 //! | specular lane `s` | Q16.16 colour units | `<= 256 << 16 = 2^24` | its saturation saturates the colour anyway |
 //! | `lit = amb + vis·(d - amb)/255` | Q16.16, `i64` | `|·| < 2^25` | `vis <= 255`, `|d - amb| < 2^25` |
 //! | `b·lit / (255·2^8)` | `i64` | product `< 2^16·2^25 = 2^41` | |
 //! | `vis·s / 255` | `i64` | `< 2^32` | |
-//! | Phong `evaluate_q8` | `u64` inside | `< 2^55` | [`crate::light`] module docs |
+//! | Phong `evaluate_q8` | `u64` inside | `< 2^55` | [`crate::shade::light`] module docs |
 //! | ambient term `b·A >> 8` | `u64` | `< 2^16·2^17` | `A <= 2^16` raw |
 //! | vertex-colour lanes | Q16.16 colour units | `<= 255 << 16 < 2^24` | the perspective headroom's bound (`2^(30 - 5)`) |
 //!
@@ -47,7 +47,7 @@
 //! # Environment faces
 //!
 //! Face `f` of a dynamic environment map is rendered from the object's centre with a matrix
-//! built from the cube-map table of [`crate::cubemap`]: clip `x = sc`, `y = -tc`, `w = |ma|`,
+//! built from the cube-map table of [`crate::shade::cubemap`]: clip `x = sc`, `y = -tc`, `w = |ma|`,
 //! so that screen `(x, y)` is exactly the face's `(s, t)` and sampling reads back what was
 //! rendered. Those maps are mirror images of a camera's view on some faces; the cull mode is
 //! flipped where the matrix mirrors.
@@ -63,26 +63,26 @@ use super::{
     AttributePrecision, DepthMode, DrawPlan, FilterMode, LightingKind, Object, Opacity, Pass,
     PerspectiveChoice, Plan, Reflection, Scene, SceneError, SceneTexture, WrapMode,
 };
-use crate::cubemap::{CubeMap, Face};
-use crate::depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
-use crate::light::{
+use crate::math::{Mat4, Mat4F, Scalar, Vec3};
+use crate::mesh::VertexAttributes;
+use crate::order::{DepthKey, SortEntry, SortedMesh};
+use crate::pipeline::CullMode;
+use crate::pipeline::Stats;
+use crate::pipeline::Viewport;
+use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
+use crate::pipeline::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
+use crate::pipeline::{DrawError, OnTheFly, RenderState};
+use crate::pipeline::{Renderer, Tile};
+use crate::shade::blend::Blend;
+use crate::shade::cubemap::{CubeMap, Face};
+use crate::shade::light::{
     normalize, FlatLitFs, FlatLitVs, GouraudLitVs, Intensity, Light as LitLight, Lighting, Lights,
     Material as LitMaterial, Transforms,
 };
-use crate::math::{Mat4, Mat4F, Scalar, Vec3};
-use crate::mesh::VertexAttributes;
-use crate::perspective::{Affine, Exact, PerspectiveFs, PerspectiveMode, Subdivided};
-use crate::pipeline::{DrawError, OnTheFly, RenderState};
-use crate::raster::CullMode;
-use crate::shader::{
-    ClipVertex, ConstantColor, FragmentShader, GouraudFs, GouraudVs, TransformVs, VertexShader,
-};
-use crate::shadow::{LightSpace, ShadowMap};
-use crate::sort::{Blend, DepthKey, SortEntry, SortedMesh};
-use crate::texture::{format, Bilinear, Nearest, Rgba8, Texture};
-use crate::tile::{Renderer, Tile};
-use crate::viewport::Viewport;
-use crate::Stats;
+use crate::shade::perspective::{Affine, Exact, PerspectiveFs, PerspectiveMode, Subdivided};
+use crate::shade::shadow::{LightSpace, ShadowMap};
+use crate::shade::texture::{format, Bilinear, Nearest, Rgba8, Texture};
+use crate::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::raw::{RawData, RawU16};
@@ -151,7 +151,7 @@ pub enum SceneRenderError<E> {
     /// A draw failed.
     Draw(DrawError),
     /// The renderer refused the tile configuration.
-    Config(crate::tile::ConfigError),
+    Config(crate::pipeline::ConfigError),
     /// A mesh was invalid.
     Mesh(crate::mesh::MeshError),
     /// The display failed.
@@ -160,10 +160,10 @@ pub enum SceneRenderError<E> {
 
 /// The tile renderer's errors as a scene's, with `target` for the display's own.
 fn render_error<E, F>(
-    e: crate::tile::RenderError<F>,
+    e: crate::pipeline::RenderError<F>,
     target: impl FnOnce(F) -> SceneRenderError<E>,
 ) -> SceneRenderError<E> {
-    use crate::tile::RenderError as R;
+    use crate::pipeline::RenderError as R;
     match e {
         R::Config(c) => SceneRenderError::Config(c),
         R::Matrix(m) => SceneRenderError::Scene(SceneError::Camera(m)),
@@ -246,7 +246,7 @@ pub(crate) struct Surface<'s> {
 /// The shadow map as the shaders see it: the map, the light and the filter.
 #[derive(Clone, Copy)]
 pub(crate) struct ShadowView<'s> {
-    map: crate::shadow::ShadowView<'s>,
+    map: crate::shade::shadow::ShadowView<'s>,
     light: LightSpace,
     filter: super::ShadowFilter,
 }
@@ -262,7 +262,7 @@ impl ShadowView<'_> {
     /// Visibility `0..=255` at light-space lanes `ls` for a surface with `n·l` (Q16.16).
     #[inline]
     fn visibility(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
-        use crate::shadow::{Nearest as One, Pcf2x2, Pcf3x3};
+        use crate::shade::shadow::{Nearest as One, Pcf2x2, Pcf3x3};
         let ls = ls.map(Scalar::from_bits);
         (match self.filter {
             super::ShadowFilter::None => self.map.visibility::<One>(&ls, n_dot_l),
@@ -273,7 +273,7 @@ impl ShadowView<'_> {
 
     /// `n·l` for a unit normal, Q16.16.
     #[inline]
-    fn n_dot_l(&self, n: crate::light::Unit3) -> Scalar {
+    fn n_dot_l(&self, n: crate::shade::light::Unit3) -> Scalar {
         let l = self.light.toward_light();
         let n = n.to_bits();
         // Q2.30 · Q16.16: products below 2^47, the sum below 2^49.
@@ -533,7 +533,7 @@ where
             // Light the face once: the white-base and specular light at its centroid, written
             // to all three vertices.
             let p = lanes.map(|l| [lane(&l, 0), lane(&l, 1), lane(&l, 2)]);
-            let n = crate::light::face_normal(p[0], p[1], p[2]);
+            let n = crate::shade::light::face_normal(p[0], p[1], p[2]);
             let third = |k: usize| {
                 let sum = p[0][k] as i64 + p[1][k] as i64 + p[2][k] as i64;
                 (sum / 3) as i32
@@ -580,10 +580,10 @@ where
     }
 }
 
-/// Rebases texture-coordinate lane `l` by whole periods (see [`crate::texture`]).
+/// Rebases texture-coordinate lane `l` by whole periods (see [`crate::shade::texture`]).
 #[inline]
 fn rebase<const N: usize>(w: WrapMode, lanes: &mut [[i32; N]; 3], l: usize) {
-    use crate::texture::{rebase_lane, ClampToEdge, MirroredRepeat, Repeat};
+    use crate::shade::texture::{rebase_lane, ClampToEdge, MirroredRepeat, Repeat};
     if l >= N {
         return;
     }

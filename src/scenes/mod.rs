@@ -15,18 +15,18 @@
 
 use crate::math::{Mat4, Mat4F, MatrixError, Vec3};
 use crate::mesh::{Indices, Mesh};
+use crate::pipeline::{Depth16, Renderer};
+use crate::pipeline::{FragmentShader, VertexShader};
 use crate::pipeline::{PostVertex, RenderState, ShadedMesh};
-use crate::shader::{
-    ConstantColor, FragmentShader, GouraudFs, GouraudVs, TransformVs, VertexShader,
-};
-use crate::viewport::{SubPixelBits, Viewport};
-use crate::{Depth16, Renderer};
+use crate::pipeline::{SubPixelBits, Viewport};
+use crate::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::pixelcolor::Rgb888;
 
 pub mod s3;
+pub mod sky;
 
 // ---- const-evaluable trigonometry (f64, |error| < 1e-15 on the ranges used) ----
 
@@ -275,7 +275,7 @@ pub enum SphereShading {
     /// Interpolated per-vertex colours, linear in screen space.
     Gouraud,
     /// The same colours perspective-corrected at every pixel (the exact setting:
-    /// [`GouraudPerspectiveVs`](crate::shader::GouraudPerspectiveVs) and
+    /// [`GouraudPerspectiveVs`](crate::shade::GouraudPerspectiveVs) and
     /// `PerspectiveFs<_, Exact, 5>`).
     GouraudExact,
     /// Perspective-corrected every 16 pixels of a span, linear between (`Subdivided<4>`).
@@ -301,22 +301,21 @@ pub fn render_s2_frame<T>(
     color: &mut [Rgb565],
     depth: &mut [u16],
     target: &mut T,
-    stats: &mut crate::Stats,
-) -> Result<(), crate::RenderError<T::Error>>
+    stats: &mut crate::pipeline::Stats,
+) -> Result<(), crate::pipeline::RenderError<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
 {
     match shading {
         SphereShading::Flat => render_s2_flat(frame, color, depth, None, target, stats),
         SphereShading::Gouraud => render_s2_gouraud(frame, color, depth, None, target, stats),
-        SphereShading::GouraudExact => {
-            render_s2_gouraud_perspective::<_, crate::perspective::Exact>(
-                frame, color, depth, None, target, stats,
-            )
-        }
+        SphereShading::GouraudExact => render_s2_gouraud_perspective::<
+            _,
+            crate::shade::perspective::Exact,
+        >(frame, color, depth, None, target, stats),
         SphereShading::GouraudEvery16 => render_s2_gouraud_perspective::<
             _,
-            crate::perspective::Subdivided<4>,
+            crate::shade::perspective::Subdivided<4>,
         >(frame, color, depth, None, target, stats),
     }
 }
@@ -330,16 +329,17 @@ pub fn render_s2_gouraud_perspective<T, M>(
     depth: &mut [u16],
     cache: Option<&mut [PostVertex<4>]>,
     target: &mut T,
-    stats: &mut crate::Stats,
-) -> Result<(), crate::RenderError<T::Error>>
+    stats: &mut crate::pipeline::Stats,
+) -> Result<(), crate::pipeline::RenderError<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
-    M: crate::perspective::PerspectiveMode,
+    M: crate::shade::perspective::PerspectiveMode,
 {
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::RenderError::Matrix)?;
-    let fs = crate::perspective::PerspectiveFs::<_, M, 5>::new(crate::shader::GouraudRgb565Fs);
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::pipeline::RenderError::Matrix)?;
+    let fs =
+        crate::shade::perspective::PerspectiveFs::<_, M, 5>::new(crate::shade::GouraudRgb565Fs);
     render_s2(
-        &crate::shader::GouraudPerspectiveVs { mvp },
+        &crate::shade::GouraudPerspectiveVs { mvp },
         &fs,
         color,
         depth,
@@ -357,12 +357,12 @@ pub fn render_s2_flat<T>(
     depth: &mut [u16],
     cache: Option<&mut [PostVertex<0>]>,
     target: &mut T,
-    stats: &mut crate::Stats,
-) -> Result<(), crate::RenderError<T::Error>>
+    stats: &mut crate::pipeline::Stats,
+) -> Result<(), crate::pipeline::RenderError<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
 {
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::RenderError::Matrix)?;
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::pipeline::RenderError::Matrix)?;
     let fs = ConstantColor(Rgb565::from(S1_FLAT_COLOR));
     render_s2(
         &TransformVs { mvp },
@@ -383,12 +383,12 @@ pub fn render_s2_gouraud<T>(
     depth: &mut [u16],
     cache: Option<&mut [PostVertex<3>]>,
     target: &mut T,
-    stats: &mut crate::Stats,
-) -> Result<(), crate::RenderError<T::Error>>
+    stats: &mut crate::pipeline::Stats,
+) -> Result<(), crate::pipeline::RenderError<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
 {
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::RenderError::Matrix)?;
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::pipeline::RenderError::Matrix)?;
     render_s2(
         &GouraudVs { mvp },
         &GouraudFs,
@@ -408,16 +408,16 @@ fn render_s2<T, VS, FS, const N: usize>(
     depth: &mut [u16],
     cache: Option<&mut [PostVertex<N>]>,
     target: &mut T,
-    stats: &mut crate::Stats,
-) -> Result<(), crate::RenderError<T::Error>>
+    stats: &mut crate::pipeline::Stats,
+) -> Result<(), crate::pipeline::RenderError<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
     VS: VertexShader<N>,
     FS: FragmentShader<N, Rgb565>,
 {
-    use crate::RenderError;
+    use crate::pipeline::RenderError;
     let vp = Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT)
-        .ok_or(RenderError::Config(crate::ConfigError::TileSize))?;
+        .ok_or(RenderError::Config(crate::pipeline::ConfigError::TileSize))?;
     let mut r =
         Renderer::<Rgb565, Depth16>::new(vp, Size::new(S2_WIDTH, S2_BAND_HEIGHT), color, depth)
             .map_err(RenderError::Config)?;

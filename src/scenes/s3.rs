@@ -420,14 +420,16 @@ mod tests {
 
 // ---- the scene description ----
 
-use crate::cubemap::{fill_sky, CubeMap, SkyFaces, SKY_SIZE};
+use crate::scenes::sky::{fill_sky, SkyFaces, SKY_SIZE};
+
 use crate::mesh::{Indices, Mesh, MeshError};
-use crate::raster::CullMode;
+use crate::pipeline::CullMode;
 use crate::scene::{
     Camera, Effects, Light, LightSource, Material, Object, Opacity, Reflection, Scene,
     SceneTexture, Settings, Shading, TextureBinding, WrapMode,
 };
-use crate::texture::{format, Texture};
+use crate::shade::cubemap::CubeMap;
+use crate::shade::texture::{format, Texture};
 
 /// The static sky cube map's faces (48 KB of flash).
 pub static SKY_FACES: SkyFaces = {

@@ -18,13 +18,13 @@
 use crate::common::{raster_ref, Clip, Screen};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::PixelColor;
-use fixel::clip::clip_triangle;
 use fixel::host::StrictTarget;
 use fixel::math::{Scalar, Vec4};
 use fixel::mesh::VertexAttributes;
+use fixel::pipeline::clip::clip_triangle;
+use fixel::pipeline::viewport::{Outcode, ScreenVertex};
+use fixel::pipeline::DepthFormat;
 use fixel::prelude::*;
-use fixel::viewport::{Outcode, ScreenVertex};
-use fixel::DepthFormat;
 
 /// What one pixel received: written or not, and the varyings the fragment shader saw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -273,7 +273,7 @@ pub fn pipeline_pieces<const N: usize>(
     }
     let sv: Vec<ScreenVertex<N>> = poly.iter().map(|v| project_checked(scr, v)).collect();
     let xy: Vec<(i32, i32)> = sv.iter().map(|v| (v.x, v.y)).collect();
-    fixel::clip::triangulate(&xy)
+    fixel::pipeline::clip::triangulate(&xy)
         .iter()
         .map(|t| t.map(|i| sv[i as usize]))
         .collect()
@@ -281,7 +281,7 @@ pub fn pipeline_pieces<const N: usize>(
 
 /// True unless snapping made `tri`'s clipped polygon self-intersecting: two non-adjacent
 /// edges of the snapped polygon properly cross. That polygon has no exact coverage (the one
-/// documented case in `fixel::clip::triangulate` where pieces may overlap); it takes vertices
+/// documented case in `fixel::pipeline::clip::triangulate` where pieces may overlap); it takes vertices
 /// within a sub-pixel unit of another edge, e.g. `s = 0` on tiny screens.
 pub fn snapped_polygon_is_simple(scr: Screen, tri: &[Clip; 3]) -> bool {
     let Some(planes) = planes_for(scr, tri) else {

@@ -28,8 +28,8 @@ use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
 use fixel::math::Vec4;
 use fixel::mesh::VertexAttributes;
+use fixel::pipeline::ClipVertex;
 use fixel::prelude::*;
-use fixel::shader::ClipVertex;
 
 /// One Q16.16 unit.
 pub const ONE: i64 = 1 << 16;
@@ -397,10 +397,10 @@ pub fn render_s1<C, D, T>(
     (w, h): (u32, u32),
     (tw, th): (u32, u32),
     shading: Shading,
-) -> Result<Stats, fixel::RenderError<T::Error>>
+) -> Result<Stats, fixel::pipeline::RenderError<T::Error>>
 where
     C: embedded_graphics_core::pixelcolor::PixelColor + Default + From<Rgb888>,
-    D: fixel::DepthFormat,
+    D: fixel::pipeline::DepthFormat,
     T: embedded_graphics_core::draw_target::DrawTarget<Color = C>,
 {
     use fixel::scenes::{s1_mvp, sphere_mesh, S1_FLAT_COLOR};

@@ -8,18 +8,18 @@ use crate::schema::{
     ReflectionName, ShadingName, ShadowFilterName, SpinRate, WrapName,
 };
 use embedded_graphics_core::pixelcolor::Rgb888;
-use fixel::cubemap::CubeMap;
 use fixel::host::assets::{Texels, TextureData};
 use fixel::math::{Mat4F, MatrixError};
 use fixel::mesh::Mesh;
-use fixel::raster::CullMode;
+use fixel::pipeline::CullMode;
+use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
     Camera, DepthMode, Effects, FilterMode, Light, LightSource, Material, Object, Opacity,
     PerspectiveChoice, Reflection, Scene, SceneError, SceneTexture, Settings, Shading,
     ShadowFilter, TextureBinding, WrapMode,
 };
-use fixel::texture::{format, Texture};
-use fixel::viewport::SubPixelBits;
+use fixel::shade::cubemap::CubeMap;
+use fixel::shade::texture::{format, Texture};
 use std::ops::Range;
 
 /// Settings given on the command line (each overrides the scene file).
@@ -391,7 +391,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
         });
         v.cubes.push(match &o.cube {
             Some(CubeFaces::Sky(faces)) => Some(
-                CubeMap::rgb565(faces, fixel::cubemap::SKY_SIZE)
+                CubeMap::rgb565(faces, fixel::scenes::sky::SKY_SIZE)
                     .map_err(|e| CliError::new(Exit::Render, format!("sky: {e:?}")))?,
             ),
             Some(CubeFaces::Files(side, faces)) => {
@@ -421,7 +421,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
     Ok(v)
 }
 
-fn texture(t: &TextureData) -> Result<SceneTexture<'_>, fixel::texture::TextureError> {
+fn texture(t: &TextureData) -> Result<SceneTexture<'_>, fixel::shade::texture::TextureError> {
     let (w, h) = (t.width(), t.height());
     Ok(match t.texels() {
         Texels::Rgb565(d) => SceneTexture::Rgb565(Texture::rgb565(w, h, d)?),
@@ -564,7 +564,7 @@ pub fn check_transforms(loaded: &Loaded, scene: &Scene<'_>, frame: u32) -> Resul
     let vp = crate::debug::view_projection(scene)
         .map_err(|e| CliError::new(Exit::Settings, matrix_problem(e, "the camera")))?;
     for (i, o) in scene.objects.iter().enumerate() {
-        if let Err(e) = fixel::light::Transforms::new(&o.model, &vp) {
+        if let Err(e) = fixel::shade::light::Transforms::new(&o.model, &vp) {
             let table = loaded.file.objects.get_ref()[i].get_ref();
             return Err(CliError::new(
                 Exit::Scene,

@@ -22,14 +22,15 @@ use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::{PixelColor, Rgb888, RgbColor};
 use embedded_graphics_core::primitives::Rectangle;
 use embedded_graphics_core::Pixel;
-use fixel::depth::{DepthState, DepthTest};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4F, MatrixError, Scalar};
+use fixel::pipeline::FragmentShader;
 use fixel::pipeline::RenderState;
+use fixel::pipeline::Viewport;
+use fixel::pipeline::{Depth16, Renderer};
+use fixel::pipeline::{DepthState, DepthTest};
 use fixel::scene::Scene;
-use fixel::shader::{FragmentShader, TransformVs};
-use fixel::viewport::Viewport;
-use fixel::{Depth16, Renderer};
+use fixel::shade::TransformVs;
 
 /// A frame buffer that also records every flush: its rectangle and whether it was a
 /// `fill_solid` (an empty tile).

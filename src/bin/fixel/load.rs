@@ -36,8 +36,8 @@ pub struct ObjectAssets {
 
 /// Six Rgb565 faces of one size.
 pub enum CubeFaces {
-    /// The benchmark sky of S3 ([`fixel::cubemap::fill_sky`]).
-    Sky(Box<fixel::cubemap::SkyFaces>),
+    /// The benchmark sky of S3 ([`fixel::scenes::sky::fill_sky`]).
+    Sky(Box<fixel::scenes::sky::SkyFaces>),
     /// Faces from PNG files: side and texels of each face.
     Files(u32, [Vec<u16>; 6]),
 }
@@ -361,9 +361,9 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
             Ok(Some(CubeFaces::Files(side.unwrap_or(1), faces)))
         }
         (ReflectionName::Sky, _) => {
-            let mut faces: Box<fixel::cubemap::SkyFaces> =
-                Box::new([[0; (fixel::cubemap::SKY_SIZE * fixel::cubemap::SKY_SIZE) as usize]; 6]);
-            fixel::cubemap::fill_sky(&mut faces, fixel::cubemap::SKY_SIZE).map_err(|e| {
+            let mut faces: Box<fixel::scenes::sky::SkyFaces> =
+                Box::new([[0; (fixel::scenes::sky::SKY_SIZE * fixel::scenes::sky::SKY_SIZE) as usize]; 6]);
+            fixel::scenes::sky::fill_sky(&mut faces, fixel::scenes::sky::SKY_SIZE).map_err(|e| {
                 CliError::new(Exit::Render, format!("the built-in sky failed: {e:?}"))
             })?;
             Ok(Some(CubeFaces::Sky(faces)))

@@ -266,7 +266,7 @@ struct Buffers<C> {
     environment: Vec<u16>,
     environment_band: Vec<Rgb565>,
     environment_depth: Vec<u16>,
-    sort: Vec<fixel::sort::SortEntry>,
+    sort: Vec<fixel::order::SortEntry>,
 }
 
 impl<C: Copy + Default> Buffers<C> {
@@ -288,7 +288,7 @@ impl<C: Copy + Default> Buffers<C> {
             environment: vec![0; plan.environment_texels],
             environment_band: vec![Rgb565::default(); plan.environment_band_texels],
             environment_depth: vec![0; plan.environment_band_texels],
-            sort: vec![fixel::sort::SortEntry::EMPTY; plan.sort_entries],
+            sort: vec![fixel::order::SortEntry::EMPTY; plan.sort_entries],
         }
     }
 
@@ -324,7 +324,12 @@ fn render_failed<E: core::fmt::Debug>(e: SceneRenderError<E>) -> CliError {
 
 fn render_as<C>(args: &RenderArgs, loaded: &Loaded, resolved: &Resolved) -> Result<(), CliError>
 where
-    C: PixelColor + Default + From<Rgb888> + Into<Rgb888> + fixel::sort::Blend + core::fmt::Debug,
+    C: PixelColor
+        + Default
+        + From<Rgb888>
+        + Into<Rgb888>
+        + fixel::shade::blend::Blend
+        + core::fmt::Debug,
 {
     let views = build::views(loaded)?;
     let lights = build::lights(loaded);

@@ -8,18 +8,19 @@
 //! edges are cut to the screen.
 //!
 //! **Tile invariance.** The draw closure runs once per tile and every pixel value is an exact
-//! integer function of its screen position (see [`crate::raster`]), so the output is
+//! integer function of its screen position (see [`crate::pipeline::raster`]), so the output is
 //! bit-identical for every tile shape; a full-frame buffer is one tile the size of the screen.
 //!
 //! RAM: `tile_w · tile_h · (size_of::<C>() + D::BYTES)` bytes, e.g. 240x16 with Rgb565 and
 //! 16-bit depth is 15,360 bytes.
 
-use crate::depth::DepthFormat;
-use crate::pipeline::{draw, DrawError, RenderState, VertexSource};
-use crate::raster::TileView;
-use crate::shader::FragmentShader;
-use crate::viewport::Viewport;
-use crate::Stats;
+use crate::pipeline::assemble::draw;
+use crate::pipeline::raster::TileView;
+use crate::pipeline::DepthFormat;
+use crate::pipeline::FragmentShader;
+use crate::pipeline::Stats;
+use crate::pipeline::Viewport;
+use crate::pipeline::{DrawError, RenderState, VertexSource};
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::PixelColor;
@@ -235,7 +236,7 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
         state: &RenderState,
     ) -> Result<(), DrawError>
     where
-        VS: crate::shader::VertexShader<N>,
+        VS: crate::pipeline::VertexShader<N>,
         FS: FragmentShader<N, C>,
     {
         let src = crate::pipeline::OnTheFly { mesh, shader: vs };

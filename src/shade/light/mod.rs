@@ -98,14 +98,14 @@
 //!
 //! All take their matrices from [`Transforms`] (model, model-view-projection and the normal
 //! matrix, which handles non-uniform scale). [`PhongVs`] writes clip `w` into its last lane, so
-//! [`PhongFs`] can be wrapped in [`crate::perspective::PerspectiveFs`] for perspective-correct
+//! [`PhongFs`] can be wrapped in [`crate::shade::perspective::PerspectiveFs`] for perspective-correct
 //! normals and positions. A textured shader written later calls [`Lighting::light_with`] with
 //! the sampled texel as base colour and a specular-map value.
 //!
 //! ```
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
-//! use fixel::light::{Intensity, Light, Lighting, Lights, Material, PhongFs, PhongVs, Transforms};
-//! use fixel::perspective::{Exact, PerspectiveFs};
+//! use fixel::shade::light::{Intensity, Light, Lighting, Lights, Material, PhongFs, PhongVs, Transforms};
+//! use fixel::shade::perspective::{Exact, PerspectiveFs};
 //! use fixel::prelude::*;
 //!
 //! // The S1 sphere; on a unit sphere the normals are the positions.
@@ -136,8 +136,9 @@
 
 use crate::math::{FloatError, Mat4, Mat4F, MatrixError, Scalar, Vec3};
 use crate::mesh::{Indices, VertexAttributes};
-use crate::perspective::with_clip_w;
-use crate::shader::{ClipVertex, FragmentShader, GouraudFs, VertexShader};
+use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
+use crate::shade::perspective::with_clip_w;
+use crate::shade::GouraudFs;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 
 /// Fraction bits of a [`Unit3`] component (Q2.30).
@@ -209,7 +210,7 @@ static RSQRT_SEEDS: [u16; 256] = {
 /// no loop that depends on the input: six 32x32->64-bit multiplies after the table lookup.
 ///
 /// ```
-/// use fixel::light::rsqrt;
+/// use fixel::shade::light::rsqrt;
 /// let (r, k) = rsqrt(1 << 32); // 1/sqrt(2^32) = 2^-16
 /// assert!((r as f64 / (1u64 << k) as f64 - 1.0 / 65536.0).abs() < 1e-13);
 /// assert_eq!(rsqrt(0), (0, 0));
@@ -326,7 +327,7 @@ const fn normalize31(x: i64, y: i64, z: i64) -> Unit3 {
 /// the exact value (tested). Usable in `const` context.
 ///
 /// ```
-/// use fixel::light::normalize;
+/// use fixel::shade::light::normalize;
 /// assert_eq!(normalize([0, 3 << 16, -(4 << 16)]).to_bits(), [0, 644245094, -858993459]); // (0, 0.6, -0.8)
 /// assert!(normalize([0; 3]).is_zero());
 /// assert_eq!(normalize([1, 0, 0]).to_bits(), [1 << 30, 0, 0]); // the tiniest vector
@@ -372,7 +373,7 @@ const fn max3(a: u64, b: u64, c: u64) -> u64 {
 /// `2^60` and a component below `2^61`; the result goes through [`normalize_wide`].
 ///
 /// ```
-/// use fixel::light::face_normal;
+/// use fixel::shade::light::face_normal;
 /// let n = face_normal([0, 0, 0], [1 << 16, 0, 0], [0, 1 << 16, 0]); // counter-clockwise in xy
 /// assert_eq!(n.to_bits(), [0, 0, 1 << 30]);
 /// ```
@@ -425,7 +426,7 @@ pub const fn face_normal(p0: [i32; 3], p1: [i32; 3], p2: [i32; 3]) -> Unit3 {
 /// `2^-30` (tested for every `e`).
 ///
 /// ```
-/// use fixel::light::spec_pow;
+/// use fixel::shade::light::spec_pow;
 /// assert_eq!(spec_pow(1 << 29, 4), 1 << 26); // 0.5^4 = 1/16
 /// assert_eq!(spec_pow(1 << 30, 255), 1 << 30);
 /// ```
@@ -502,7 +503,7 @@ impl Intensity {
     /// Validates and rounds (to nearest) an `f32` in `[0, 4]`.
     ///
     /// ```
-    /// use fixel::light::Intensity;
+    /// use fixel::shade::light::Intensity;
     /// use fixel::math::FloatError;
     /// assert_eq!(Intensity::from_f32(0.5).unwrap().to_bits(), 1 << 15);
     /// assert_eq!(Intensity::from_f32(f32::NAN), Err(FloatError::NotANumber));
@@ -562,7 +563,7 @@ impl Light {
     /// `color` per channel in `[0, 4]`.
     ///
     /// ```
-    /// use fixel::light::{Light, LightError};
+    /// use fixel::shade::light::{Light, LightError};
     /// use fixel::math::FloatError;
     /// let sun = Light::directional([-1.0, -2.0, -1.0], [1.0; 3]).unwrap();
     /// // l = (1, 2, 1)/sqrt(6), correctly rounded to Q2.30 here
@@ -649,7 +650,7 @@ const fn within_limit(v: Vec3) -> bool {
 /// An ambient term and up to `K` lights (`K <= MAX_LIGHTS`, checked at compile time).
 ///
 /// ```
-/// use fixel::light::{Intensity, Light, LightError, Lights};
+/// use fixel::shade::light::{Intensity, Light, LightError, Lights};
 /// let mut lights = Lights::<1>::new([Intensity::ZERO; 3]);
 /// let sun = Light::directional([0.0, -1.0, 0.0], [1.0; 3]).unwrap();
 /// assert_eq!(lights.push(sun), Ok(()));
@@ -703,7 +704,7 @@ impl<const K: usize> Lights<K> {
 ///
 /// ```
 /// use embedded_graphics_core::pixelcolor::Rgb888;
-/// use fixel::light::{LightError, Material};
+/// use fixel::shade::light::{LightError, Material};
 /// let m = Material::new(Rgb888::new(200, 60, 40), 1.0, 0.5, 32).unwrap();
 /// assert_eq!(m.exponent(), 32);
 /// assert_eq!(Material::new(Rgb888::new(0, 0, 0), 1.0, 0.5, 0), Err(LightError::Exponent));
@@ -806,7 +807,7 @@ pub const SPLIT_DIFFUSE_MAX: u32 = 510 << 16;
 ///
 /// ```
 /// use embedded_graphics_core::pixelcolor::Rgb888;
-/// use fixel::light::{Intensity, Light, Lighting, Lights, Material};
+/// use fixel::shade::light::{Intensity, Light, Lighting, Lights, Material};
 /// use fixel::math::Vec3;
 /// let lights = Lights::<1>::from_slice(
 ///     Intensity::rgb([0.2; 3]).unwrap(),
@@ -947,7 +948,7 @@ impl<const K: usize> Lighting<K> {
     }
 
     /// [`Lighting::evaluate`] for a base colour with 8 fraction bits per channel (`255 << 8`
-    /// is full, e.g. [`crate::texture::Texture::bilinear_q8`]): the texel is scaled by the
+    /// is full, e.g. [`crate::shade::texture::Texture::bilinear_q8`]): the texel is scaled by the
     /// light before the one rounding of the result. For `base = c << 8` it equals
     /// `evaluate(c)` exactly (the shift below drops only the zero bits the `<< 8` added).
     #[inline]
@@ -968,7 +969,7 @@ impl<const K: usize> Lighting<K> {
     ///
     /// ```
     /// use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
-    /// use fixel::light::{normalize, Intensity, Light, Lighting, Lights, Material};
+    /// use fixel::shade::light::{normalize, Intensity, Light, Lighting, Lights, Material};
     /// use fixel::math::Vec3;
     /// let lights = Lights::<1>::from_slice(
     ///     Intensity::rgb([0.2; 3]).unwrap(),
@@ -1076,7 +1077,7 @@ impl Transforms {
     /// [`MatrixError::Float`].
     ///
     /// ```
-    /// use fixel::light::Transforms;
+    /// use fixel::shade::light::Transforms;
     /// use fixel::math::{Mat4F, MatrixError};
     /// let t = Transforms::new(&Mat4F::scale([2.0, 1.0, 1.0]).unwrap(), &Mat4F::IDENTITY).unwrap();
     /// assert_eq!(t.normal_matrix()[0][0], 1 << 15); // inverse transpose, largest entry 1
@@ -1329,7 +1330,7 @@ impl<const K: usize> VertexShader<3> for GouraudLitVs<K> {
 }
 
 /// Phong, vertex side: 7 lanes, the world unit normal (Q16.16, lanes 0..3), the world position
-/// (lanes 3..6) and clip `w` (lane 6, the [`crate::perspective`] convention).
+/// (lanes 3..6) and clip `w` (lane 6, the [`crate::shade::perspective`] convention).
 ///
 /// A vertex without a normal, or beyond the position limit in world space, is rejected.
 #[derive(Debug, Clone, Copy)]
@@ -1361,7 +1362,7 @@ impl VertexShader<7> for PhongVs {
 
 /// Phong, fragment side: renormalises the interpolated normal (lanes 0..3) and evaluates the
 /// formula at the interpolated world position (lanes 3..6); lane 6 is ignored. Wrap it in
-/// [`crate::perspective::PerspectiveFs`] for perspective-correct lanes. Per fragment: two
+/// [`crate::shade::perspective::PerspectiveFs`] for perspective-correct lanes. Per fragment: two
 /// normalisations (`n`, `v`) and per light one more (`h`; two for a point light), no division.
 #[derive(Debug, Clone, Copy)]
 pub struct PhongFs<const K: usize> {
@@ -1442,7 +1443,7 @@ const fn tri_count(indices: &Indices<'_>) -> usize {
 /// exact unit face normals (tested on a tetrahedron, a cube and a grid).
 ///
 /// ```
-/// use fixel::light::vertex_normals;
+/// use fixel::shade::light::vertex_normals;
 /// use fixel::math::Vec3;
 /// use fixel::mesh::Indices;
 /// const O: i32 = 1 << 16;

@@ -5,7 +5,7 @@
 //! caller-provided slice of [`SortEntry`] (8 bytes per triangle). **Output:** a
 //! [`SortedMesh`], itself a `VertexSource`, whose triangle `t` is the `t`-th farthest triangle
 //! of the source that can draw anything. Drawing it visits far triangles first, so nearer ones
-//! overwrite them (the painter's algorithm, with [`crate::NoDepth`]: zero bytes of depth RAM)
+//! overwrite them (the painter's algorithm, with [`crate::pipeline::NoDepth`]: zero bytes of depth RAM)
 //! or blend over them ([`AlphaBlend`], transparency).
 //!
 //! # The sort pass
@@ -90,15 +90,13 @@
 //! grows is worse on a display than an error the caller sees. A slice of
 //! `src.triangle_count()` entries never fails.
 
-use crate::math::Scalar;
+use crate::pipeline::raster::coarse;
+use crate::pipeline::viewport::Outcode;
+use crate::pipeline::ClipVertex;
+use crate::pipeline::CullMode;
+use crate::pipeline::Viewport;
 use crate::pipeline::{DrawError, PostVertex, VertexSource};
-use crate::raster::{coarse, CullMode};
-use crate::shader::{lane_to_u8, ClipVertex, FragmentShader};
-use crate::viewport::{Outcode, Viewport};
 use core::ops::Range;
-use embedded_graphics_core::pixelcolor::{
-    Bgr555, Bgr565, Bgr666, Bgr888, Rgb555, Rgb565, Rgb666, Rgb888, RgbColor,
-};
 
 /// Which number orders a triangle (larger = farther); see the module docs for where each is
 /// wrong.
@@ -159,14 +157,14 @@ pub struct SortStats {
 
 /// A vertex source that visits the triangles of `src` back to front (see the module docs).
 ///
-/// Drawing it with [`crate::NoDepth`] is the painter's algorithm: the same image as the
+/// Drawing it with [`crate::pipeline::NoDepth`] is the painter's algorithm: the same image as the
 /// z-buffer wherever the order is right, with no depth RAM at all.
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
 /// use fixel::prelude::*;
-/// use fixel::sort::{DepthKey, SortEntry, SortedMesh};
-/// use fixel::NoDepth;
+/// use fixel::order::{DepthKey, SortEntry, SortedMesh};
+/// use fixel::pipeline::NoDepth;
 ///
 /// let vp = Viewport::new(96, 96, SubPixelBits::DEFAULT).unwrap();
 /// let mesh = fixel::scenes::sphere_mesh().unwrap();
@@ -392,165 +390,9 @@ impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for SortedMesh<'_, '_
     }
 }
 
-/// `dst + (src - dst)·alpha/255`, rounded to nearest: `(src·a + dst·(255 - a) + 127) / 255`,
-/// computed as `(t + (t >> 8)) >> 8` with `t = src·a + dst·(255 - a) + 128` (the same value
-/// for every input, tested exhaustively; bounds in the module docs).
-///
-/// `alpha = 255` gives `src`, `alpha = 0` gives `dst`; the result always lies between the two,
-/// so channels narrower than 8 bits (5 and 6 in Rgb565) stay in range.
-///
-/// ```
-/// use fixel::sort::blend_channel;
-/// assert_eq!(blend_channel(255, 0, 128), 128); // 32640 / 255 = 128 exactly
-/// assert_eq!(blend_channel(200, 100, 255), 200);
-/// assert_eq!(blend_channel(200, 100, 0), 100);
-/// assert_eq!(blend_channel(10, 200, 100), 125); // (1000 + 31000 + 127) / 255 = 125.98 -> 125
-/// ```
-#[inline(always)]
-pub const fn blend_channel(src: u8, dst: u8, alpha: u8) -> u8 {
-    let a = alpha as u32;
-    let t = src as u32 * a + dst as u32 * (255 - a) + 128;
-    ((t + (t >> 8)) >> 8) as u8
-}
-
-/// Colours [`AlphaBlend`] can blend: each channel blended at its own width with
-/// [`blend_channel`] (no conversion, so no extra rounding).
-pub trait Blend: Copy {
-    /// `self` over `dst` with opacity `alpha` (`0..=255`).
-    fn blend_over(self, dst: Self, alpha: u8) -> Self;
-}
-
-macro_rules! impl_blend {
-    ($($c:ty),*) => {$(
-        impl Blend for $c {
-            #[inline(always)]
-            fn blend_over(self, dst: Self, alpha: u8) -> Self {
-                <$c>::new(
-                    blend_channel(self.r(), dst.r(), alpha),
-                    blend_channel(self.g(), dst.g(), alpha),
-                    blend_channel(self.b(), dst.b(), alpha),
-                )
-            }
-        }
-    )*};
-}
-
-impl_blend!(Rgb555, Bgr555, Rgb565, Bgr565, Rgb666, Bgr666, Rgb888, Bgr888);
-
-/// A constant colour with opacity `alpha` (`0` transparent ... `255` opaque), blended over the
-/// tile's colour per channel with [`blend_channel`]: the fragment shader for transparent
-/// triangles ([`FragmentShader::READS_TARGET`]).
-///
-/// Draw transparent triangles after the opaque ones, back to front through a [`SortedMesh`],
-/// with the depth test on and depth writes off
-/// (`DepthState { test: DepthTest::Less, write: false }`): opaque surfaces in front hide them,
-/// and they never hide each other.
-///
-/// ```
-/// use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
-/// use fixel::shader::FragmentShader;
-/// use fixel::sort::AlphaBlend;
-/// let glass = AlphaBlend { color: Rgb888::new(0, 0, 255), alpha: 64 };
-/// let over = FragmentShader::<0, Rgb888>::shade_over(&glass, &[], &Rgb888::new(255, 255, 255));
-/// // 255·191/255 = 191 for red and green; (255·64 + 255·191 + 127) / 255 = 255 for blue.
-/// assert_eq!(over, Some(Rgb888::new(191, 191, 255)));
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct AlphaBlend<C> {
-    /// The colour.
-    pub color: C,
-    /// Opacity, `0..=255`.
-    pub alpha: u8,
-}
-
-impl<const N: usize, C: Blend> FragmentShader<N, C> for AlphaBlend<C> {
-    const READS_TARGET: bool = true;
-
-    /// The colour as if over itself (opaque): only used by callers outside the rasterizer,
-    /// which always calls [`FragmentShader::shade_over`] for this shader.
-    #[inline(always)]
-    fn shade(&self, _: &[Scalar; N]) -> Option<C> {
-        Some(self.color)
-    }
-
-    #[inline(always)]
-    fn shade_over(&self, _: &[Scalar; N], dst: &C) -> Option<C> {
-        Some(self.color.blend_over(*dst, self.alpha))
-    }
-}
-
-/// Gouraud colour with constant opacity `alpha`: the three lanes of
-/// [`crate::shader::GouraudVs`] rounded and saturated to `0..=255` ([`lane_to_u8`], as
-/// [`crate::shader::GouraudFs`] does), converted to `C`, then blended over the tile's colour
-/// per channel with [`blend_channel`]. Transparent triangles of different colours in one
-/// mesh: the order a [`SortedMesh`] gives them then decides the image.
-///
-/// ```
-/// use embedded_graphics_core::pixelcolor::Rgb888;
-/// use fixel::math::Scalar;
-/// use fixel::shader::FragmentShader;
-/// use fixel::sort::GouraudBlend;
-/// let lanes = [0, 255, 0].map(|c| Scalar::from_bits(c << 16));
-/// let over = FragmentShader::<3, Rgb888>::shade_over(&GouraudBlend { alpha: 128 }, &lanes, &Rgb888::new(200, 40, 10));
-/// assert_eq!(over, Some(Rgb888::new(100, 148, 5)));
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct GouraudBlend {
-    /// Opacity, `0..=255`.
-    pub alpha: u8,
-}
-
-impl<C: Blend + From<Rgb888>> FragmentShader<3, C> for GouraudBlend {
-    const READS_TARGET: bool = true;
-
-    /// The opaque colour (the rasterizer always calls [`FragmentShader::shade_over`] for this
-    /// shader).
-    #[inline(always)]
-    fn shade(&self, v: &[Scalar; 3]) -> Option<C> {
-        Some(C::from(Rgb888::new(
-            lane_to_u8(v[0]),
-            lane_to_u8(v[1]),
-            lane_to_u8(v[2]),
-        )))
-    }
-
-    #[inline(always)]
-    fn shade_over(&self, v: &[Scalar; 3], dst: &C) -> Option<C> {
-        let src: Option<C> = FragmentShader::<3, C>::shade(self, v);
-        src.map(|c| c.blend_over(*dst, self.alpha))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn blend_channel_is_exactly_rounded_for_every_input() {
-        for a in 0..=255u32 {
-            for s in 0..=255u32 {
-                for d in 0..=255u32 {
-                    let want = (s * a + d * (255 - a) + 127) / 255;
-                    let got = blend_channel(s as u8, d as u8, a as u8) as u32;
-                    assert_eq!(got, want, "src {s} dst {d} alpha {a}");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn blend_ends_and_betweenness() {
-        for s in 0..=255u8 {
-            for d in 0..=255u8 {
-                assert_eq!(blend_channel(s, d, 255), s);
-                assert_eq!(blend_channel(s, d, 0), d);
-                for a in [1u8, 127, 128, 254] {
-                    let v = blend_channel(s, d, a);
-                    assert!(v >= s.min(d) && v <= s.max(d), "{s} {d} {a}");
-                }
-            }
-        }
-    }
 
     #[test]
     fn entry_order_is_key_descending_then_index_ascending() {

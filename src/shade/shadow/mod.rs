@@ -7,7 +7,7 @@
 //! ordinary pipeline (clipping, top-left rule, 16-bit depth lanes, `Less` test with writes)
 //! with no colour at all. A lit vertex shader appends [`LightSpace::lanes`] (three lanes) to
 //! its varyings; the fragment shader, wrapped in
-//! [`PerspectiveFs`](crate::perspective::PerspectiveFs) (the lanes are affine in world space,
+//! [`PerspectiveFs`](crate::shade::perspective::PerspectiveFs) (the lanes are affine in world space,
 //! so they need perspective-correct interpolation under the camera), holds the finished map as
 //! a [`ShadowView`] (`Copy`, shared texels; [`ShadowMap::into_view`]) and calls
 //! [`ShadowView::visibility`], which returns `0..=255`.
@@ -131,19 +131,22 @@
 //!    needs (rows beyond it read as lit). That pays when screen tiles project onto few map
 //!    rows (a light across the screen's rows); a light whose rows span the whole map in every
 //!    tile gains nothing.
-//! 3. 8-bit depth (half the RAM) would need a `Depth8` format in [`crate::depth`]; at 255
+//! 3. 8-bit depth (half the RAM) would need a `Depth8` format in [`crate::pipeline::depth`]; at 255
 //!    levels over the depth range its constant bias is at least one level, i.e. `1/255` of
 //!    the depth range. Not implemented.
 
-use crate::depth::{DepthState, DepthTest};
 use crate::math::POSITION_LIMIT;
 use crate::math::{sqrt_f32, to_scalar, FloatError, Mat4, Mat4F, MatrixError, Scalar, Vec3, Vec4};
 use crate::mesh::{Mesh, VertexAttributes};
-use crate::pipeline::{draw, OnTheFly, RenderState, VertexSource};
-use crate::raster::{CullMode, TileView};
-use crate::shader::{ClipVertex, FragmentShader, VertexShader};
-use crate::viewport::{SubPixelBits, Viewport, MAX_SCREEN_SIZE};
-use crate::{Depth16, Stats};
+use crate::pipeline::assemble::draw;
+use crate::pipeline::raster::TileView;
+use crate::pipeline::viewport::MAX_SCREEN_SIZE;
+use crate::pipeline::CullMode;
+use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
+use crate::pipeline::{Depth16, Stats};
+use crate::pipeline::{DepthState, DepthTest};
+use crate::pipeline::{OnTheFly, RenderState, VertexSource};
+use crate::pipeline::{SubPixelBits, Viewport};
 use core::ops::Range;
 
 /// Largest admitted half extent of the light's orthographic box, in world units (module docs).
@@ -234,7 +237,7 @@ impl LightSpace {
     /// A light travelling along `direction`, fitted to the sphere `centre`, `radius`.
     ///
     /// ```
-    /// use fixel::shadow::{LightSpace, ShadowError};
+    /// use fixel::shade::shadow::{LightSpace, ShadowError};
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// assert_eq!(sun.toward_light().y.to_num::<f32>(), 1.0);
     /// assert_eq!(LightSpace::directional_sphere([0.0; 3], [0.0; 3], 4.0), Err(ShadowError::ZeroDirection));
@@ -267,7 +270,7 @@ impl LightSpace {
     /// into the light's view and the smallest square around them is the map's extent.
     ///
     /// ```
-    /// use fixel::shadow::{LightSpace, ShadowError};
+    /// use fixel::shade::shadow::{LightSpace, ShadowError};
     /// let sun = LightSpace::directional_box([1.0, -2.0, 0.5], [-3.0, 0.0, -3.0], [3.0, 2.0, 3.0]);
     /// assert!(sun.is_ok());
     /// let inverted = LightSpace::directional_box([0.0, -1.0, 0.0], [1.0; 3], [0.0; 3]);
@@ -364,7 +367,7 @@ impl LightSpace {
     ///
     /// ```
     /// use fixel::math::{Scalar, Vec3};
-    /// use fixel::shadow::LightSpace;
+    /// use fixel::shade::shadow::LightSpace;
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// // The centre of the bounds is the centre of the map, half-way in depth.
     /// let l = sun.lanes(Vec3::from_f32(0.0, 0.0, 0.0).unwrap());
@@ -700,8 +703,8 @@ impl ShadowFilter for Pcf3x3 {
 /// ```
 /// use fixel::math::{Mat4, Scalar, Vec3};
 /// use fixel::mesh::{Indices, Mesh};
-/// use fixel::raster::CullMode;
-/// use fixel::shadow::{LightSpace, Nearest, Pcf2x2, ShadowMap};
+/// use fixel::pipeline::CullMode;
+/// use fixel::shade::shadow::{LightSpace, Nearest, Pcf2x2, ShadowMap};
 ///
 /// // A unit quad at height 1 facing up, lit from above; bounds: a sphere of radius 4.
 /// static QUAD: [Vec3; 4] = [
@@ -754,7 +757,7 @@ impl<'a> ShadowMap<'a> {
     /// starting at row 0 and cleared; move it with [`ShadowMap::set_band`].
     ///
     /// ```
-    /// use fixel::shadow::{LightSpace, ShadowError, ShadowMap};
+    /// use fixel::shade::shadow::{LightSpace, ShadowError, ShadowMap};
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// let mut texels = [0u16; 256 * 16]; // 8 KB for a 256x256 map, 16 rows at a time
     /// let mut band = ShadowMap::banded(&mut texels, 256, 16, sun).unwrap();
@@ -1013,7 +1016,7 @@ impl ShadowView<'_> {
     ///
     /// ```
     /// use fixel::math::Scalar;
-    /// use fixel::shadow::{LightSpace, Nearest, Pcf3x3, ShadowMap};
+    /// use fixel::shade::shadow::{LightSpace, Nearest, Pcf3x3, ShadowMap};
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// let mut texels = [0u16; 64 * 64];
     /// let map = ShadowMap::new(&mut texels, 64, sun).unwrap();
@@ -1064,7 +1067,7 @@ impl ShadowView<'_> {
     ///
     /// ```
     /// use fixel::math::Scalar;
-    /// use fixel::shadow::{LightSpace, Nearest, Pcf3x3, ShadowMap};
+    /// use fixel::shade::shadow::{LightSpace, Nearest, Pcf3x3, ShadowMap};
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// let mut texels = [0u16; 64 * 64];
     /// let map = ShadowMap::new(&mut texels, 64, sun).unwrap();

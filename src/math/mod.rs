@@ -41,8 +41,12 @@ pub type Scalar = I16F16;
 ///
 /// Chosen so that a matrix-vector product cannot overflow its `i64` accumulator
 /// (see the module docs) and so that interpolated varyings keep a factor-2 headroom
-/// inside `i32` (see [`crate::raster`]).
+/// inside `i32` (see [`crate::pipeline::raster`]).
 pub const POSITION_LIMIT: f32 = 16384.0;
+
+/// Varyings (the interpolated lanes of a vertex) stay within `±2^VARYING_LIMIT_BITS` in
+/// Q16.16 units (see [`crate::pipeline::shader`]).
+pub const VARYING_LIMIT_BITS: u32 = 14;
 
 /// Why an `f32` could not become a fixed-point value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -16,7 +16,7 @@
 //! # Guard band and the exact range
 //!
 //! The rasterizer evaluates edge functions and plane equations on these integers. Their
-//! proofs (in [`crate::raster`]) need `|X|, |Y| < 2^23` half sub-pixel units. The guard band
+//! proofs (in [`crate::pipeline::raster`]) need `|X|, |Y| < 2^23` half sub-pixel units. The guard band
 //! is `|x| <= K_x·w`, `|y| <= K_y·w` with `K = floor(16384 / size)` (so `K >= 4` for screens up to
 //! 4096 pixels): inside it `|X_screen - W/2| <= 8192` pixels, so `|X| <= 12288 · 2^9 < 2^23`.
 //! Only triangles that cross the guard band are clipped in x and y; all others are clipped
@@ -32,7 +32,7 @@
 //! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`.
 
 use crate::math::{mul_i64_u64, recip63};
-use crate::shader::ClipVertex;
+use crate::pipeline::ClipVertex;
 
 /// Number of sub-pixel bits used for snapping (0..=8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,7 +83,7 @@ impl Viewport {
     /// A viewport of `width x height` pixels; `None` when a side is 0 or above 4096.
     ///
     /// ```
-    /// use fixel::viewport::{SubPixelBits, Viewport};
+    /// use fixel::pipeline::viewport::{SubPixelBits, Viewport};
     /// let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
     /// assert_eq!(vp.width(), 320);
     /// assert!(Viewport::new(0, 240, SubPixelBits::DEFAULT).is_none());

@@ -42,7 +42,7 @@
 //! product is at most `2^60`; the result is saturated to `±2^30`.
 //!
 //! **Error.** The lanes `a q` and `q` are interpolated with an error of a few raw units, up to
-//! `(i + j)/2 + 2` for a pixel `i + j` steps from the box origin ([`crate::raster`]); dividing
+//! `(i + j)/2 + 2` for a pixel `i + j` steps from the box origin ([`crate::pipeline::raster`]); dividing
 //! by `q_p / 2^30 = w_min / w_p` scales that error by `w_p / w_min`, and the headroom divides
 //! it by `2^h`. On the grazing quad of `tests/perspective.rs` (`w` from about 1.2 to 30) the
 //! exact mode stays within 0.023 texel of a 64-texel texture at every pixel (the test asserts
@@ -50,7 +50,7 @@
 //! texel.
 
 use crate::math::Scalar;
-use crate::shader::{ClipVertex, FragmentShader};
+use crate::pipeline::{ClipVertex, FragmentShader};
 use core::marker::PhantomData;
 
 /// A perspective-correction mode (a type, so the pixel loop never branches on it).
@@ -104,8 +104,8 @@ impl<const LOG2: u32> PerspectiveMode for Subdivided<LOG2> {
 /// `HEADROOM`, e.g. 5.
 ///
 /// ```
-/// use fixel::perspective::{Exact, PerspectiveFs};
-/// use fixel::shader::FragmentShader;
+/// use fixel::shade::perspective::{Exact, PerspectiveFs};
+/// use fixel::pipeline::FragmentShader;
 /// use fixel::math::Scalar;
 /// use embedded_graphics_core::pixelcolor::Gray8;
 ///

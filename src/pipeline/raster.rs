@@ -50,7 +50,7 @@
 //! `a(p) = a0 + gx·(p.x - x0) + gy·(p.y - y0)` with
 //! `gx = ((a1-a0)(y2-y0) - (a2-a0)(y1-y0)) / A`, `gy = ((a2-a0)(x1-x0) - (a1-a0)(x2-x0)) / A`.
 //!
-//! - Lane values are below `2^38` in magnitude (depth: [`crate::depth`]; varyings: `2^30`),
+//! - Lane values are below `2^38` in magnitude (depth: [`crate::pipeline::depth`]; varyings: `2^30`),
 //!   so the numerators are below `2^38·2^24·2 = 2^63`: `i64`.
 //! - `1/A` is one reciprocal per triangle, `R = floor(2^Q / A)` with `Q = 63` when
 //!   `A < 2^31` and `Q = 94` otherwise (rare), so `R < 2^64` and its relative error is below
@@ -71,14 +71,17 @@
 //!   on the low `32 + k` bits of its operands, so `G mod 2^64` (bits `Q - 32 .. Q + 32` of the
 //!   exact 128-bit product `num·R`, from four `32 x 32 -> 64` multiplies) and wrapping `u64`
 //!   arithmetic give bits `32..64` of `G·Δ + 2^31` exactly: the same bits as the `i128`
-//!   formulas above, which wider lanes ([`crate::Depth32`]) still use.
+//!   formulas above, which wider lanes ([`crate::pipeline::Depth32`]) still use.
 
-use crate::depth::{DepthCompare, DepthFormat};
+use crate::pipeline::DepthFormat;
+
 use crate::math::{
     div_capped, mul_shr_wrapping, recip63, recip63_restoring, recip94, Scalar, SOFT_DIVIDE,
 };
-use crate::shader::FragmentShader;
-use crate::viewport::{ScreenVertex, Viewport};
+use crate::pipeline::depth::DepthCompare;
+use crate::pipeline::viewport::ScreenVertex;
+use crate::pipeline::FragmentShader;
+use crate::pipeline::Viewport;
 
 /// Which faces are discarded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -358,7 +361,7 @@ impl Planes {
         }
     }
 
-    /// The same, exact in `i128`, for lanes wider than 32 bits ([`crate::Depth32`]).
+    /// The same, exact in `i128`, for lanes wider than 32 bits ([`crate::pipeline::Depth32`]).
     /// Out of line: its `i128` temporaries then take stack only on that path.
     #[inline(never)]
     fn plane_wide(&self, a0: i64, a1: i64, a2: i64) -> (i128, i128, i128) {

@@ -166,7 +166,7 @@ impl<'a> Mesh<'a> {
     }
 
     /// Adds per-vertex texture coordinates (one per position, each within
-    /// `±2^`[`crate::shader::VARYING_LIMIT_BITS`] periods, so that `-1000.25` is fine).
+    /// `±2^`[`crate::math::VARYING_LIMIT_BITS`] periods, so that `-1000.25` is fine).
     ///
     /// ```
     /// use fixel::math::{Scalar, Vec3};
@@ -182,7 +182,7 @@ impl<'a> Mesh<'a> {
         if uvs.len() != self.positions.len() {
             return Err(MeshError::AttributeLength);
         }
-        let lim = 1i32 << (16 + crate::shader::VARYING_LIMIT_BITS);
+        let lim = 1i32 << (16 + crate::math::VARYING_LIMIT_BITS);
         if let Some(vertex) = uvs
             .iter()
             .position(|uv| uv.iter().any(|c| !(-lim..=lim).contains(&c.to_bits())))

@@ -15,7 +15,7 @@
 //! The clear value is the format's maximum, so the far plane still passes `Less`.
 //! The margin of at least `2^16` (`2^15`) lane units at both ends is larger than the worst-case
 //! interpolation error at a covered pixel, `(W + H) / 2 + 2^-32·Δ + 1 < 2^14` lane units
-//! for any triangle the guard band admits (see [`crate::raster`]), so a stored value never
+//! for any triangle the guard band admits (see [`crate::pipeline::raster`]), so a stored value never
 //! wraps and depth order between two surfaces is decided by their true depths to within that
 //! error.
 //!
@@ -121,7 +121,7 @@ impl DepthFormat for Depth32 {
 }
 
 /// No depth buffer at all: zero bytes per pixel (the painter's algorithm, where the draw order
-/// decides visibility; see [`crate::sort`]).
+/// decides visibility; see [`crate::order`]).
 ///
 /// The stored value is `()`, so a depth "buffer" is a slice of `()` that takes no memory (for
 /// example `&mut [(); 240 * 16]`), every fragment passes whatever [`DepthState`] says, and the
@@ -130,7 +130,7 @@ impl DepthFormat for Depth32 {
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 /// use fixel::prelude::*;
-/// use fixel::NoDepth;
+/// use fixel::pipeline::NoDepth;
 /// let vp = Viewport::new(32, 32, SubPixelBits::DEFAULT).unwrap();
 /// let mut color = [Rgb888::BLACK; 32 * 8];
 /// let mut depth = [(); 32 * 8];

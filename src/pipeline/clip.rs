@@ -6,7 +6,7 @@
 //!
 //! Planes, each as a signed distance that is `>= 0` inside (all in `i64`: `|K·w| < 2^45`):
 //! near `z + w`, far `w - z`, eye `w - 2^-16`, and the guard band `K_x·w ± x`, `K_y·w ± y`
-//! (see [`crate::viewport`]). The view-volume side planes `±x <= w`, `±y <= w` are only used
+//! (see [`crate::pipeline::viewport`]). The view-volume side planes `±x <= w`, `±y <= w` are only used
 //! for trivial rejection: inside the guard band the rasterizer's scissor does their job
 //! exactly, without creating new vertices.
 //!
@@ -26,8 +26,9 @@
 //! A vertex exactly on a plane (`d = 0`) counts as inside and creates no new vertex.
 
 use crate::math::Scalar;
-use crate::shader::ClipVertex;
-use crate::viewport::{Outcode, Viewport, W_MIN};
+use crate::pipeline::viewport::{Outcode, W_MIN};
+use crate::pipeline::ClipVertex;
+use crate::pipeline::Viewport;
 use heapless::Vec;
 
 /// Largest polygon the clipper can produce: a triangle cut by the seven clip planes.
@@ -148,10 +149,10 @@ fn intersect<const N: usize>(
 /// Returns the clipped polygon (empty when nothing is left).
 ///
 /// ```
-/// use fixel::clip::clip_triangle;
+/// use fixel::pipeline::clip::clip_triangle;
 /// use fixel::math::Vec4;
-/// use fixel::shader::ClipVertex;
-/// use fixel::viewport::{Outcode, SubPixelBits, Viewport};
+/// use fixel::pipeline::ClipVertex;
+/// use fixel::pipeline::viewport::{Outcode, SubPixelBits, Viewport};
 /// let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
 /// let v = |x: f32, z: f32| ClipVertex::<0> { position: Vec4::from_f32(x, 0.0, z, 1.0).unwrap(), varyings: [] };
 /// // One vertex in front of the near plane (z < -w): the triangle becomes a quad.

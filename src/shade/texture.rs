@@ -42,7 +42,7 @@
 //!
 //! ```
 //! use fixel::math::Scalar;
-//! use fixel::texture::{format, ClampToEdge, Repeat, Rgba8, Texture, TextureError};
+//! use fixel::shade::texture::{format, ClampToEdge, Repeat, Rgba8, Texture, TextureError};
 //!
 //! // A 2x2 checkerboard in flash: white, black / black, white (Rgb565).
 //! static TEXELS: [u16; 4] = [0xFFFF, 0x0000, 0x0000, 0xFFFF];
@@ -141,14 +141,14 @@
 //! # Rebasing per triangle
 //!
 //! Texture coordinates can be large (a floor tiled 1,000 times). [`Wrap::rebase`] (and
-//! [`Sampler::rebase`], for the [`FragmentShader::prepare`](crate::shader::FragmentShader::prepare)
+//! [`Sampler::rebase`], for the [`FragmentShader::prepare`](crate::pipeline::FragmentShader::prepare)
 //! hook) subtracts from a triangle's three raw coordinates one whole number of periods (an
 //! even number for [`MirroredRepeat`], nothing for [`ClampToEdge`]) so that the smallest lies
 //! in `[0, 1)` period (`[0, 2)` for mirror). The sampled texel depends on the raw coordinate
 //! only modulo `2^16` (repeat) or `2^17` (mirror), and the rasterizer's lanes are
 //! `a0 + (terms in the differences)`, so every interpolated value moves by the same multiple:
 //! affine sampling is unchanged bit for bit (tested, in the pipeline too). Under perspective
-//! correction ([`crate::perspective`]) the lanes become rounded products `a·q`, so there
+//! correction ([`crate::shade::perspective`]) the lanes become rounded products `a·q`, so there
 //! rebasing is not bit-exact: it changes a sample only through those rounding errors, and makes
 //! them smaller (`recip60`'s relative error `2^-27` scales with the coordinate). If the rebased
 //! largest coordinate would exceed the varying limit (`2^30` raw: a triangle spanning about
@@ -523,7 +523,7 @@ impl<'a, F: TexelFormat> Texture<'a, F> {
     ///
     /// ```
     /// use fixel::math::Scalar;
-    /// use fixel::texture::{format, MirroredRepeat, Repeat, Rgba8, Texture};
+    /// use fixel::shade::texture::{format, MirroredRepeat, Repeat, Rgba8, Texture};
     /// // One row of four grey levels: 0, 10, 20, 30.
     /// static ROW: [u8; 4] = [0, 10, 20, 30];
     /// let t = Texture::gray8(4, 1, &ROW).unwrap();
@@ -550,7 +550,7 @@ impl<'a, F: TexelFormat> Texture<'a, F> {
     ///
     /// ```
     /// use fixel::math::Scalar;
-    /// use fixel::texture::{Repeat, Texture};
+    /// use fixel::shade::texture::{Repeat, Texture};
     /// static ROW: [u8; 2] = [0, 255];
     /// let t = Texture::gray8(2, 1, &ROW).unwrap();
     /// // Half-way between the two centres: 127.5 exactly, which `bilinear` rounds to 128.
@@ -648,7 +648,7 @@ impl<'a> Texture<'a, format::Palette8> {
     /// palette length, then every index against the palette (once, here).
     ///
     /// ```
-    /// use fixel::texture::{Rgba8, Texture, TextureError};
+    /// use fixel::shade::texture::{Rgba8, Texture, TextureError};
     /// static PALETTE: [[u8; 4]; 2] = [[0, 0, 0, 0], [255, 0, 0, 255]];
     /// let t = Texture::palette8(2, 1, &[0, 1], &PALETTE).unwrap();
     /// assert_eq!(t.texel(1, 0), Some(Rgba8::opaque(255, 0, 0)));
@@ -886,7 +886,7 @@ impl Filter for Bilinear {
 ///
 /// ```
 /// use fixel::math::Scalar;
-/// use fixel::texture::{Bilinear, Repeat, Rgba8, Sampler, Texture};
+/// use fixel::shade::texture::{Bilinear, Repeat, Rgba8, Sampler, Texture};
 /// static TEXELS: [u8; 2] = [0, 255];
 /// let tex = Texture::gray8(2, 1, &TEXELS).unwrap();
 /// let sampler = Sampler::<Bilinear, Repeat>::new();
@@ -936,7 +936,7 @@ impl<Fi: Filter, WU: Wrap, WV: Wrap> Sampler<Fi, WU, WV> {
     }
 
     /// Rebases lane `u_lane` with `WU` and lane `v_lane` with `WV` of a triangle's three
-    /// vertices ([`Wrap::rebase`]); for [`FragmentShader::prepare`](crate::shader::FragmentShader::prepare).
+    /// vertices ([`Wrap::rebase`]); for [`FragmentShader::prepare`](crate::pipeline::FragmentShader::prepare).
     /// A lane index `>= N` is ignored.
     #[inline(always)]
     pub fn rebase<const N: usize>(&self, lanes: &mut [[i32; N]; 3], u_lane: usize, v_lane: usize) {

@@ -1,0 +1,333 @@
+//! Primitive assembly: from index buffer and vertices to set-up triangles in one tile.
+//!
+//! **Input:** a [`VertexSource`] (a mesh with its vertex shader, shaded on the fly, or a
+//! [`ShadedMesh`] whose vertices were shaded once per frame), the tile, the render state.
+//! **Output:** calls into [`crate::pipeline::raster`] for each triangle piece that touches the tile.
+//!
+//! Per triangle, in order: fetch the three post-transform vertices (a vertex the shader could
+//! not represent rejects the triangle); trivially reject when all three are outside one
+//! view-volume plane; when a vertex needs clipping (near, far, `w`, guard band), clip and
+//! fan-triangulate the polygon, else use the projected vertices as they are; skip pieces whose
+//! bounding box misses the tile; then cull, set up and rasterize. The rasterizer is compiled
+//! for each depth test and edge-function width and chosen once per triangle, so its loops do
+//! not branch on either.
+//!
+//! A source can narrow the triangles a tile visits before any vertex is fetched
+//! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`] does so from
+//! per-frame triangle bins, still in mesh order.
+
+use crate::pipeline::clip::clip_triangle;
+use crate::pipeline::depth::{CmpAlways, CmpLess, CmpLessEqual};
+use crate::pipeline::raster::{rasterize, setup, RasterCounts, Setup, TileView, Triangle};
+use crate::pipeline::viewport::{Outcode, ScreenVertex};
+use crate::pipeline::{
+    CullMode, DepthFormat, DepthState, DepthTest, FragmentShader, Stats, VertexSource, Viewport,
+};
+
+/// Per-draw state: face culling and the depth test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RenderState {
+    /// Which faces to discard.
+    pub cull: CullMode,
+    /// Depth test and write.
+    pub depth: DepthState,
+}
+
+/// Why a draw could not run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DrawError {
+    /// Caller storage is too small: the vertex cache holds `capacity` entries but the mesh has
+    /// `needed` vertices, or the bins of a [`BinnedMesh`] `capacity` entries for `needed`
+    /// triangles.
+    CacheTooSmall {
+        /// Vertices (or triangles) in the mesh.
+        needed: usize,
+        /// Entries in the cache (or bins).
+        capacity: usize,
+    },
+}
+
+/// Draws every triangle of `src` that touches `tile`.
+pub(crate) fn draw<const N: usize, D, Src, F, C>(
+    vp: &Viewport,
+    tile: &mut TileView<'_, C, D::Stored>,
+    src: &Src,
+    fs: &F,
+    state: &RenderState,
+    stats: &mut Stats,
+) -> u32
+where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    draw_with::<N, D, Src, F, C>(vp, tile, src, fs, *state, stats)
+}
+
+/// Does the snapped bounding box of `v` reach a pixel centre of the tile?
+#[inline(always)]
+fn touches<const N: usize, C, S>(
+    v: [&ScreenVertex<N>; 3],
+    tile: &TileView<'_, C, S>,
+    s: u32,
+) -> bool {
+    // Pixel centre of column i is (2i + 1)·2^s in half sub-pixel units.
+    let cx0 = (2 * tile.x0 + 1) << s;
+    let cx1 = (2 * tile.x1 - 1) << s;
+    let cy0 = (2 * tile.y0 + 1) << s;
+    let cy1 = (2 * tile.y1 - 1) << s;
+    let xmax = v[0].x.max(v[1].x).max(v[2].x);
+    let xmin = v[0].x.min(v[1].x).min(v[2].x);
+    let ymax = v[0].y.max(v[1].y).max(v[2].y);
+    let ymin = v[0].y.min(v[1].y).min(v[2].y);
+    xmax >= cx0 && xmin <= cx1 && ymax >= cy0 && ymin <= cy1
+}
+
+/// What one draw needs at every triangle; passed by reference so that the per-triangle
+/// functions below keep small stack frames (the Cortex-M0 build has under 1 KB of stack left
+/// beside its 15 KB band buffers).
+struct DrawCtx<'x, 't, F, C, S> {
+    vp: &'x Viewport,
+    tile: &'x mut TileView<'t, C, S>,
+    fs: &'x F,
+    state: RenderState,
+    stats: &'x mut Stats,
+    counts: RasterCounts,
+}
+
+#[inline(never)]
+fn draw_with<const N: usize, D, Src, F, C>(
+    vp: &Viewport,
+    tile: &mut TileView<'_, C, D::Stored>,
+    src: &Src,
+    fs: &F,
+    state: RenderState,
+    stats: &mut Stats,
+) -> u32
+where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    let mut cx = DrawCtx {
+        vp,
+        tile,
+        fs,
+        state,
+        stats,
+        counts: RasterCounts::default(),
+    };
+    let (y0, y1) = (cx.tile.y0, cx.tile.y1);
+    for t in src.triangle_range(y0, y1, state.cull) {
+        if src.skips(t, y0, y1, state.cull) {
+            continue;
+        }
+        if !triangle::<N, D, Src, F, C>(&mut cx, src, t) {
+            break;
+        }
+    }
+    let counts = cx.counts;
+    stats.fragments_tested = stats.fragments_tested.saturating_add(counts.tested);
+    stats.fragments_passed = stats.fragments_passed.saturating_add(counts.passed);
+    counts.passed
+}
+
+/// Primitive assembly of triangle `t` (`false` past the end of the index buffer). Out of line:
+/// the loop above then keeps almost nothing live across it, and this frame holds the three
+/// vertices and the set-up triangle.
+#[inline(never)]
+fn triangle<const N: usize, D, Src, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    src: &Src,
+    t: usize,
+) -> bool
+where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    let Some([i0, i1, i2]) = src.triangle(t) else {
+        return false;
+    };
+    inc(&mut cx.stats.triangles_in);
+    let clip = src.with_vertices(cx.vp, [i0, i1, i2], |[a, b, c]| {
+        let or = a.outcode.0 | b.outcode.0 | c.outcode.0;
+        if or & Outcode::INVALID != 0 {
+            inc(&mut cx.stats.triangles_rejected);
+            return 0;
+        }
+        if a.outcode.0 & b.outcode.0 & c.outcode.0 & Outcode::REJECT != 0 {
+            inc(&mut cx.stats.triangles_outside);
+            return 0;
+        }
+        if or & Outcode::MUST_CLIP == 0 {
+            piece::<N, D, F, C>(cx, &a.screen, &b.screen, &c.screen);
+            return 0;
+        }
+        or & Outcode::MUST_CLIP
+    });
+    if clip != 0 {
+        // After the vertices' storage is released: the clipper's frame is large.
+        clipped::<N, D, Src, F, C>(cx, src, i0, i1, i2, clip);
+    }
+    true
+}
+
+/// Clips, projects and fan-triangulates one triangle; out of line, so that its polygon
+/// buffers take stack only while a triangle is actually being clipped.
+#[inline(never)]
+fn clipped<const N: usize, D, Src, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    src: &Src,
+    i0: u32,
+    i1: u32,
+    i2: u32,
+    planes: u16,
+) where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    inc(&mut cx.stats.triangles_clipped);
+    let (Some(ca), Some(cb), Some(cc)) = (
+        src.clip_vertex(i0),
+        src.clip_vertex(i1),
+        src.clip_vertex(i2),
+    ) else {
+        inc(&mut cx.stats.triangles_rejected);
+        return;
+    };
+    let poly = clip_triangle(cx.vp, [ca, cb, cc], planes);
+    if poly.len() < 3 {
+        inc(&mut cx.stats.triangles_outside);
+        return;
+    }
+    // Project once, then triangulate the snapped polygon by ear clipping (snapping can make
+    // it slightly non-convex, and a fan would then overlap itself).
+    let mut screen: heapless::Vec<ScreenVertex<N>, { crate::pipeline::clip::MAX_POLYGON }> =
+        heapless::Vec::new();
+    let mut xy: heapless::Vec<(i32, i32), { crate::pipeline::clip::MAX_POLYGON }> =
+        heapless::Vec::new();
+    for v in poly.iter() {
+        let p = cx.vp.project(v);
+        let _ = xy.push((p.x, p.y));
+        let _ = screen.push(p);
+    }
+    for [a, b, c] in crate::pipeline::clip::triangulate(&xy) {
+        let (Some(a), Some(b), Some(c)) = (
+            screen.get(a as usize),
+            screen.get(b as usize),
+            screen.get(c as usize),
+        ) else {
+            continue;
+        };
+        piece_call::<N, D, F, C>(cx, a, b, c);
+    }
+}
+
+/// [`piece`] out of line, for the clipper's pieces.
+#[inline(never)]
+fn piece_call<const N: usize, D, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    a: &ScreenVertex<N>,
+    b: &ScreenVertex<N>,
+    c: &ScreenVertex<N>,
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
+    piece::<N, D, F, C>(cx, a, b, c)
+}
+
+/// Bounds test against the tile, culling, setup and rasterization of one triangle piece.
+///
+/// Inlined into [`draw_with`]: one stack frame fewer between a draw and the raster loop.
+#[inline(always)]
+fn piece<const N: usize, D, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    a: &ScreenVertex<N>,
+    b: &ScreenVertex<N>,
+    c: &ScreenVertex<N>,
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
+    let v = [a, b, c];
+    if !touches(v, cx.tile, cx.vp.subpixel().get()) {
+        return;
+    }
+    if F::PREPARES {
+        // A compile-time branch: shaders without a per-triangle step never get here.
+        let mut lanes = [a.varyings, b.varyings, c.varyings];
+        cx.fs.prepare(&mut lanes);
+        let [la, lb, lc] = lanes;
+        let (a, b, c) = (
+            ScreenVertex { varyings: la, ..*a },
+            ScreenVertex { varyings: lb, ..*b },
+            ScreenVertex { varyings: lc, ..*c },
+        );
+        return setup_raster::<N, D, F, C>(cx, [&a, &b, &c]);
+    }
+    setup_raster::<N, D, F, C>(cx, v)
+}
+
+/// Culling, setup and rasterization of one piece that touches the tile.
+#[inline(always)]
+fn setup_raster<const N: usize, D, F, C>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+    v: [&ScreenVertex<N>; 3],
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
+    let mut tri = Triangle::new(D::lane_from_i128(0));
+    match setup::<N, D>(cx.vp, cx.state.cull, v, &mut tri) {
+        Setup::Degenerate => inc(&mut cx.stats.triangles_degenerate),
+        Setup::Culled => inc(&mut cx.stats.triangles_culled),
+        Setup::Empty => inc(&mut cx.stats.triangles_outside),
+        Setup::Ready => {
+            inc(&mut cx.stats.triangles_rasterized);
+            raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts)
+        }
+    }
+}
+
+/// Calls the rasterizer compiled for the edge-function width and the depth test: the
+/// per-pixel loop never branches on either (one match per triangle here instead).
+#[inline(always)]
+fn raster<const N: usize, D, F, C>(
+    t: &Triangle<D::Lane, N>,
+    tile: &mut TileView<'_, C, D::Stored>,
+    fs: &F,
+    depth: DepthState,
+    counts: &mut RasterCounts,
+) where
+    D: DepthFormat,
+    F: FragmentShader<N, C>,
+{
+    macro_rules! go {
+        ($cmp:ty, $write:literal) => {
+            if t.small {
+                rasterize::<i32, D, $cmp, $write, N, C, F>(t, tile, fs, counts)
+            } else {
+                rasterize::<i64, D, $cmp, $write, N, C, F>(t, tile, fs, counts)
+            }
+        };
+    }
+    if !D::TESTS {
+        return go!(CmpAlways, false);
+    }
+    match (depth.test, depth.write) {
+        (DepthTest::Less, true) => go!(CmpLess, true),
+        (DepthTest::Less, false) => go!(CmpLess, false),
+        (DepthTest::LessEqual, true) => go!(CmpLessEqual, true),
+        (DepthTest::LessEqual, false) => go!(CmpLessEqual, false),
+        (DepthTest::Always, true) => go!(CmpAlways, true),
+        (DepthTest::Always, false) => go!(CmpAlways, false),
+    }
+}
+
+#[inline(always)]
+fn inc(c: &mut u32) {
+    *c = c.saturating_add(1);
+}

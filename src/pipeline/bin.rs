@@ -1,0 +1,220 @@
+//! Triangle bins: one pass per frame records the pixel rows and the facing of every triangle,
+//! so that each tile visits only the triangles that can draw in it ([`BinnedMesh`]).
+
+use crate::pipeline::raster::{coarse, CullMode};
+use crate::pipeline::shader::ClipVertex;
+use crate::pipeline::vertex::{PostVertex, VertexSource};
+use crate::pipeline::viewport::{Outcode, Viewport};
+use crate::pipeline::DrawError;
+use core::ops::Range;
+
+/// One triangle's summary for [`BinnedMesh`]: the pixel rows it can cover and its facing, in
+/// 4 bytes. Build arrays of them with [`TriangleBin::EMPTY`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TriangleBin(u32);
+
+impl TriangleBin {
+    /// Draws nothing (also the placeholder for caller-provided arrays).
+    pub const EMPTY: TriangleBin = TriangleBin(0);
+    const FRONT: u32 = 1 << 30;
+    const BACK: u32 = 1 << 31;
+    const ROWS: u32 = (1 << 13) - 1;
+
+    /// Rows `y0..y1` (at most 4096) and the facings the triangle may have.
+    fn new(y0: i32, y1: i32, facings: u32) -> Self {
+        TriangleBin(y0 as u32 | (y1 as u32) << 13 | facings)
+    }
+
+    fn rows(self) -> (i32, i32) {
+        (
+            (self.0 & Self::ROWS) as i32,
+            (self.0 >> 13 & Self::ROWS) as i32,
+        )
+    }
+}
+
+/// The facings that survive `cull` ([`TriangleBin`] bits).
+#[inline(always)]
+fn kept_facings(cull: CullMode) -> u32 {
+    match cull {
+        CullMode::None => TriangleBin::FRONT | TriangleBin::BACK,
+        CullMode::Back => TriangleBin::FRONT,
+        CullMode::Front => TriangleBin::BACK,
+    }
+}
+
+/// Row buckets of [`BinnedMesh`]: each knows the first and one-past-last triangle (in mesh
+/// order) that can draw in its rows.
+const BUCKETS: usize = 32;
+
+/// A vertex source with per-frame triangle bins: before the tiles are drawn, one pass over the
+/// triangles records, for each, the pixel rows it can cover and its facing ([`TriangleBin`],
+/// 4 bytes per triangle in caller storage), and for 32 horizontal screen buckets the range of
+/// triangles of each facing that reach them. Each tile then visits only the triangles of its
+/// buckets' range for the facings its cull mode keeps
+/// and skips, from 4 bytes, those that cannot draw in it (other rows, or culled), before any
+/// vertex is fetched. Triangles are still drawn in mesh order, so the output is the same bits
+/// as drawing `src` directly.
+///
+/// What the bins leave out draws nothing: triangles with a vertex the shader could not
+/// represent, outside one view-volume plane, of zero area after snapping, covering no pixel
+/// centre, culled, or in other rows. Triangles that need clipping are kept for every tile. So
+/// the geometry counters of [`crate::pipeline::Stats`] count only the triangles a tile visits
+/// (`triangles_in` is no longer "triangles × tiles"); the fragment counters are unchanged.
+///
+/// ```
+/// use fixel::prelude::*;
+/// use fixel::pipeline::{BinnedMesh, TriangleBin};
+/// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
+/// let mesh = fixel::scenes::sphere_mesh().unwrap();
+/// let vs = TransformVs { mvp: fixel::scenes::s1_mvp(0, 240, 240).unwrap() };
+/// let mut cache = [PostVertex::<0>::EMPTY; 994];
+/// let shaded = ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).unwrap();
+/// let mut bins = [TriangleBin::EMPTY; 1984];
+/// let binned = BinnedMesh::bin(&vp, &shaded, &mut bins).unwrap();
+/// // Back faces and the far side draw nothing: a 240x16 band visits a fraction of the mesh.
+/// # let _ = binned;
+/// ```
+pub struct BinnedMesh<'s, 'b, Src> {
+    src: &'s Src,
+    bins: &'b [TriangleBin],
+    /// Per facing (front, back) and bucket, `(first, end)` triangle indices (`first >= end`:
+    /// none); a triangle that needs clipping is in both.
+    ranges: [[(u32, u32); BUCKETS]; 2],
+    /// Rows per bucket, `2^bucket_shift`.
+    bucket_shift: u32,
+}
+
+impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
+    /// Bins every triangle of `src` into `storage` (at least one entry per triangle).
+    pub fn bin<const N: usize>(
+        vp: &Viewport,
+        src: &'s Src,
+        storage: &'b mut [TriangleBin],
+    ) -> Result<Self, DrawError>
+    where
+        Src: VertexSource<N>,
+    {
+        let n = src.triangle_count();
+        if storage.len() < n {
+            return Err(DrawError::CacheTooSmall {
+                needed: n,
+                capacity: storage.len(),
+            });
+        }
+        let height = vp.height() as i32;
+        // A power of two, so that bucket indices are shifts.
+        let bucket_shift = (height as u32)
+            .div_ceil(BUCKETS as u32)
+            .next_power_of_two()
+            .trailing_zeros();
+        let mut ranges = [[(u32::MAX, 0u32); BUCKETS]; 2];
+        let bins = &mut storage[..n];
+        for (t, slot) in bins.iter_mut().enumerate() {
+            let Some(idx) = src.triangle(t) else {
+                *slot = TriangleBin::EMPTY;
+                continue;
+            };
+            *slot = src.with_vertices(vp, idx, |[a, b, c]| {
+                let or = a.outcode.0 | b.outcode.0 | c.outcode.0;
+                if or & Outcode::INVALID != 0
+                    || a.outcode.0 & b.outcode.0 & c.outcode.0 & Outcode::REJECT != 0
+                {
+                    TriangleBin::EMPTY
+                } else if or & Outcode::MUST_CLIP != 0 {
+                    let both = TriangleBin::FRONT | TriangleBin::BACK;
+                    TriangleBin::new(0, height, both)
+                } else {
+                    match coarse(vp, [&a.screen, &b.screen, &c.screen]) {
+                        Some((front, y0, y1)) => {
+                            let facing = if front {
+                                TriangleBin::FRONT
+                            } else {
+                                TriangleBin::BACK
+                            };
+                            TriangleBin::new(y0, y1, facing)
+                        }
+                        None => TriangleBin::EMPTY,
+                    }
+                }
+            });
+            if *slot != TriangleBin::EMPTY {
+                let (y0, y1) = slot.rows();
+                let (b0, b1) = (y0 >> bucket_shift, (y1 - 1) >> bucket_shift);
+                let buckets = b0 as usize..=(b1 as usize).min(BUCKETS - 1);
+                let widen = |ranges: &mut [(u32, u32); BUCKETS]| {
+                    for r in &mut ranges[buckets.clone()] {
+                        r.0 = r.0.min(t as u32);
+                        r.1 = t as u32 + 1;
+                    }
+                };
+                let [front, back] = &mut ranges;
+                if slot.0 & TriangleBin::FRONT != 0 {
+                    widen(front);
+                }
+                if slot.0 & TriangleBin::BACK != 0 {
+                    widen(back);
+                }
+            }
+        }
+        Ok(BinnedMesh {
+            src,
+            bins,
+            ranges,
+            bucket_shift,
+        })
+    }
+}
+
+impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for BinnedMesh<'_, '_, Src> {
+    fn triangle_count(&self) -> usize {
+        self.src.triangle_count()
+    }
+    #[inline(always)]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.src.triangle(t)
+    }
+    #[inline(always)]
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        self.src.vertex(vp, i)
+    }
+    #[inline(always)]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.src.clip_vertex(i)
+    }
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R {
+        self.src.with_vertices(vp, idx, f)
+    }
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        if y0 >= y1 || y0 < 0 {
+            return 0..0;
+        }
+        let (b0, b1) = (y0 >> self.bucket_shift, (y1 - 1) >> self.bucket_shift);
+        let buckets = (b0 as usize).min(BUCKETS)..=(b1 as usize).min(BUCKETS - 1);
+        let kept = kept_facings(cull);
+        let (mut first, mut end) = (u32::MAX, 0);
+        for (facing, bit) in [(0, TriangleBin::FRONT), (1, TriangleBin::BACK)] {
+            if kept & bit != 0 {
+                for r in &self.ranges[facing][buckets.clone()] {
+                    first = first.min(r.0);
+                    end = end.max(r.1);
+                }
+            }
+        }
+        first as usize..end as usize
+    }
+    #[inline(always)]
+    fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
+        let Some(&bin) = self.bins.get(t) else {
+            return true;
+        };
+        let (r0, r1) = bin.rows();
+        bin.0 & kept_facings(cull) == 0 || r1 <= y0 || r0 >= y1
+    }
+}

@@ -1,0 +1,42 @@
+//! The fixed-function pipeline: from a mesh and its shaders to finished tiles on a
+//! `DrawTarget`.
+//!
+//! One module per stage, in the order data flows through them; a stage never reaches back
+//! into an earlier one:
+//!
+//! | module | stage | receives | produces |
+//! |---|---|---|---|
+//! | [`shader`] | the programmable stages' interface | | [`VertexShader`], [`FragmentShader`], [`ClipVertex`] |
+//! | [`vertex`] | vertex fetch and shading | mesh vertex | [`PostVertex`]: outcode and snapped screen vertex ([`OnTheFly`], or cached per frame by [`ShadedMesh`]) |
+//! | [`bin`] | triangle bins | post-transform vertices | the rows and facing of each triangle ([`BinnedMesh`]) |
+//! | [`viewport`] | post-transform | clip vertex | outcode; snapped screen vertex when no clip is needed |
+//! | [`clip`] | clipping | triangle + planes violated | convex polygon inside near, far, `w > 0`, guard band |
+//! | [`raster`] | culling, setup, rasterization | three screen vertices | covered pixel centres (top-left rule), lanes at each |
+//! | [`depth`] | depth test | fragment depth | pass/fail, write |
+//! | [`tile`] | tiles and the flush | finished tile | one `fill_contiguous` to the target |
+//! | [`assemble`] | primitive assembly | a draw call | the stages above, per triangle |
+//! | [`stats`] | counters | | [`Stats`] |
+//!
+//! The shading library ([`crate::shade`]) implements the shader traits; the pipeline never
+//! depends on it.
+
+pub mod assemble;
+pub mod bin;
+pub mod clip;
+pub mod depth;
+pub mod raster;
+pub mod shader;
+pub mod stats;
+pub mod tile;
+pub mod vertex;
+pub mod viewport;
+
+pub use assemble::{DrawError, RenderState};
+pub use bin::{BinnedMesh, TriangleBin};
+pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
+pub use raster::CullMode;
+pub use shader::{ClipVertex, FragmentShader, VertexShader};
+pub use stats::Stats;
+pub use tile::{ConfigError, RenderError, Renderer, Tile};
+pub use vertex::{OnTheFly, PostVertex, ShadedMesh, VertexSource};
+pub use viewport::{SubPixelBits, Viewport};

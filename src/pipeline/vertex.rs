@@ -1,0 +1,231 @@
+//! Vertex fetch and the vertex stage: where primitive assembly gets its post-transform
+//! vertices from.
+//!
+//! **Input:** a mesh and a [`VertexShader`]. **Output:** [`PostVertex`]es (outcode and snapped
+//! screen vertex) on demand ([`OnTheFly`]: no RAM per vertex, each vertex shaded once per
+//! triangle and tile) or from a per-frame cache ([`ShadedMesh`]: `size_of::<PostVertex<N>>()`
+//! bytes per vertex, shared by every tile). [`VertexSource`] is the interface primitive assembly
+//! reads them through.
+
+use crate::mesh::Mesh;
+use crate::pipeline::raster::CullMode;
+use crate::pipeline::shader::{ClipVertex, VertexShader};
+use crate::pipeline::viewport::{Outcode, ScreenVertex, Viewport};
+use crate::pipeline::DrawError;
+use core::ops::Range;
+
+/// A vertex after the vertex stage, as primitive assembly needs it in the common case: the
+/// outcode, and the projected screen vertex (meaningful only when the outcode needs no
+/// clipping). `12 + 4·N` bytes plus the outcode: 28 bytes with 3 varyings, 16 with none.
+/// Triangles that need clipping fetch the clip-space vertices again
+/// ([`VertexSource::clip_vertex`]), so a per-vertex cache need not hold them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PostVertex<const N: usize> {
+    pub(in crate::pipeline) screen: ScreenVertex<N>,
+    pub(in crate::pipeline) outcode: Outcode,
+}
+
+impl<const N: usize> PostVertex<N> {
+    /// A placeholder value for caller-provided cache arrays (overwritten by
+    /// [`ShadedMesh::shade`]); it marks a vertex the shader could not represent.
+    pub const EMPTY: PostVertex<N> = PostVertex {
+        screen: ScreenVertex {
+            x: 0,
+            y: 0,
+            depth: 0,
+            varyings: [0; N],
+        },
+        outcode: Outcode(Outcode::INVALID),
+    };
+
+    /// Runs the post-transform stage on a shaded vertex.
+    #[inline(never)]
+    pub fn new(vp: &Viewport, clip: &ClipVertex<N>) -> Self {
+        let outcode = vp.outcode(&clip.position_bits());
+        let screen = if outcode.0 & Outcode::MUST_CLIP == 0 {
+            vp.project(clip)
+        } else {
+            PostVertex::<N>::EMPTY.screen
+        };
+        PostVertex { screen, outcode }
+    }
+}
+
+/// Where primitive assembly gets its vertices from.
+pub trait VertexSource<const N: usize> {
+    /// Number of triangles.
+    fn triangle_count(&self) -> usize;
+    /// The indices of triangle `t`.
+    fn triangle(&self, t: usize) -> Option<[u32; 3]>;
+    /// Vertex `i` after the post-transform stage; its outcode has [`Outcode::INVALID`] set
+    /// when the shader could not represent it.
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N>;
+    /// Vertex `i` in clip space, for triangles that must be clipped.
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>>;
+
+    /// Calls `f` with the post-transform vertices `idx` of one triangle.
+    ///
+    /// The default fetches them with [`VertexSource::vertex`] into locals; a source that keeps
+    /// its vertices in memory ([`ShadedMesh`]) passes references instead, so that nothing is
+    /// copied per triangle.
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R
+    where
+        Self: Sized,
+    {
+        let a = self.vertex(vp, idx[0]);
+        let b = self.vertex(vp, idx[1]);
+        let c = self.vertex(vp, idx[2]);
+        f([&a, &b, &c])
+    }
+
+    /// The triangles that can draw in pixel rows `y0..y1` with face culling `cull` are among
+    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`] narrows it
+    /// per frame).
+    #[inline(always)]
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        let _ = (y0, y1, cull);
+        0..self.triangle_count()
+    }
+
+    /// `true` when triangle `t` certainly draws nothing in pixel rows `y0..y1` with face culling
+    /// `cull`, decided before any of its vertices is fetched (never by default; see
+    /// [`BinnedMesh`]).
+    #[inline(always)]
+    fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
+        let _ = (t, y0, y1, cull);
+        false
+    }
+}
+
+/// A mesh with its vertex shader: every vertex is shaded when a triangle needs it (no RAM
+/// per vertex; each vertex is shaded once per triangle that uses it, per tile).
+pub struct OnTheFly<'m, 'a, S> {
+    /// The mesh.
+    pub mesh: &'m Mesh<'a>,
+    /// The vertex shader.
+    pub shader: &'m S,
+}
+
+impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S> {
+    fn triangle_count(&self) -> usize {
+        self.mesh.triangle_count()
+    }
+    #[inline]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.mesh.triangle(t)
+    }
+    // Shading and projection are two out-of-line calls one after the other (not nested), so
+    // that their temporaries never share a stack frame (Cortex-M0).
+    #[inline(always)]
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        match self.clip_vertex(i) {
+            Some(clip) => PostVertex::new(vp, &clip),
+            None => PostVertex::EMPTY,
+        }
+    }
+    #[inline(never)]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.shader.shade(&self.mesh.vertex(i)?)
+    }
+}
+
+/// A mesh whose vertices went through the vertex stage once per frame, into a
+/// caller-provided cache of `size_of::<PostVertex<N>>()` bytes per vertex (28 with three
+/// varyings), shared by every tile of the frame.
+pub struct ShadedMesh<'c, 'm, 'a, S, const N: usize> {
+    cache: &'c [PostVertex<N>],
+    src: OnTheFly<'m, 'a, S>,
+}
+
+impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N> {
+    /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
+    ///
+    /// ```
+    /// use fixel::prelude::*;
+    /// use fixel::pipeline::DrawError;
+    /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
+    /// let mesh = fixel::scenes::sphere_mesh().unwrap();
+    /// let vs = TransformVs { mvp: fixel::scenes::s1_mvp(0, 240, 240).unwrap() };
+    /// let mut cache = [PostVertex::<0>::EMPTY; 994];
+    /// assert!(ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).is_ok());
+    /// let mut small = [PostVertex::<0>::EMPTY; 10];
+    /// assert_eq!(
+    ///     ShadedMesh::shade(&vp, &mesh, &vs, &mut small).err(),
+    ///     Some(DrawError::CacheTooSmall { needed: 994, capacity: 10 })
+    /// );
+    /// ```
+    pub fn shade(
+        vp: &Viewport,
+        mesh: &'m Mesh<'a>,
+        shader: &'m S,
+        cache: &'c mut [PostVertex<N>],
+    ) -> Result<Self, DrawError> {
+        let n = mesh.vertex_count();
+        if cache.len() < n {
+            return Err(DrawError::CacheTooSmall {
+                needed: n,
+                capacity: cache.len(),
+            });
+        }
+        let src = OnTheFly { mesh, shader };
+        for (i, slot) in cache.iter_mut().take(n).enumerate() {
+            *slot = src.vertex(vp, i as u32);
+        }
+        Ok(ShadedMesh {
+            cache: &cache[..n],
+            src,
+        })
+    }
+}
+
+impl<S: VertexShader<N>, const N: usize> VertexSource<N> for ShadedMesh<'_, '_, '_, S, N> {
+    fn triangle_count(&self) -> usize {
+        self.src.mesh.triangle_count()
+    }
+    #[inline]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.src.mesh.triangle(t)
+    }
+    #[inline]
+    fn vertex(&self, _: &Viewport, i: u32) -> PostVertex<N> {
+        self.cache
+            .get(i as usize)
+            .copied()
+            .unwrap_or(PostVertex::EMPTY)
+    }
+    #[inline]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.src.clip_vertex(i)
+    }
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R {
+        let c = self.cache;
+        match (
+            c.get(idx[0] as usize),
+            c.get(idx[1] as usize),
+            c.get(idx[2] as usize),
+        ) {
+            (Some(a), Some(b), Some(c)) => f([a, b, c]),
+            // Never taken: `shade` validated the mesh's indices against the cache.
+            _ => {
+                let (a, b, c) = (
+                    self.vertex(vp, idx[0]),
+                    self.vertex(vp, idx[1]),
+                    self.vertex(vp, idx[2]),
+                );
+                f([&a, &b, &c])
+            }
+        }
+    }
+}
