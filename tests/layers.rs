@@ -42,7 +42,7 @@ fn imports_point_down_the_layers() {
         let module = top.trim_end_matches(".rs");
         let Some(own) = rank(module) else {
             assert!(
-                module == "lib" || module == "bin",
+                module == "lib",
                 "{}: not in a layer of LAYERS",
                 rel.display()
             );

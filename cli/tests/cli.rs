@@ -1,4 +1,4 @@
-//! End-to-end tests of the `fixel` binary (feature `cli`): the shipped scene files render to
+//! End-to-end tests of the `fixel` binary (package `fixel-cli`): the shipped scene files render to
 //! pinned pixels, the S1 and S3 scene files give exactly the pixels of their Rust versions,
 //! the plan matches the library's, the debug views and animations are written, and every
 //! class of bad input is refused with its message and exit code, without a panic.
@@ -16,8 +16,10 @@ use fixel::scenes::{s1_mvp, sphere_mesh, S1_FLAT_COLOR};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The repository root, where `examples/scenes/` is (the scene files are shared with the
+/// library's documentation); this package is `cli/` in it.
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
 /// A fresh directory for one test's output.
@@ -30,7 +32,7 @@ fn out_dir(test: &str) -> PathBuf {
     d
 }
 
-/// Runs the binary from the crate root.
+/// Runs the binary from the repository root (scene paths as the README gives them).
 fn fixel(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_fixel"))
         .args(args)
@@ -399,19 +401,19 @@ fn debug_views_show_depth_overdraw_and_tiles() {
 #[test]
 fn missing_scene_file_is_exit_3() {
     fails(
-        &["render", "tests/cli_data/no_such_scene.toml"],
+        &["render", "cli/tests/cli_data/no_such_scene.toml"],
         3,
-        &["tests/cli_data/no_such_scene.toml: cannot read the scene file"],
+        &["cli/tests/cli_data/no_such_scene.toml: cannot read the scene file"],
     );
 }
 
 #[test]
 fn toml_syntax_error_names_file_line_and_column() {
     fails(
-        &["render", "tests/cli_data/bad_syntax.toml"],
+        &["render", "cli/tests/cli_data/bad_syntax.toml"],
         3,
         &[
-            "tests/cli_data/bad_syntax.toml:3:1: TOML syntax:",
+            "cli/tests/cli_data/bad_syntax.toml:3:1: TOML syntax:",
             "3 | target = [0, 0, 0]",
         ],
     );
@@ -420,10 +422,10 @@ fn toml_syntax_error_names_file_line_and_column() {
 #[test]
 fn wrong_type_names_the_key_path_and_line() {
     fails(
-        &["render", "tests/cli_data/bad_type.toml"],
+        &["render", "cli/tests/cli_data/bad_type.toml"],
         3,
         &[
-            "tests/cli_data/bad_type.toml:6:26: objects[0].mesh.sphere.radius: invalid type: string \"big\"",
+            "cli/tests/cli_data/bad_type.toml:6:26: objects[0].mesh.sphere.radius: invalid type: string \"big\"",
         ],
     );
 }
@@ -431,10 +433,10 @@ fn wrong_type_names_the_key_path_and_line() {
 #[test]
 fn unknown_key_is_named_with_the_accepted_ones() {
     fails(
-        &["plan", "tests/cli_data/unknown_key.toml"],
+        &["plan", "cli/tests/cli_data/unknown_key.toml"],
         3,
         &[
-            "tests/cli_data/unknown_key.toml:10:1: objects[0].material.colour: unknown field `colour`",
+            "cli/tests/cli_data/unknown_key.toml:10:1: objects[0].material.colour: unknown field `colour`",
             "`color`",
         ],
     );
@@ -443,7 +445,7 @@ fn unknown_key_is_named_with_the_accepted_ones() {
 #[test]
 fn out_of_range_value_names_key_and_limit() {
     fails(
-        &["render", "tests/cli_data/bad_value.toml"],
+        &["render", "cli/tests/cli_data/bad_value.toml"],
         3,
         &["bad_value.toml:4:7: camera.fov: 200: a field of view must be between 0 and 180"],
     );
@@ -452,11 +454,11 @@ fn out_of_range_value_names_key_and_limit() {
 #[test]
 fn missing_obj_names_the_file_and_where_the_scene_names_it() {
     fails(
-        &["render", "tests/cli_data/missing_obj.toml"],
+        &["render", "cli/tests/cli_data/missing_obj.toml"],
         4,
         &[
-            "tests/cli_data/no_such_teapot.obj: cannot read",
-            "named by objects[0].mesh at tests/cli_data/missing_obj.toml:7:1",
+            "cli/tests/cli_data/no_such_teapot.obj: cannot read",
+            "named by objects[0].mesh at cli/tests/cli_data/missing_obj.toml:7:1",
         ],
     );
 }
@@ -464,20 +466,20 @@ fn missing_obj_names_the_file_and_where_the_scene_names_it() {
 #[test]
 fn malformed_obj_names_the_file_line_and_problem() {
     fails(
-        &["render", "tests/cli_data/bad_obj.toml"],
+        &["render", "cli/tests/cli_data/bad_obj.toml"],
         4,
-        &["tests/cli_data/broken.obj: line 5: face index 4 names a position"],
+        &["cli/tests/cli_data/broken.obj: line 5: face index 4 names a position"],
     );
 }
 
 #[test]
 fn missing_png_names_the_file() {
     fails(
-        &["render", "tests/cli_data/missing_png.toml"],
+        &["render", "cli/tests/cli_data/missing_png.toml"],
         4,
         &[
-            "tests/cli_data/no_such_texture.png: cannot read",
-            "objects[0].material.texture.file at tests/cli_data/missing_png.toml:9:20",
+            "cli/tests/cli_data/no_such_texture.png: cannot read",
+            "objects[0].material.texture.file at cli/tests/cli_data/missing_png.toml:9:20",
         ],
     );
 }
@@ -485,16 +487,16 @@ fn missing_png_names_the_file() {
 #[test]
 fn malformed_png_names_the_file_and_problem() {
     fails(
-        &["render", "tests/cli_data/bad_png.toml"],
+        &["render", "cli/tests/cli_data/bad_png.toml"],
         4,
-        &["tests/cli_data/not_a.png: not a valid PNG"],
+        &["cli/tests/cli_data/not_a.png: not a valid PNG"],
     );
 }
 
 #[test]
 fn tile_larger_than_the_screen_is_refused_with_the_limit() {
     fails(
-        &["render", "tests/cli_data/tile_too_big.toml"],
+        &["render", "cli/tests/cli_data/tile_too_big.toml"],
         5,
         &["tile_too_big.toml:4:8: render.tile: 200x16: the tile width is 200; it must be at most the screen width 160"],
     );
@@ -509,7 +511,7 @@ fn tile_larger_than_the_screen_is_refused_with_the_limit() {
 #[test]
 fn zero_and_huge_sizes_are_refused_with_the_limit() {
     fails(
-        &["render", "tests/cli_data/zero_size.toml"],
+        &["render", "cli/tests/cli_data/zero_size.toml"],
         5,
         &["zero_size.toml:2:9: render.width: 0: the width is 0; it must be 1..=4096"],
     );
@@ -533,7 +535,7 @@ fn zero_and_huge_sizes_are_refused_with_the_limit() {
 #[test]
 fn too_many_lights_are_refused_with_the_limit() {
     fails(
-        &["render", "tests/cli_data/too_many_lights.toml"],
+        &["render", "cli/tests/cli_data/too_many_lights.toml"],
         5,
         &["lights[16]: 17 lights; a scene has at most 16"],
     );
@@ -542,7 +544,7 @@ fn too_many_lights_are_refused_with_the_limit() {
 #[test]
 fn a_material_its_mesh_cannot_feed_is_refused() {
     fails(
-        &["render", "tests/cli_data/no_uvs.toml"],
+        &["render", "cli/tests/cli_data/no_uvs.toml"],
         5,
         &["objects[0]: object \"ball\": it is textured and the mesh has no texture coordinates"],
     );
