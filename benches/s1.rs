@@ -1,4 +1,4 @@
-//! S1 (`shared/SCENES.md`): fixel flat and Gouraud at 320x240, full frame and 320x16 bands,
+//! S1 (`docs/scenes.md`): fixel flat and Gouraud at 320x240, full frame and 320x16 bands,
 //! and euc 0.5 on the same scene in the same run. One iteration = one frame (clear, draw,
 //! flush to a host frame buffer), cycling through the 200 animation frames.
 

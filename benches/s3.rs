@@ -1,4 +1,4 @@
-//! Benchmark scene S3 (shared/SCENES.md) at 320x240 Rgb888, one full-screen tile:
+//! Benchmark scene S3 (`docs/scenes.md`) at 320x240 Rgb888, one full-screen tile:
 //!
 //! - `s3_parts`: the torus alone, Phong vs Gouraud vs flat; the floor alone in the three
 //!   perspective modes with nearest and bilinear filtering (issue 5);

@@ -203,7 +203,7 @@ fn s1_front_and_back_faces_split_the_sphere() {
         assert_eq!(st.triangles_in, 1984);
         assert_eq!(st.triangles_clipped + st.triangles_rejected, 0);
     }
-    // S1 frame 0 (SCENES.md: "covers about 35,150 pixels"): 432 visible front faces.
+    // S1 frame 0 (`docs/scenes.md`: "covers about 35,150 pixels"): 432 visible front faces.
     assert_eq!(back.triangles_rasterized, 432);
     assert_eq!(back.fragments_passed, 35_156);
     // Back faces alone cover the same silhouette (the far side of a closed sphere).

@@ -19,7 +19,7 @@ const S1_FLAT_HASH: u64 = 0xcdb1_002e_9116_6909;
 const S1_GOURAUD_HASH: u64 = 0xb7ba_1147_f523_cece;
 const S2_FLAT_HASH: u64 = 0xcb13_93f3_004a_56c5;
 const S2_GOURAUD_HASH: u64 = 0xdef6_365d_a993_3531;
-/// Non-black pixels of S1 frame 0 (SCENES.md: "covers about 35,150 pixels").
+/// Non-black pixels of S1 frame 0 (`docs/scenes.md`: "covers about 35,150 pixels").
 const S1_COVERED: usize = 35_156;
 
 fn golden_path(name: &str) -> PathBuf {

@@ -24,7 +24,7 @@ pub const H: u32 = 240;
 pub enum Variant {
     /// Unlit, the constant colour (255, 128, 0).
     Flat,
-    /// Unlit, the per-vertex colours (SCENES.md's `gouraud`).
+    /// Unlit, the per-vertex colours (`docs/scenes.md`: S1 `gouraud`).
     Gouraud,
     /// Lit: the sphere's normals, colour (255, 128, 0), specular 128, exponent 32, S3's light
     /// (travelling along (-1, -2, -1), white) and ambient 0.15; Phong by default.

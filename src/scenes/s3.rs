@@ -1,4 +1,4 @@
-//! Benchmark scene S3 `effects` (shared/SCENES.md): every effect of the pipeline in one view.
+//! Benchmark scene S3 `effects` (`docs/scenes.md`): every effect of the pipeline in one view.
 //!
 //! All geometry is in **world space** (the model matrix of every object is the identity), as
 //! `const`-generated `static`s (flash on a microcontroller):
@@ -13,7 +13,7 @@
 //! - **Torus**: vertex `24·i + j` at `φ = 2π·i/48` around the ring (in the `xz`-plane) and
 //!   `θ = 2π·j/24` around the tube: `C + ((R + r cos θ) cos φ, r sin θ, (R + r cos θ) sin φ)`,
 //!   normal `(cos θ cos φ, sin θ, cos θ sin φ)`.
-//! - **Pane**: SCENES.md puts it at `x = -1.3`, `y` from -1 to 0, `z` from 0.4 to 1.4,
+//! - **Pane**: `docs/scenes.md` puts it at `x = -1.3`, `y` from -1 to 0, `z` from 0.4 to 1.4,
 //!   "rotated to face the camera". We rotate the quad about its vertical centre line
 //!   (`x = -1.3, z = 0.9`) so that its normal points at the eye's horizontal position:
 //!   `n = normalize(1.3, 0, 2.6)`; it keeps its 1x1 size and `y` range.
@@ -511,8 +511,8 @@ pub fn scene(effects: Effects) -> Result<S3, MeshError> {
     scene_with(effects, false)
 }
 
-/// S3 with the ball reflecting a dynamic environment map when `dynamic` (SCENES.md's dynamic
-/// variant), else the static sky.
+/// S3 with the ball reflecting a dynamic environment map when `dynamic` (the dynamic variant of
+/// `docs/scenes.md`), else the static sky.
 pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
     let floor = Mesh::new(&FLOOR_POSITIONS, Indices::U16(&FLOOR_INDICES))?
         .with_normals(&FLOOR_NORMALS)?

@@ -59,7 +59,7 @@ pub const WIDTH: u32 = S2_WIDTH;
 pub const HEIGHT: u32 = S2_HEIGHT;
 /// Pixels in one 240x16 band: the size of each of the two band buffers.
 pub const BAND_PIXELS: usize = (S2_WIDTH as usize) * (S2_BAND_HEIGHT as usize);
-/// The S2 frames measured on the Cortex-M targets (shared/SCENES.md).
+/// The S2 frames measured on the Cortex-M targets (`docs/scenes.md`).
 pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
 
 /// A shading variant of S2, named as in the frame files and the report.
