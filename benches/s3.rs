@@ -1,8 +1,8 @@
 //! Benchmark scene S3 (`docs/scenes.md`) at 320x240 Rgb888, one full-screen tile:
 //!
 //! - `s3_parts`: the torus alone, Phong vs Gouraud vs flat; the floor alone in the three
-//!   perspective modes with nearest and bilinear filtering (issue 5);
-//! - `s3_effects`: the whole scene with every effect, and with each effect off (issue 6).
+//!   perspective modes with nearest and bilinear filtering;
+//! - `s3_effects`: the whole scene with every effect, and with each effect off.
 //!
 //! Buffers are allocated once, as the plan asks; each iteration renders one frame (clear
 //! included) into a frame buffer. `cargo bench --bench s3`.

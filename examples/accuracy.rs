@@ -1,4 +1,4 @@
-//! What accuracy costs in time (issue 7): every accuracy knob of `fixel::scene::Settings`
+//! What accuracy costs in time: every accuracy knob of `fixel::scene::Settings`
 //! measured on S1 and S3 against an exact `f64` reference, and the peers (euc 0.5,
 //! embedded-3dgfx 0.7) on S1 in the same run.
 //!
@@ -812,7 +812,7 @@ fn main() -> Result<(), String> {
     std::fs::write("results/accuracy.svg", svg).map_err(|e| e.to_string())?;
 
     let mut md = String::new();
-    let _ = writeln!(md, "# Accuracy and its cost (issue 7)\n");
+    let _ = writeln!(md, "# Accuracy and its cost\n");
     let _ = writeln!(
         md,
         "Written by `cargo run --release --example accuracy` (this run: {:.0} s). Chart: \

@@ -168,7 +168,7 @@ fn hstack(frames: &[FrameBuffer<Rgb888>]) -> FrameBuffer<Rgb888> {
     out
 }
 
-/// Issue 5 and 6 views: the lit torus, the grazing floor in the three perspective modes,
+/// The effect views: the lit torus, the grazing floor in the three perspective modes,
 /// filtering, S3 with every effect and with each effect off, and the painter's algorithm.
 fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     let full = s3::scene(Effects::ALL).expect("s3");

@@ -1,5 +1,5 @@
 //! Regression tests for the two clipper bugs the hard-case suite and the property tests found
-//! (both fixed in `src/clip.rs`; each test's doc gives the diagnosis). The other suites now hold
+//! (both fixed in `src/pipeline/clip.rs`; each test's doc gives the diagnosis). The other suites now hold
 //! the clipper to the exact invariants too: no slack outside requested planes, no folds.
 
 mod common;
@@ -12,7 +12,7 @@ use fixel::pipeline::viewport::Outcode;
 use fixel::prelude::*;
 use hard::*;
 
-/// Bug (src/clip.rs, `clip_triangle` and `Plane::clamp`): the module promises that every output
+/// Bug (src/pipeline/clip.rs, `clip_triangle` and `Plane::clamp`): the module promises that every output
 /// vertex is inside every requested plane, but the clamp after an intersection restores only
 /// the plane that created the vertex. A later plane's intersection on an edge that lies on an
 /// earlier *guard* plane rounds `w` by up to half a unit, which moves the vertex up to `K/2` raw
@@ -46,7 +46,7 @@ fn regression_clipped_vertex_lies_outside_an_earlier_guard_plane() {
     }
 }
 
-/// Bug (src/clip.rs, `lerp`/`intersect`): the clipper promises a convex polygon, but it rounds
+/// Bug (src/pipeline/clip.rs, `lerp`/`intersect`): the clipper promises a convex polygon, but it rounds
 /// each homogeneous coordinate of an intersection to a raw unit independently. When the new
 /// vertex's `w` is small, rounding `w` moves its projection by `|x/w|·δw/w`: here the guard-top
 /// plane cuts the edge from `(-12, -40, 0, 99)` to `(-3729, 2405, 0, 1)` at exact `w = 1.0275`,

@@ -1,6 +1,6 @@
 //! `f64` shading for the references: the lighting formula, texture sampling and cube-map
-//! lookup, written from the definitions in fixel's module docs (`src/light.rs`,
-//! `src/texture.rs`, `src/cubemap.rs`), not from its code. Nothing here rounds an
+//! lookup, written from the definitions in fixel's module docs (`src/shade/light/`,
+//! `src/shade/texture.rs`, `src/shade/cubemap.rs`), not from its code. Nothing here rounds an
 //! intermediate value: the results are the unrounded `0..255`-scale channels the 8-bit output
 //! approximates.
 
@@ -109,7 +109,7 @@ pub struct LitMaterial {
     pub shininess: f64,
 }
 
-/// The formula of `src/light.rs`, in `f64`, with shadow visibility `vis` in `[0, 1]` scaling
+/// The formula of `src/shade/light/`, in `f64`, with shadow visibility `vis` in `[0, 1]` scaling
 /// the light terms (what fixel's general shader does: `ambient + vis·(lit - ambient)`):
 ///
 /// `B_c·(A + vis·Σ kd·L_c·max(0, n·l)) + vis·Σ 255·ks·L_c·max(0, n·h)^e`, saturated to
@@ -199,7 +199,7 @@ pub struct CubeF {
 }
 
 impl CubeF {
-    /// The face and `(s, t)` of direction `d` (OpenGL's table, `src/cubemap.rs`): the major
+    /// The face and `(s, t)` of direction `d` (OpenGL's table, `src/shade/cubemap.rs`): the major
     /// axis is x when `|x| >= |y|, |z|`, else y when `|y| >= |z|`, else z; a zero component
     /// counts as positive; `s = (sc/|ma| + 1)/2`, `t = (tc/|ma| + 1)/2`.
     pub fn face_coords(d: V3) -> (usize, f64, f64) {
@@ -244,7 +244,7 @@ pub fn reflect(normal: V3, p: V3, eye: V3) -> V3 {
     sub(scale(n, 2.0 * dot(v, n)), v)
 }
 
-/// `src/sort.rs`'s blend in exact arithmetic: `(src·a + dst·(255 - a)) / 255`, `a` in `0..255`.
+/// `src/shade/blend.rs`'s blend in exact arithmetic: `(src·a + dst·(255 - a)) / 255`, `a` in `0..255`.
 pub fn blend(src: V3, dst: V3, a: f64) -> V3 {
     [0, 1, 2].map(|k| (src[k] * a + dst[k] * (255.0 - a)) / 255.0)
 }

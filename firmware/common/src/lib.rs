@@ -1,4 +1,4 @@
-//! Shared firmware harness for fixel under QEMU (issue 3).
+//! Shared firmware harness for fixel under QEMU.
 //!
 //! Each image (`fixel-fw-m4`, `fixel-fw-m0`) is a `#[entry]` that calls [`run`] with its
 //! [`Board`]. [`run`] renders S2 frames 0, 50, 100 and 150 for every variant of the board into a

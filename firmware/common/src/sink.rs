@@ -21,7 +21,7 @@ pub const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 /// FNV_PRIME = 2^40 + 0x1b3, so `h * p = h * 0x1b3 + (h << 40)`. The Cortex-M0 has no
 /// 32x32->64 multiply: a plain `u64` product is a call to `__aeabi_lmul` (about 40
 /// instructions); splitting the low word into 16-bit halves keeps every partial product below
-/// 2^26 and costs about a dozen (measured: flush 6.17 M -> 2.83 M instructions per frame). On
+/// 2^26 and costs about a dozen (measured with `run.sh`: it less than halves the M0's flush). On
 /// the M4 (UMULL + MLA) the plain product is cheaper and is used. Checked by the host test: the
 /// frame hashes must equal the host's FNV-1a of the same bytes.
 #[cfg(no_umull)]
