@@ -20,7 +20,7 @@ pub enum Indices<'a> {
 
 impl Indices<'_> {
     /// Number of triangles.
-    pub fn len(&self) -> usize {
+    pub const fn len(&self) -> usize {
         match self {
             Indices::U16(t) => t.len(),
             Indices::U32(t) => t.len(),
@@ -28,7 +28,7 @@ impl Indices<'_> {
     }
 
     /// True when there are no triangles.
-    pub fn is_empty(&self) -> bool {
+    pub const fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
@@ -116,24 +116,53 @@ pub struct Mesh<'a> {
 impl<'a> Mesh<'a> {
     /// Validates positions and indices (every index `< positions.len()`, every position within
     /// [`crate::math::POSITION_LIMIT`]).
-    pub fn new(positions: &'a [Vec3], indices: Indices<'a>) -> Result<Self, MeshError> {
+    ///
+    /// A `const fn`, like [`Mesh::with_colors`], [`Mesh::with_normals`] and
+    /// [`Mesh::with_uvs`]: a mesh over `static` data can itself be a `static`, validated at
+    /// compile time (a rejected mesh is then a compile error):
+    ///
+    /// ```
+    /// use fixel::math::Vec3;
+    /// use fixel::mesh::{Indices, Mesh};
+    /// static POS: [Vec3; 3] = [
+    ///     Vec3::from_bits(0, 0, 0),
+    ///     Vec3::from_bits(1 << 16, 0, 0),
+    ///     Vec3::from_bits(0, 1 << 16, 0),
+    /// ];
+    /// static TRI: [[u16; 3]; 1] = [[0, 1, 2]];
+    /// static MESH: Mesh = match Mesh::new(&POS, Indices::U16(&TRI)) {
+    ///     Ok(m) => m,
+    ///     Err(_) => panic!("invalid mesh"),
+    /// };
+    /// assert_eq!(MESH.triangle_count(), 1);
+    /// ```
+    pub const fn new(positions: &'a [Vec3], indices: Indices<'a>) -> Result<Self, MeshError> {
         if positions.len() > u32::MAX as usize {
             return Err(MeshError::TooManyVertices);
         }
-        if let Some(vertex) = positions.iter().position(|p| !p.within_position_limit()) {
+        if let Some(vertex) = outside_position_limit(positions) {
             return Err(MeshError::PositionOutOfRange { vertex });
         }
-        for t in 0..indices.len() {
-            let Some(tri) = indices.get(t) else { break };
-            for index in tri {
-                if index as usize >= positions.len() {
+        let n = positions.len();
+        let mut t = 0;
+        while t < indices.len() {
+            let tri = match indices {
+                Indices::U16(tris) => [tris[t][0] as u32, tris[t][1] as u32, tris[t][2] as u32],
+                Indices::U32(tris) => tris[t],
+            };
+            let mut k = 0;
+            while k < 3 {
+                let index = tri[k];
+                if index as usize >= n {
                     return Err(MeshError::IndexOutOfRange {
                         triangle: t,
                         index,
-                        vertex_count: positions.len(),
+                        vertex_count: n,
                     });
                 }
+                k += 1;
             }
+            t += 1;
         }
         Ok(Mesh {
             positions,
@@ -145,7 +174,7 @@ impl<'a> Mesh<'a> {
     }
 
     /// Adds per-vertex colours (one per position).
-    pub fn with_colors(mut self, colors: &'a [Rgb888]) -> Result<Self, MeshError> {
+    pub const fn with_colors(mut self, colors: &'a [Rgb888]) -> Result<Self, MeshError> {
         if colors.len() != self.positions.len() {
             return Err(MeshError::AttributeLength);
         }
@@ -154,11 +183,11 @@ impl<'a> Mesh<'a> {
     }
 
     /// Adds per-vertex normals (one per position, each within the position limit).
-    pub fn with_normals(mut self, normals: &'a [Vec3]) -> Result<Self, MeshError> {
+    pub const fn with_normals(mut self, normals: &'a [Vec3]) -> Result<Self, MeshError> {
         if normals.len() != self.positions.len() {
             return Err(MeshError::AttributeLength);
         }
-        if let Some(vertex) = normals.iter().position(|p| !p.within_position_limit()) {
+        if let Some(vertex) = outside_position_limit(normals) {
             return Err(MeshError::PositionOutOfRange { vertex });
         }
         self.normals = Some(normals);
@@ -178,16 +207,18 @@ impl<'a> Mesh<'a> {
     /// assert_eq!(mesh.vertex(1).unwrap().uv, Some([Scalar::ONE, Scalar::ZERO]));
     /// assert_eq!(Mesh::new(&POS, Indices::U16(&TRI)).unwrap().with_uvs(&UV[..2]).unwrap_err(), MeshError::AttributeLength);
     /// ```
-    pub fn with_uvs(mut self, uvs: &'a [[Scalar; 2]]) -> Result<Self, MeshError> {
+    pub const fn with_uvs(mut self, uvs: &'a [[Scalar; 2]]) -> Result<Self, MeshError> {
         if uvs.len() != self.positions.len() {
             return Err(MeshError::AttributeLength);
         }
         let lim = 1i32 << (16 + crate::math::VARYING_LIMIT_BITS);
-        if let Some(vertex) = uvs
-            .iter()
-            .position(|uv| uv.iter().any(|c| !(-lim..=lim).contains(&c.to_bits())))
-        {
-            return Err(MeshError::UvOutOfRange { vertex });
+        let mut vertex = 0;
+        while vertex < uvs.len() {
+            let (u, v) = (uvs[vertex][0].to_bits(), uvs[vertex][1].to_bits());
+            if u < -lim || u > lim || v < -lim || v > lim {
+                return Err(MeshError::UvOutOfRange { vertex });
+            }
+            vertex += 1;
         }
         self.uvs = Some(uvs);
         Ok(self)
@@ -245,4 +276,16 @@ impl<'a> Mesh<'a> {
             uv: self.uvs.and_then(|n| n.get(i).copied()),
         })
     }
+}
+
+/// The first vector of `v` with a component beyond [`crate::math::POSITION_LIMIT`].
+const fn outside_position_limit(v: &[Vec3]) -> Option<usize> {
+    let mut i = 0;
+    while i < v.len() {
+        if !v[i].within_position_limit() {
+            return Some(i);
+        }
+        i += 1;
+    }
+    None
 }
