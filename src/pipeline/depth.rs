@@ -31,7 +31,11 @@
 //! 32 bits: `2.3e-5` at `z_e = 100`.
 
 /// A depth-buffer format: stored value, interpolation lane and their conversion.
-pub trait DepthFormat: Copy + 'static {
+///
+/// Sealed: the formats are [`Depth16`], [`Depth32`] and [`NoDepth`], the three whose lane
+/// ranges and margins the module docs and [`crate::pipeline::raster`] prove; a format outside
+/// those proofs could wrap a stored depth.
+pub trait DepthFormat: sealed::Sealed + Copy + 'static {
     /// The value kept per pixel.
     type Stored: Copy + Ord + 'static;
     /// The interpolation lane (stepped with wrapping adds).
@@ -53,6 +57,14 @@ pub trait DepthFormat: Copy + 'static {
     fn mul_add(a: Self::Lane, b: Self::Lane, k: i32) -> Self::Lane;
     /// The stored value for a lane value.
     fn store(v: Self::Lane) -> Self::Stored;
+}
+
+mod sealed {
+    /// Implemented by the depth formats of this module only.
+    pub trait Sealed {}
+    impl Sealed for super::Depth16 {}
+    impl Sealed for super::Depth32 {}
+    impl Sealed for super::NoDepth {}
 }
 
 /// 16-bit depth buffer (2 bytes per pixel).
