@@ -22,9 +22,18 @@ use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
 use crate::pipeline::{DrawError, RenderState, VertexSource};
 use embedded_graphics_core::draw_target::DrawTarget;
-use embedded_graphics_core::geometry::{Point, Size};
+use embedded_graphics_core::geometry::{OriginDimensions, Point, Size};
 use embedded_graphics_core::pixelcolor::PixelColor;
 use embedded_graphics_core::primitives::Rectangle;
+use embedded_graphics_core::Pixel;
+
+// The RAM figure above.
+const _: () = assert!(
+    240 * 16
+        * (core::mem::size_of::<embedded_graphics_core::pixelcolor::Rgb565>()
+            + crate::pipeline::Depth16::BYTES)
+        == 15_360
+);
 
 /// Why a renderer could not be configured.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,7 +75,10 @@ impl<E> From<DrawError> for RenderError<E> {
 /// ```
 /// use embedded_graphics::mock_display::MockDisplay;
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::math::{Mat4, Vec3};
+/// use fixel::mesh::{Indices, Mesh};
+/// use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
+/// use fixel::shade::{ConstantColor, TransformVs};
 ///
 /// let mut color = [Rgb565::BLACK; 8 * 4];
 /// let mut depth = [0u16; 8 * 4];
@@ -97,6 +109,16 @@ pub struct Renderer<'b, C, D: DepthFormat> {
     tile: Size,
     clear: C,
     stats: Stats,
+}
+
+impl<C, D: DepthFormat> core::fmt::Debug for Renderer<'_, C, D> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Renderer")
+            .field("viewport", &self.viewport)
+            .field("tile", &self.tile)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
@@ -207,12 +229,59 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
     }
 }
 
-/// One tile being drawn: the target of draw calls.
+/// One tile being drawn: the target of draw calls, 3D ([`Tile::draw`]) and 2D.
+///
+/// A tile is also an embedded-graphics [`DrawTarget`] in screen coordinates: its
+/// [`OriginDimensions`] are the whole screen's, and what is drawn on it lands in the tile's
+/// colour buffer where it overlaps the tile (pixels outside the tile are dropped, never an
+/// error; depth is untouched). So 2D primitives and text drawn in the draw closure, after the
+/// meshes, are composited into the same flush, on every tile of any size. Each call clips once:
+/// `fill_solid` fills the clipped rows, `fill_contiguous` skips the colours outside the tile.
+///
+/// ```
+/// use embedded_graphics::mono_font::{ascii::FONT_6X10, MonoTextStyle};
+/// use embedded_graphics::prelude::*;
+/// use embedded_graphics::primitives::{PrimitiveStyle, Rectangle};
+/// use embedded_graphics::text::Text;
+/// use embedded_graphics_core::pixelcolor::Rgb565;
+/// use fixel::host::FrameBuffer;
+/// use fixel::pipeline::{Depth16, DrawError, Renderer, SubPixelBits, Viewport};
+///
+/// let vp = Viewport::new(48, 32, SubPixelBits::DEFAULT).unwrap();
+/// let mut color = [Rgb565::BLACK; 48 * 8];
+/// let mut depth = [0u16; 48 * 8];
+/// let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(48, 8), &mut color, &mut depth).unwrap();
+/// let mut fb = FrameBuffer::<Rgb565>::new(48, 32);
+/// r.render(&mut fb, |tile| {
+///     // 3D draw calls first (`tile.draw(...)`), then 2D on top, in screen coordinates: the
+///     // rectangle spans two tiles, the text three.
+///     let Ok(()) = Rectangle::new(Point::new(2, 4), Size::new(10, 6))
+///         .into_styled(PrimitiveStyle::with_fill(Rgb565::RED))
+///         .draw(tile);
+///     let Ok(_) = Text::new("fixel", Point::new(4, 20), MonoTextStyle::new(&FONT_6X10, Rgb565::WHITE))
+///         .draw(tile);
+///     Ok::<(), DrawError>(())
+/// })
+/// .unwrap();
+/// assert_eq!(fb.get(2, 4), Some(Rgb565::RED));
+/// assert_eq!(fb.get(11, 9), Some(Rgb565::RED));
+/// assert_eq!(fb.get(12, 9), Some(Rgb565::BLACK));
+/// assert!(fb.pixels()[16 * 48..24 * 48].contains(&Rgb565::WHITE));
+/// ```
 pub struct Tile<'t, C, D: DepthFormat> {
     view: TileView<'t, C, D::Stored>,
     viewport: &'t Viewport,
     stats: &'t mut Stats,
     written: bool,
+}
+
+impl<C, D: DepthFormat> core::fmt::Debug for Tile<'_, C, D> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Tile")
+            .field("rect", &self.rect())
+            .field("written", &self.written)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<C, D: DepthFormat> Tile<'_, C, D> {
@@ -261,6 +330,130 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
     }
 }
 
+/// A draw area clipped to a tile: `[x0, x1) x [y0, y1)` in screen coordinates, non-empty.
+struct Clipped {
+    x0: i32,
+    y0: i32,
+    x1: i32,
+    y1: i32,
+}
+
+impl<C, D: DepthFormat> Tile<'_, C, D> {
+    /// The tile's width in pixels (the row stride of its colour buffer).
+    fn width(&self) -> usize {
+        (self.view.x1 - self.view.x0) as usize
+    }
+
+    /// `area` cut to the tile, `None` when they do not overlap. In `i64`, so that no area
+    /// (a corner near `i32::MAX`, a size near `u32::MAX`) can overflow.
+    fn clip(&self, area: &Rectangle) -> Option<Clipped> {
+        let (ax, ay) = (area.top_left.x as i64, area.top_left.y as i64);
+        let x0 = ax.max(self.view.x0 as i64);
+        let y0 = ay.max(self.view.y0 as i64);
+        let x1 = (ax + area.size.width as i64).min(self.view.x1 as i64);
+        let y1 = (ay + area.size.height as i64).min(self.view.y1 as i64);
+        // Inside the tile, so each bound is an `i32`.
+        (x0 < x1 && y0 < y1).then_some(Clipped {
+            x0: x0 as i32,
+            y0: y0 as i32,
+            x1: x1 as i32,
+            y1: y1 as i32,
+        })
+    }
+
+    /// The colour buffer's row `y` from column `x0` to `x1` (screen coordinates inside the tile).
+    fn row(&mut self, y: i32, x0: i32, x1: i32) -> &mut [C] {
+        let w = self.width();
+        let start = (y - self.view.y0) as usize * w + (x0 - self.view.x0) as usize;
+        let end = start + (x1 - x0) as usize;
+        self.view.color.get_mut(start..end).unwrap_or(&mut [])
+    }
+}
+
+/// The whole screen: a tile takes screen coordinates.
+impl<C, D: DepthFormat> OriginDimensions for Tile<'_, C, D> {
+    fn size(&self) -> Size {
+        Size::new(self.viewport.width(), self.viewport.height())
+    }
+}
+
+impl<C: PixelColor, D: DepthFormat> DrawTarget for Tile<'_, C, D> {
+    type Color = C;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Pixel<C>>,
+    {
+        let (x0, y0, x1, y1) = (self.view.x0, self.view.y0, self.view.x1, self.view.y1);
+        let w = self.width();
+        for Pixel(p, c) in pixels {
+            if p.x >= x0 && p.x < x1 && p.y >= y0 && p.y < y1 {
+                let i = (p.y - y0) as usize * w + (p.x - x0) as usize;
+                if let Some(px) = self.view.color.get_mut(i) {
+                    *px = c;
+                    self.written = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn fill_contiguous<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = C>,
+    {
+        let Some(r) = self.clip(area) else {
+            return Ok(());
+        };
+        let mut colors = colors.into_iter();
+        // The colours run row by row over the whole area: skip the rows above the tile, then,
+        // on each row inside, the columns left and right of it.
+        let aw = area.size.width as usize;
+        let n = (r.x1 - r.x0) as usize;
+        let left = (r.x0 as i64 - area.top_left.x as i64) as usize;
+        let right = aw - left - n;
+        for _ in area.top_left.y as i64..r.y0 as i64 {
+            skip(&mut colors, aw);
+        }
+        for y in r.y0..r.y1 {
+            skip(&mut colors, left);
+            let row = self.row(y, r.x0, r.x1);
+            let mut filled = 0;
+            for (px, c) in row.iter_mut().zip(&mut colors) {
+                *px = c;
+                filled += 1;
+            }
+            self.written |= filled > 0;
+            if filled < n {
+                break;
+            }
+            if y + 1 < r.y1 {
+                skip(&mut colors, right);
+            }
+        }
+        Ok(())
+    }
+
+    fn fill_solid(&mut self, area: &Rectangle, color: C) -> Result<(), Self::Error> {
+        let Some(r) = self.clip(area) else {
+            return Ok(());
+        };
+        for y in r.y0..r.y1 {
+            fill(self.row(y, r.x0, r.x1), color);
+        }
+        self.written = true;
+        Ok(())
+    }
+}
+
+/// Drops the next `n` items of `it`.
+fn skip<I: Iterator>(it: &mut I, n: usize) {
+    if let Some(last) = n.checked_sub(1) {
+        it.nth(last);
+    }
+}
+
 /// Clears a tile's buffers. Out of line: the fill loops then take no registers or stack in
 /// the tile loop, which is on the draw calls' stack path.
 #[inline(never)]
@@ -269,13 +462,19 @@ fn clear<C: Copy, S: Copy>(color: &mut [C], c: C, depth: &mut [S], d: S) {
     fill(depth, d);
 }
 
+// The colour sizes quoted below.
+const _: () = {
+    use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
+    assert!(core::mem::size_of::<Rgb565>() == 2 && core::mem::size_of::<Rgb888>() == 4);
+};
+
 /// Fills `buf` with `v`. Two-byte values (Rgb565, 16-bit depth) are stored four per loop step
 /// (a constant becomes a `memset`); on the Cortex-M4 that is 1.5 instructions per pixel,
 /// against 3 for `slice::fill` with a runtime colour and 2.2 for doubling copies through the
 /// runtime's `memcpy`. Other sizes use doubling copies: after the first element, each step
 /// copies the filled prefix behind itself (`copy_from_slice` between the two halves of a
-/// split); for 3-byte colours like `Rgb888`, a plain `fill` stores one element at a time and
-/// is several times slower.
+/// split); for `Rgb888` (4 bytes: 24 bits of colour in a `u32`), a plain `fill` stores one
+/// element at a time and is several times slower.
 fn fill<T: Copy>(buf: &mut [T], v: T) {
     if core::mem::size_of::<T>() == 2 {
         let mut chunks = buf.chunks_exact_mut(4);
