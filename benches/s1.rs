@@ -6,10 +6,14 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
-use fixel::prelude::*;
+use fixel::math::Mat4;
+use fixel::pipeline::{
+    Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
+};
 use fixel::scenes::{
     s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, SPHERE_COLORS, SPHERE_INDICES, SPHERE_POSITIONS,
 };
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use std::hint::black_box;
 
 const W: u32 = 320;

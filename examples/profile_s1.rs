@@ -2,8 +2,11 @@
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
-use fixel::prelude::*;
+use fixel::pipeline::{
+    Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
+};
 use fixel::scenes::{s1_mvp, sphere_mesh, S1_FLAT_COLOR};
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

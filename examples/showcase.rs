@@ -8,12 +8,16 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use embedded_graphics_core::Pixel;
 use fixel::host::FrameBuffer;
-use fixel::prelude::*;
+use fixel::math::Mat4F;
+use fixel::pipeline::{
+    CullMode, Depth16, Depth32, RenderState, Renderer, Stats, SubPixelBits, Viewport,
+};
 use fixel::scene::{Camera, DepthMode, Effects, FilterMode, PerspectiveChoice, Scene, Shading};
 use fixel::scenes::s3;
 use fixel::scenes::{s1_mvp, sphere_mesh, SphereShading, S1_FLAT_COLOR};
 use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
 use fixel::shade::GouraudPerspectiveVs;
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use std::path::{Path, PathBuf};
 
 fn s1(frame: u32, shading: SphereShading, w: u32, h: u32) -> FrameBuffer<Rgb888> {

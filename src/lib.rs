@@ -51,7 +51,8 @@
 //!
 //! ```
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
-//! use fixel::prelude::*;
+//! use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
+//! use fixel::shade::{ConstantColor, TransformVs};
 //! use fixel::host::FrameBuffer;
 //!
 //! let vp = Viewport::new(64, 48, SubPixelBits::DEFAULT).unwrap();
@@ -69,6 +70,8 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+#![deny(missing_debug_implementations)]
+#![deny(rustdoc::broken_intra_doc_links)]
 
 #[cfg(feature = "std")]
 extern crate std;
@@ -90,16 +93,15 @@ pub mod host;
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
-/// The names most programs need.
+/// The traits of fixel, for `use fixel::prelude::*;` (types are imported by name).
+///
+/// Like embedded-graphics' prelude, this brings into scope the traits whose methods and
+/// associated items programs call or implement: shaders, vertex sources, depth formats,
+/// blending, texture formats, wrap modes and filters, shadow filters and perspective modes.
 pub mod prelude {
-    pub use crate::math::{Mat4, Mat4F, Scalar, Vec3, Vec4};
-    pub use crate::mesh::{Indices, Mesh};
-    pub use crate::pipeline::CullMode;
-    pub use crate::pipeline::Stats;
-    pub use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
-    pub use crate::pipeline::{Depth16, Depth32, DepthState, DepthTest};
-    pub use crate::pipeline::{PostVertex, RenderState, ShadedMesh};
-    pub use crate::pipeline::{Renderer, Tile};
-    pub use crate::pipeline::{SubPixelBits, Viewport};
-    pub use crate::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
+    pub use crate::pipeline::{DepthFormat, FragmentShader, VertexShader, VertexSource};
+    pub use crate::shade::blend::Blend;
+    pub use crate::shade::perspective::PerspectiveMode;
+    pub use crate::shade::shadow::ShadowFilter;
+    pub use crate::shade::texture::{Filter, TexelFormat, Wrap};
 }

@@ -10,9 +10,10 @@
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::{fnv1a64, read_png, FrameBuffer};
-use fixel::prelude::*;
+use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
 use fixel::scene::{Effects, Plan, SceneBuffers};
 use fixel::scenes::{s1_mvp, sphere_mesh, S1_FLAT_COLOR};
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

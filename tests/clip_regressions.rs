@@ -9,7 +9,7 @@ mod hard;
 use common::*;
 use fixel::pipeline::clip::clip_triangle;
 use fixel::pipeline::viewport::Outcode;
-use fixel::prelude::*;
+use fixel::pipeline::{CullMode, Depth16};
 use hard::*;
 
 /// Bug (src/clip.rs, `clip_triangle` and `Plane::clamp`): the module promises that every output

@@ -13,7 +13,7 @@
 mod common;
 
 use common::*;
-use fixel::prelude::CullMode;
+use fixel::pipeline::CullMode;
 
 const U: i64 = 1 << 12; // 1/16 clip unit
 

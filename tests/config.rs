@@ -7,7 +7,7 @@ use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::{FrameBuffer, StrictError, StrictTarget};
 use fixel::pipeline::{ConfigError, RenderError};
-use fixel::prelude::*;
+use fixel::pipeline::{Depth16, Depth32, Renderer, Stats, SubPixelBits, Viewport};
 
 fn buffer_bytes<C, D>(w: u32, h: u32, tw: u32, th: u32) -> usize
 where

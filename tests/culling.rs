@@ -9,7 +9,10 @@ use common::*;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
-use fixel::prelude::*;
+use fixel::math::{Mat4, Vec3};
+use fixel::mesh::{Indices, Mesh};
+use fixel::pipeline::{CullMode, Depth16, RenderState, Renderer, SubPixelBits, Viewport};
+use fixel::shade::{ConstantColor, TransformVs};
 
 const MODES: [CullMode; 3] = [CullMode::None, CullMode::Back, CullMode::Front];
 

@@ -8,8 +8,11 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
 use fixel::math::{FloatError, MatrixError};
+use fixel::math::{Mat4, Mat4F, Vec3, Vec4};
 use fixel::mesh::MeshError;
-use fixel::prelude::*;
+use fixel::mesh::{Indices, Mesh};
+use fixel::pipeline::{CullMode, Depth16, RenderState, Renderer, Stats, SubPixelBits, Viewport};
+use fixel::shade::{ConstantColor, TransformVs};
 
 /// Renders `tris` (a clip source) with every cull mode and in two tile shapes: nothing may be
 /// drawn; returns the full-screen, no-culling stats.

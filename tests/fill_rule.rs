@@ -7,7 +7,7 @@
 mod common;
 
 use common::*;
-use fixel::prelude::CullMode;
+use fixel::pipeline::CullMode;
 
 /// Checks that every pixel in `expect` (0 or 1 per pixel) is hit exactly once by the
 /// triangles of `src` rendered one by one, no other pixel is hit, each triangle matches the

@@ -16,10 +16,11 @@ mod common;
 mod hard;
 
 use common::*;
+use fixel::math::Mat4F;
 use fixel::math::Vec3;
 use fixel::pipeline::clip::clip_triangle;
 use fixel::pipeline::viewport::Outcode;
-use fixel::prelude::*;
+use fixel::pipeline::{CullMode, Depth16, RenderState};
 use hard::*;
 
 /// Renders `tris` over `verts` triangle by triangle and as one draw in three tile shapes;

@@ -14,11 +14,14 @@ mod common;
 mod hard;
 
 use common::*;
+use fixel::math::Mat4F;
 use fixel::math::{sin_cos, to_scalar, FloatError, Mat4, MatrixError, Vec3, Vec4};
 use fixel::mesh::VertexAttributes;
+use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::clip::clip_triangle;
 use fixel::pipeline::viewport::Outcode;
 use fixel::pipeline::Depth32;
+use fixel::pipeline::{ClipVertex, CullMode, Depth16, RenderState, Renderer, Stats};
 use fixel::prelude::*;
 use hard::*;
 

@@ -8,7 +8,7 @@ mod common;
 mod hard;
 
 use common::*;
-use fixel::prelude::*;
+use fixel::pipeline::{CullMode, Depth16};
 use fixel::scenes::{s1_mvp, SPHERE_INDICES, SPHERE_POSITIONS};
 use hard::*;
 

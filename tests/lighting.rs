@@ -8,9 +8,11 @@ use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
 use fixel::math::{FloatError, Mat4F, MatrixError, Vec3};
 use fixel::mesh::{Indices, Mesh, VertexAttributes};
+use fixel::pipeline::{CullMode, Depth16, RenderState, Renderer, Stats, SubPixelBits, Viewport};
 use fixel::prelude::*;
 use fixel::shade::light::*;
 use fixel::shade::perspective::{Exact, PerspectiveFs};
+use fixel::shade::GouraudFs;
 use fixel::shade::GouraudRgb565Fs;
 use std::collections::BTreeSet;
 

@@ -19,10 +19,16 @@
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
+use fixel::math::{Mat4, Vec3};
+use fixel::mesh::{Indices, Mesh};
 use fixel::order::{DepthKey, SortEntry, SortedMesh};
 use fixel::pipeline::DepthFormat;
+use fixel::pipeline::{
+    CullMode, Depth16, PostVertex, RenderState, Renderer, ShadedMesh, Stats, SubPixelBits, Tile,
+    Viewport,
+};
 use fixel::pipeline::{DrawError, NoDepth};
-use fixel::prelude::*;
+use fixel::shade::{GouraudFs, GouraudVs};
 
 type Frame = Vec<Rgb888>;
 

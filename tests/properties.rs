@@ -14,7 +14,7 @@ mod hard;
 
 use common::*;
 use fixel::pipeline::Depth32;
-use fixel::prelude::*;
+use fixel::pipeline::{CullMode, Depth16, RenderState};
 use hard::*;
 use proptest::prelude::*;
 

@@ -588,10 +588,11 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::metrics::Metrics;
 use fixel::host::FrameBuffer;
-use fixel::prelude::*;
+use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
 use fixel::scenes::{
     s1_mvp, sphere_mesh, S1_FLAT_COLOR, SPHERE_COLORS, SPHERE_INDICES, SPHERE_POSITIONS,
 };
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 
 /// S1 clip positions from fixel's own inputs: the Q16.16 positions and the Q16.16 matrix
 /// (both exact in `f64`), so the only difference left is fixel's rounding and snapping.

@@ -16,6 +16,9 @@ use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4, Mat4F, Scalar, Vec3};
 use fixel::mesh::{Indices, Mesh, VertexAttributes};
+use fixel::pipeline::{
+    ClipVertex, CullMode, Depth16, RenderState, Renderer, SubPixelBits, Viewport,
+};
 use fixel::prelude::*;
 use fixel::shade::perspective::{with_clip_w, Exact, PerspectiveFs};
 use fixel::shade::shadow::{

@@ -4,12 +4,19 @@
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
+use fixel::math::{Mat4, Vec3};
+use fixel::mesh::{Indices, Mesh};
 use fixel::order::{DepthKey, SortEntry, SortStats, SortedMesh};
 use fixel::pipeline::ClipVertex;
 use fixel::pipeline::{BinnedMesh, TriangleBin};
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, PostVertex, RenderState, Renderer, ShadedMesh, Stats,
+    SubPixelBits, Tile, Viewport,
+};
 use fixel::pipeline::{DrawError, NoDepth};
 use fixel::prelude::*;
 use fixel::shade::blend::{AlphaBlend, GouraudBlend};
+use fixel::shade::{ConstantColor, GouraudVs, TransformVs};
 
 const S1: (u32, u32) = (320, 240);
 /// Front faces of S1 frame 0 at 320x240 that reach a pixel row: the entries a back-culled sort

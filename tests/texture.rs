@@ -768,6 +768,7 @@ mod pipeline {
     use fixel::math::{Mat4, Mat4F, Scalar, Vec3};
     use fixel::mesh::{Indices, Mesh, VertexAttributes};
     use fixel::pipeline::ClipVertex;
+    use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
     use fixel::prelude::*;
     use fixel::shade::texture::{format, Bilinear, MirroredRepeat, Repeat, Sampler, Texture};
 

@@ -8,7 +8,11 @@ use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
 use embedded_graphics_core::primitives::Rectangle;
 use fixel::host::{FrameBuffer, StrictTarget};
-use fixel::prelude::*;
+use fixel::pipeline::{
+    CullMode, Depth16, Depth32, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits,
+    Viewport,
+};
+use fixel::shade::{GouraudFs, GouraudVs};
 
 const SHAPES: [(u32, u32); 10] = [
     (320, 240),

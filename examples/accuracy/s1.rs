@@ -9,12 +9,17 @@ use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::metrics::{compare, Measured, Metrics, Truth};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4F, Scalar};
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, PostVertex, RenderState, Renderer, ShadedMesh,
+    SubPixelBits, Viewport,
+};
 use fixel::prelude::*;
 use fixel::scene::{Camera, Light, LightSource, Material, Object, Settings, Shading};
 use fixel::scenes::{
     s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, S1_FRAMES, SPHERE_COLORS, SPHERE_INDICES,
     SPHERE_POSITIONS,
 };
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 
 pub const W: u32 = 320;
 pub const H: u32 = 240;

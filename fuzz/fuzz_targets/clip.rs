@@ -12,8 +12,8 @@ mod common;
 use arbitrary::Arbitrary;
 use common::*;
 use fixel::pipeline::clip::{clip_triangle, MAX_POLYGON};
-use fixel::prelude::*;
 use fixel::pipeline::viewport::Outcode;
+use fixel::pipeline::{SubPixelBits, Viewport};
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]

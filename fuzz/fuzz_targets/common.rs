@@ -5,8 +5,9 @@
 use embedded_graphics_core::pixelcolor::PixelColor;
 use fixel::math::{Scalar, Vec4};
 use fixel::mesh::VertexAttributes;
-use fixel::prelude::*;
 use fixel::pipeline::viewport::Outcode;
+use fixel::pipeline::{ClipVertex, CullMode, Viewport};
+use fixel::prelude::*;
 
 /// Varying limit 2^14 in raw Q16.16.
 pub const L: i32 = 1 << 30;

@@ -13,9 +13,15 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb888;
 use fixel::host::StrictTarget;
 use fixel::math::{Mat4, MatrixError};
+use fixel::math::{Mat4F, Vec3};
 use fixel::mesh::MeshError;
-use fixel::prelude::*;
+use fixel::mesh::{Indices, Mesh};
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, PostVertex, RenderState, Renderer, ShadedMesh,
+    SubPixelBits, Viewport,
+};
 use fixel::pipeline::{Depth32, DepthFormat, Stats};
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]

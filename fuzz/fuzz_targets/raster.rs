@@ -14,8 +14,12 @@ use arbitrary::Arbitrary;
 use common::*;
 use embedded_graphics_core::geometry::Size;
 use fixel::host::StrictTarget;
-use fixel::prelude::*;
+use fixel::math::Vec3;
+use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::viewport::Outcode;
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, RenderState, Renderer, SubPixelBits, Viewport,
+};
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]

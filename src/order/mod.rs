@@ -162,7 +162,8 @@ pub struct SortStats {
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{CullMode, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport};
+/// use fixel::shade::{ConstantColor, TransformVs};
 /// use fixel::order::{DepthKey, SortEntry, SortedMesh};
 /// use fixel::pipeline::NoDepth;
 ///
@@ -195,6 +196,15 @@ pub struct SortedMesh<'s, 'e, Src> {
 
 impl<'s, 'e, Src> SortedMesh<'s, 'e, Src> {
     /// Sorts the triangles of `src` that can draw with face culling `cull` into `entries`,
+impl<Src> core::fmt::Debug for SortedMesh<'_, '_, Src> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SortedMesh")
+            .field("entries", &self.entries.len())
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
     /// farthest first by `key`.
     ///
     /// Draw the result with the same cull mode (or one that keeps fewer faces): the faces

@@ -63,7 +63,8 @@ const BUCKETS: usize = 32;
 /// (`triangles_in` is no longer "triangles × tiles"); the fragment counters are unchanged.
 ///
 /// ```
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
+/// use fixel::shade::TransformVs;
 /// use fixel::pipeline::{BinnedMesh, TriangleBin};
 /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
 /// let mesh = fixel::scenes::sphere_mesh().unwrap();
@@ -87,6 +88,15 @@ pub struct BinnedMesh<'s, 'b, Src> {
 
 impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
     /// Bins every triangle of `src` into `storage` (at least one entry per triangle).
+impl<Src> core::fmt::Debug for BinnedMesh<'_, '_, Src> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("BinnedMesh")
+            .field("bins", &self.bins.len())
+            .field("bucket_shift", &self.bucket_shift)
+            .finish_non_exhaustive()
+    }
+}
+
     pub fn bin<const N: usize>(
         vp: &Viewport,
         src: &'s Src,

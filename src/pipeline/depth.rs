@@ -141,7 +141,7 @@ impl DepthFormat for Depth32 {
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{Renderer, SubPixelBits, Viewport};
 /// use fixel::pipeline::NoDepth;
 /// let vp = Viewport::new(32, 32, SubPixelBits::DEFAULT).unwrap();
 /// let mut color = [Rgb888::BLACK; 32 * 8];

@@ -117,6 +117,14 @@ impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S>
         self.mesh.triangle_count()
     }
     #[inline]
+impl<S> core::fmt::Debug for OnTheFly<'_, '_, S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("OnTheFly")
+            .field("mesh", self.mesh)
+            .finish_non_exhaustive()
+    }
+}
+
     fn triangle(&self, t: usize) -> Option<[u32; 3]> {
         self.mesh.triangle(t)
     }
@@ -147,7 +155,17 @@ impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N
     /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
     ///
     /// ```
-    /// use fixel::prelude::*;
+    /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
+    /// use fixel::shade::TransformVs;
+impl<S, const N: usize> core::fmt::Debug for ShadedMesh<'_, '_, '_, S, N> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ShadedMesh")
+            .field("cache", &self.cache.len())
+            .field("mesh", self.src.mesh)
+            .finish_non_exhaustive()
+    }
+}
+
     /// use fixel::pipeline::DrawError;
     /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
     /// let mesh = fixel::scenes::sphere_mesh().unwrap();

@@ -119,6 +119,22 @@ pub struct SceneBuffers<'b, C> {
     pub sort: &'b mut [SortEntry],
 }
 
+/// The buffers' lengths.
+impl<C> core::fmt::Debug for SceneBuffers<'_, C> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SceneBuffers")
+            .field("color", &self.color.len())
+            .field("depth16", &self.depth16.len())
+            .field("depth32", &self.depth32.len())
+            .field("shadow", &self.shadow.len())
+            .field("environment", &self.environment.len())
+            .field("environment_band", &self.environment_band.len())
+            .field("environment_depth", &self.environment_depth.len())
+            .field("sort", &self.sort.len())
+            .finish()
+    }
+}
+
 /// What a frame did, per effect: a disabled effect shows zero work here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SceneStats {

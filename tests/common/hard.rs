@@ -19,11 +19,14 @@ use crate::common::{raster_ref, Clip, Screen};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::PixelColor;
 use fixel::host::StrictTarget;
+use fixel::math::Vec3;
 use fixel::math::{Scalar, Vec4};
 use fixel::mesh::VertexAttributes;
+use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::clip::clip_triangle;
 use fixel::pipeline::viewport::{Outcode, ScreenVertex};
 use fixel::pipeline::DepthFormat;
+use fixel::pipeline::{ClipVertex, CullMode, DepthState, DepthTest, RenderState, Renderer, Stats};
 use fixel::prelude::*;
 
 /// What one pixel received: written or not, and the varyings the fragment shader saw.

@@ -26,10 +26,16 @@
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
+use fixel::math::Vec3;
 use fixel::math::Vec4;
 use fixel::mesh::VertexAttributes;
+use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::ClipVertex;
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, RenderState, Renderer, Stats, SubPixelBits, Viewport,
+};
 use fixel::prelude::*;
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 
 /// One Q16.16 unit.
 pub const ONE: i64 = 1 << 16;

@@ -41,13 +41,19 @@ use cortex_m_semihosting::{debug, hprint, hprintln};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
-use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
+use fixel::math::{Mat4, Vec3};
+use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::{BinnedMesh, OnTheFly, TriangleBin, VertexSource};
+use fixel::pipeline::{
+    CullMode, Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
+};
 use fixel::prelude::*;
 use fixel::scenes::{
     s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_TRIANGLES,
     SPHERE_VERTICES,
 };
+use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
+use fixel::shade::{ConstantColor, GouraudVs, TransformVs};
 use fixel::shade::{GouraudPerspectiveVs, GouraudRgb565Fs};
 
 pub use clock::Clock;

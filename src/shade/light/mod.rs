@@ -106,7 +106,8 @@
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 //! use fixel::shade::light::{Intensity, Light, Lighting, Lights, Material, PhongFs, PhongVs, Transforms};
 //! use fixel::shade::perspective::{Exact, PerspectiveFs};
-//! use fixel::prelude::*;
+//! use fixel::math::{Mat4F, Vec3};
+//! use fixel::pipeline::{CullMode, Depth16, RenderState, Renderer, SubPixelBits, Viewport};
 //!
 //! // The S1 sphere; on a unit sphere the normals are the positions.
 //! let sphere = fixel::scenes::sphere_mesh().unwrap().with_normals(&fixel::scenes::SPHERE_POSITIONS).unwrap();

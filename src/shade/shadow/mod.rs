@@ -748,6 +748,17 @@ pub struct ShadowMap<'a> {
 
 impl<'a> ShadowMap<'a> {
     /// A full `size x size` map (`1 <= size <= 4096`) over `texels` (at least `size²`),
+impl core::fmt::Debug for ShadowMap<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ShadowMap")
+            .field("size", &self.size)
+            .field("row0", &self.row0)
+            .field("rows", &self.rows)
+            .field("texels", &self.texels.len())
+            .finish_non_exhaustive()
+    }
+}
+
     /// cleared, with the default bias.
     pub fn new(texels: &'a mut [u16], size: u32, light: LightSpace) -> Result<Self, ShadowError> {
         Self::banded(texels, size, size, light)
