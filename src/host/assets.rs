@@ -115,6 +115,13 @@ use std::string::{String, ToString};
 use std::vec::Vec;
 use std::{format, vec};
 
+// The flash per vertex attribute and per triangle quoted in the module docs.
+const _: () = {
+    use core::mem::size_of;
+    assert!(size_of::<Vec3>() == 12 && size_of::<[Scalar; 2]>() == 8);
+    assert!(size_of::<[u16; 3]>() == 6 && size_of::<[u32; 3]>() == 12);
+};
+
 /// Largest texture width and height accepted, in texels.
 pub const MAX_TEXTURE_SIZE: u32 = 4096;
 

@@ -118,6 +118,8 @@ pub enum DepthKey {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct SortEntry(u64);
 
+const _: () = assert!(core::mem::size_of::<SortEntry>() == 8);
+
 impl SortEntry {
     /// A placeholder for caller-provided arrays (overwritten by [`SortedMesh::sort`]).
     pub const EMPTY: SortEntry = SortEntry(u64::MAX);
@@ -194,8 +196,6 @@ pub struct SortedMesh<'s, 'e, Src> {
     stats: SortStats,
 }
 
-impl<'s, 'e, Src> SortedMesh<'s, 'e, Src> {
-    /// Sorts the triangles of `src` that can draw with face culling `cull` into `entries`,
 impl<Src> core::fmt::Debug for SortedMesh<'_, '_, Src> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("SortedMesh")
@@ -205,6 +205,8 @@ impl<Src> core::fmt::Debug for SortedMesh<'_, '_, Src> {
     }
 }
 
+impl<'s, 'e, Src> SortedMesh<'s, 'e, Src> {
+    /// Sorts the triangles of `src` that can draw with face culling `cull` into `entries`,
     /// farthest first by `key`.
     ///
     /// Draw the result with the same cull mode (or one that keeps fewer faces): the faces

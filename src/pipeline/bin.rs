@@ -13,6 +13,8 @@ use core::ops::Range;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TriangleBin(u32);
 
+const _: () = assert!(core::mem::size_of::<TriangleBin>() == 4);
+
 impl TriangleBin {
     /// Draws nothing (also the placeholder for caller-provided arrays).
     pub const EMPTY: TriangleBin = TriangleBin(0);
@@ -86,8 +88,6 @@ pub struct BinnedMesh<'s, 'b, Src> {
     bucket_shift: u32,
 }
 
-impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
-    /// Bins every triangle of `src` into `storage` (at least one entry per triangle).
 impl<Src> core::fmt::Debug for BinnedMesh<'_, '_, Src> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("BinnedMesh")
@@ -97,6 +97,8 @@ impl<Src> core::fmt::Debug for BinnedMesh<'_, '_, Src> {
     }
 }
 
+impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
+    /// Bins every triangle of `src` into `storage` (at least one entry per triangle).
     pub fn bin<const N: usize>(
         vp: &Viewport,
         src: &'s Src,

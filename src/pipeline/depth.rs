@@ -75,6 +75,13 @@ pub struct Depth16;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Depth32;
 
+// The bytes per pixel quoted above and in [`NoDepth`], as stored and as counted.
+const _: () = {
+    assert!(core::mem::size_of::<u16>() == 2 && Depth16::BYTES == 2);
+    assert!(core::mem::size_of::<u32>() == 4 && Depth32::BYTES == 4);
+    assert!(core::mem::size_of::<()>() == 0 && NoDepth::BYTES == 0);
+};
+
 impl DepthFormat for Depth16 {
     type Stored = u16;
     type Lane = u32;

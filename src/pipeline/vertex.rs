@@ -25,6 +25,11 @@ pub struct PostVertex<const N: usize> {
     pub(in crate::pipeline) outcode: Outcode,
 }
 
+// The sizes quoted above.
+const _: () = assert!(
+    core::mem::size_of::<PostVertex<3>>() == 28 && core::mem::size_of::<PostVertex<0>>() == 16
+);
+
 impl<const N: usize> PostVertex<N> {
     /// A placeholder value for caller-provided cache arrays (overwritten by
     /// [`ShadedMesh::shade`]); it marks a vertex the shader could not represent.
@@ -112,11 +117,6 @@ pub struct OnTheFly<'m, 'a, S> {
     pub shader: &'m S,
 }
 
-impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S> {
-    fn triangle_count(&self) -> usize {
-        self.mesh.triangle_count()
-    }
-    #[inline]
 impl<S> core::fmt::Debug for OnTheFly<'_, '_, S> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("OnTheFly")
@@ -125,6 +125,11 @@ impl<S> core::fmt::Debug for OnTheFly<'_, '_, S> {
     }
 }
 
+impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S> {
+    fn triangle_count(&self) -> usize {
+        self.mesh.triangle_count()
+    }
+    #[inline]
     fn triangle(&self, t: usize) -> Option<[u32; 3]> {
         self.mesh.triangle(t)
     }
@@ -151,12 +156,6 @@ pub struct ShadedMesh<'c, 'm, 'a, S, const N: usize> {
     src: OnTheFly<'m, 'a, S>,
 }
 
-impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N> {
-    /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
-    ///
-    /// ```
-    /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
-    /// use fixel::shade::TransformVs;
 impl<S, const N: usize> core::fmt::Debug for ShadedMesh<'_, '_, '_, S, N> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("ShadedMesh")
@@ -166,6 +165,12 @@ impl<S, const N: usize> core::fmt::Debug for ShadedMesh<'_, '_, '_, S, N> {
     }
 }
 
+impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N> {
+    /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
+    ///
+    /// ```
+    /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
+    /// use fixel::shade::TransformVs;
     /// use fixel::pipeline::DrawError;
     /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
     /// let mesh = fixel::scenes::sphere_mesh().unwrap();

@@ -79,6 +79,8 @@ pub struct Viewport {
     guard_y: u16,
 }
 
+const _: () = assert!(core::mem::size_of::<Viewport>() == 10);
+
 impl Viewport {
     /// A viewport of `width x height` pixels; `None` when a side is 0 or above 4096.
     ///

@@ -320,6 +320,14 @@ where
     }
 }
 
+// The vertex caches quoted below: 994 entries of 32 (4 varyings), 16 (none) and 28 bytes (3).
+const _: () = {
+    use core::mem::size_of;
+    assert!(SPHERE_VERTICES == 994);
+    assert!(size_of::<PostVertex<4>>() == 32);
+    assert!(size_of::<PostVertex<0>>() == 16 && size_of::<PostVertex<3>>() == 28);
+};
+
 /// S2 Gouraud with perspective-correct colour in mode `M` (5 bits of headroom): with `cache`
 /// (994 entries of 32 bytes), vertices are shaded once per frame, without it once per
 /// triangle and band. The output is the same bits either way.

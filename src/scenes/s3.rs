@@ -431,6 +431,8 @@ use crate::scene::{
 use crate::shade::cubemap::CubeMap;
 use crate::shade::texture::{format, Texture};
 
+const _: () = assert!(core::mem::size_of::<SkyFaces>() == 48 * 1024);
+
 /// The static sky cube map's faces (48 KB of flash).
 pub static SKY_FACES: SkyFaces = {
     let mut f = [[0u16; (SKY_SIZE * SKY_SIZE) as usize]; 6];

@@ -14,6 +14,8 @@ pub const SKY_SIZE: u32 = 64;
 /// Storage for the benchmark sky: six 64x64 Rgb565 faces (49,152 bytes).
 pub type SkyFaces = [[u16; (SKY_SIZE * SKY_SIZE) as usize]; 6];
 
+const _: () = assert!(core::mem::size_of::<SkyFaces>() == 49_152);
+
 /// The sky colour straight down, `(40, 60, 120)`.
 pub const SKY_BOTTOM: Rgb888 = Rgb888::new(BOTTOM[0], BOTTOM[1], BOTTOM[2]);
 

@@ -183,6 +183,9 @@ static TO_565: [u8; 512] = {
     t
 };
 
+// The flash quoted in [`GouraudRgb565Fs`]'s docs.
+const _: () = assert!(core::mem::size_of_val(&TO_565) == 512);
+
 impl FragmentShader<3, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRgb565Fs {
     const MAY_DISCARD: bool = false;
 

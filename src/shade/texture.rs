@@ -301,6 +301,18 @@ pub mod format {
     impl sealed::Sealed for Rgba8888 {}
     impl sealed::Sealed for Argb4444 {}
 
+    /// Bytes per texel of format `F` (the palette aside).
+    const fn texel_bytes<F: TexelFormat>() -> usize {
+        F::ELEMENTS * core::mem::size_of::<F::Storage>()
+    }
+
+    // The bytes per texel quoted above and in the module docs.
+    const _: () = {
+        assert!(texel_bytes::<Rgb565>() == 2 && texel_bytes::<Rgb888>() == 3);
+        assert!(texel_bytes::<Gray8>() == 1 && texel_bytes::<Palette8>() == 1);
+        assert!(texel_bytes::<Rgba8888>() == 4 && texel_bytes::<Argb4444>() == 2);
+    };
+
     impl TexelFormat for Rgb565 {
         type Storage = u16;
         const ELEMENTS: usize = 1;

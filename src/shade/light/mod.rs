@@ -200,6 +200,9 @@ static RSQRT_SEEDS: [u16; 256] = {
     t
 };
 
+// The flash quoted in the module docs.
+const _: () = assert!(core::mem::size_of_val(&RSQRT_SEEDS) == 512);
+
 /// The reciprocal square root of `s >= 1` as `(r, k)` with `1/sqrt(s) ≈ r / 2^k`,
 /// `r` in `[2^30, 2^31]` and `k` in `[31, 62]`; `(0, 0)` for `s = 0`.
 ///

@@ -233,6 +233,8 @@ pub struct LightSpace {
     ratio: u32,
 }
 
+const _: () = assert!(core::mem::size_of::<LightSpace>() == 80);
+
 impl LightSpace {
     /// A light travelling along `direction`, fitted to the sphere `centre`, `radius`.
     ///
@@ -746,8 +748,6 @@ pub struct ShadowMap<'a> {
     stats: ShadowStats,
 }
 
-impl<'a> ShadowMap<'a> {
-    /// A full `size x size` map (`1 <= size <= 4096`) over `texels` (at least `size²`),
 impl core::fmt::Debug for ShadowMap<'_> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("ShadowMap")
@@ -759,6 +759,8 @@ impl core::fmt::Debug for ShadowMap<'_> {
     }
 }
 
+impl<'a> ShadowMap<'a> {
+    /// A full `size x size` map (`1 <= size <= 4096`) over `texels` (at least `size²`),
     /// cleared, with the default bias.
     pub fn new(texels: &'a mut [u16], size: u32, light: LightSpace) -> Result<Self, ShadowError> {
         Self::banded(texels, size, size, light)
@@ -1005,6 +1007,9 @@ pub struct ShadowView<'a> {
     constant: u32,
     slope_k: u64,
 }
+
+#[cfg(target_pointer_width = "32")]
+const _: () = assert!(core::mem::size_of::<ShadowView<'static>>() == 32);
 
 impl ShadowView<'_> {
     /// The stored texel at map column `i`, row `j`; [`CLEAR`] outside the map or the band.
