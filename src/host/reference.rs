@@ -10,7 +10,7 @@
 //!
 //! - Clip space is OpenGL's: column vectors, visible `z` in `[-w, w]`, front faces
 //!   counter-clockwise in NDC. Matrices ([`Mat4d`]) use the same formulas as
-//!   [`Mat4F`](crate::math::Mat4F).
+//!   [`Mat4F`].
 //! - Screen `x` grows right, `y` grows down: `sx = (x/w + 1)/2 · W`, `sy = (1 - y/w)/2 · H`.
 //!   Pixel `(i, j)` is sampled at its centre `(i + 0.5, j + 0.5)`.
 //! - Window depth is `(z/w + 1)/2`; a cleared pixel has depth `+∞`, so the far plane passes.

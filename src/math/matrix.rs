@@ -245,7 +245,7 @@ impl Mat4 {
 
     /// `M·(p, 1)`, exact in `i64` and rounded once; `None` if a result leaves `I16F16`.
     ///
-    /// `p` must be within [`POSITION_LIMIT`] (the bound that keeps the accumulator in range;
+    /// `p` must be within [`POSITION_LIMIT`](super::POSITION_LIMIT) (the bound that keeps the accumulator in range;
     /// [`crate::mesh::Mesh::new`] enforces it for mesh data).
     ///
     /// ```

@@ -1,6 +1,6 @@
 //! Frame counters: what the stages did, cheap enough to keep on in firmware.
 
-/// Cheap counters a user can read after a frame ([`Renderer::stats`]).
+/// Cheap counters a user can read after a frame ([`Renderer::stats`](crate::pipeline::Renderer::stats)).
 ///
 /// Geometry counters add up over every tile pass: with one full-screen tile they count each
 /// triangle once; with `T` tiles a triangle is counted once per tile that considered it

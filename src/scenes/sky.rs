@@ -89,7 +89,7 @@ const fn sky_texel(face: usize, i: i64, j: i64, s: i64) -> (u8, u8, u8) {
     (blend(0, h), blend(1, h), blend(2, h))
 }
 
-/// Fills six Rgb565 faces of `size x size` texels (`T = size²` each, [`Face`] order) with the
+/// Fills six Rgb565 faces of `size x size` texels (`T = size²` each, [`Face`](crate::shade::cubemap::Face) order) with the
 /// benchmark sky of scene S3. `const`, so the sky can also be built at compile time.
 ///
 /// For face `f` and texel `(i, j)` (column, row), with `S = size`, `a = 2i + 1 - S`,

@@ -62,7 +62,7 @@ impl_blend!(Rgb555, Bgr555, Rgb565, Bgr565, Rgb666, Bgr666, Rgb888, Bgr888);
 /// tile's colour per channel with [`blend_channel`]: the fragment shader for transparent
 /// triangles ([`FragmentShader::READS_TARGET`]).
 ///
-/// Draw transparent triangles after the opaque ones, back to front through a [`SortedMesh`],
+/// Draw transparent triangles after the opaque ones, back to front through a [`SortedMesh`](crate::order::SortedMesh),
 /// with the depth test on and depth writes off
 /// (`DepthState { test: DepthTest::Less, write: false }`): opaque surfaces in front hide them,
 /// and they never hide each other.
@@ -104,7 +104,7 @@ impl<const N: usize, C: Blend> FragmentShader<N, C> for AlphaBlend<C> {
 /// [`crate::shade::GouraudVs`] rounded and saturated to `0..=255` ([`lane_to_u8`], as
 /// [`crate::shade::GouraudFs`] does), converted to `C`, then blended over the tile's colour
 /// per channel with [`blend_channel`]. Transparent triangles of different colours in one
-/// mesh: the order a [`SortedMesh`] gives them then decides the image.
+/// mesh: the order a [`SortedMesh`](crate::order::SortedMesh) gives them then decides the image.
 ///
 /// ```
 /// use embedded_graphics_core::pixelcolor::Rgb888;

@@ -279,7 +279,7 @@ impl<'a, F: TexelFormat> CubeMap<'a, F> {
 
 impl<'a> CubeMap<'a, format::Rgb565> {
     /// A cube map over six Rgb565 faces of `size x size` texels stored as arrays of
-    /// `T = size²` texels (what [`fill_sky`] fills).
+    /// `T = size²` texels (what `fixel::scenes::sky::fill_sky`, feature `scenes`, fills).
     ///
     /// ```
     /// use fixel::shade::cubemap::{fill_sky, CubeMap, SkyFaces, SKY_SIZE};
