@@ -73,7 +73,8 @@ impl VertexShader<3> for GouraudVs {
 /// ```
 /// use fixel::math::Mat4;
 /// use fixel::mesh::VertexAttributes;
-/// use fixel::shade::color::{GouraudPerspectiveVs, VertexShader};
+/// use fixel::prelude::*; // VertexShader::shade
+/// use fixel::shade::color::GouraudPerspectiveVs;
 /// let vs = GouraudPerspectiveVs { mvp: Mat4::IDENTITY };
 /// let at = VertexAttributes { position: fixel::math::Vec3::from_bits(0, 0, 0), color: None, normal: None, uv: None };
 /// let v = vs.shade(&at).unwrap(); // no colour: white; w = 1

@@ -282,7 +282,8 @@ impl<'a> CubeMap<'a, format::Rgb565> {
     /// `T = size²` texels (what `fixel::scenes::sky::fill_sky`, feature `scenes`, fills).
     ///
     /// ```
-    /// use fixel::shade::cubemap::{fill_sky, CubeMap, SkyFaces, SKY_SIZE};
+    /// use fixel::scenes::sky::{fill_sky, SkyFaces, SKY_SIZE};
+    /// use fixel::shade::cubemap::CubeMap;
     /// use fixel::math::Vec3;
     /// use fixel::shade::texture::Rgba8;
     /// let mut faces: Box<SkyFaces> = Box::new([[0; 64 * 64]; 6]);
