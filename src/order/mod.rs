@@ -6,7 +6,7 @@
 //! [`SortedMesh`], itself a `VertexSource`, whose triangle `t` is the `t`-th farthest triangle
 //! of the source that can draw anything. Drawing it visits far triangles first, so nearer ones
 //! overwrite them (the painter's algorithm, with [`crate::pipeline::NoDepth`]: zero bytes of depth RAM)
-//! or blend over them ([`AlphaBlend`], transparency).
+//! or blend over them ([`AlphaBlend`](crate::shade::blend::AlphaBlend), transparency).
 //!
 //! # The sort pass
 //!
@@ -76,7 +76,7 @@
 //!   (order preserving).
 //! - Entries: the triangle index must fit in 32 bits; a source with `2^32` triangles or more
 //!   is rejected ([`DrawError::CacheTooSmall`]).
-//! - Blending ([`blend_channel`]): `x = src·a + dst·(255 - a) <= 255·255 = 65025`, then
+//! - Blending ([`blend_channel`](crate::shade::blend::blend_channel)): `x = src·a + dst·(255 - a) <= 255·255 = 65025`, then
 //!   `t = x + 128 <= 65153` and `t + (t >> 8) < 2^17`: all in `u32`. The result equals
 //!   `round(x / 255) = (x + 127) / 255` for every `src`, `dst`, `a` in `0..=255` (tested
 //!   exhaustively; 255 is odd, so `x / 255` never has a half to round).
@@ -117,6 +117,8 @@ pub enum DepthKey {
 /// Ordered (`Ord`) farthest first, then by triangle index: the order [`SortedMesh`] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct SortEntry(u64);
+
+const _: () = assert!(core::mem::size_of::<SortEntry>() == 8);
 
 impl SortEntry {
     /// A placeholder for caller-provided arrays (overwritten by [`SortedMesh::sort`]).
@@ -162,7 +164,8 @@ pub struct SortStats {
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{CullMode, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport};
+/// use fixel::shade::{ConstantColor, TransformVs};
 /// use fixel::order::{DepthKey, SortEntry, SortedMesh};
 /// use fixel::pipeline::NoDepth;
 ///
@@ -191,6 +194,15 @@ pub struct SortedMesh<'s, 'e, Src> {
     src: &'s Src,
     entries: &'e [SortEntry],
     stats: SortStats,
+}
+
+impl<Src> core::fmt::Debug for SortedMesh<'_, '_, Src> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SortedMesh")
+            .field("entries", &self.entries.len())
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<'s, 'e, Src> SortedMesh<'s, 'e, Src> {

@@ -13,6 +13,8 @@ use core::ops::Range;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TriangleBin(u32);
 
+const _: () = assert!(core::mem::size_of::<TriangleBin>() == 4);
+
 impl TriangleBin {
     /// Draws nothing (also the placeholder for caller-provided arrays).
     pub const EMPTY: TriangleBin = TriangleBin(0);
@@ -63,7 +65,8 @@ const BUCKETS: usize = 32;
 /// (`triangles_in` is no longer "triangles × tiles"); the fragment counters are unchanged.
 ///
 /// ```
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
+/// use fixel::shade::TransformVs;
 /// use fixel::pipeline::{BinnedMesh, TriangleBin};
 /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
 /// let mesh = fixel::scenes::sphere_mesh().unwrap();
@@ -83,6 +86,15 @@ pub struct BinnedMesh<'s, 'b, Src> {
     ranges: [[(u32, u32); BUCKETS]; 2],
     /// Rows per bucket, `2^bucket_shift`.
     bucket_shift: u32,
+}
+
+impl<Src> core::fmt::Debug for BinnedMesh<'_, '_, Src> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("BinnedMesh")
+            .field("bins", &self.bins.len())
+            .field("bucket_shift", &self.bucket_shift)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {

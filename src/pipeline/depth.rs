@@ -31,7 +31,11 @@
 //! 32 bits: `2.3e-5` at `z_e = 100`.
 
 /// A depth-buffer format: stored value, interpolation lane and their conversion.
-pub trait DepthFormat: Copy + 'static {
+///
+/// Sealed: the formats are [`Depth16`], [`Depth32`] and [`NoDepth`], the three whose lane
+/// ranges and margins the module docs and [`crate::pipeline::raster`] prove; a format outside
+/// those proofs could wrap a stored depth.
+pub trait DepthFormat: sealed::Sealed + Copy + 'static {
     /// The value kept per pixel.
     type Stored: Copy + Ord + 'static;
     /// The interpolation lane (stepped with wrapping adds).
@@ -55,6 +59,14 @@ pub trait DepthFormat: Copy + 'static {
     fn store(v: Self::Lane) -> Self::Stored;
 }
 
+mod sealed {
+    /// Implemented by the depth formats of this module only.
+    pub trait Sealed {}
+    impl Sealed for super::Depth16 {}
+    impl Sealed for super::Depth32 {}
+    impl Sealed for super::NoDepth {}
+}
+
 /// 16-bit depth buffer (2 bytes per pixel).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Depth16;
@@ -62,6 +74,13 @@ pub struct Depth16;
 /// 32-bit depth buffer (4 bytes per pixel).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Depth32;
+
+// The bytes per pixel quoted above and in [`NoDepth`], as stored and as counted.
+const _: () = {
+    assert!(core::mem::size_of::<u16>() == 2 && Depth16::BYTES == 2);
+    assert!(core::mem::size_of::<u32>() == 4 && Depth32::BYTES == 4);
+    assert!(core::mem::size_of::<()>() == 0 && NoDepth::BYTES == 0);
+};
 
 impl DepthFormat for Depth16 {
     type Stored = u16;
@@ -129,7 +148,7 @@ impl DepthFormat for Depth32 {
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{Renderer, SubPixelBits, Viewport};
 /// use fixel::pipeline::NoDepth;
 /// let vp = Viewport::new(32, 32, SubPixelBits::DEFAULT).unwrap();
 /// let mut color = [Rgb888::BLACK; 32 * 8];

@@ -25,6 +25,11 @@ pub struct PostVertex<const N: usize> {
     pub(in crate::pipeline) outcode: Outcode,
 }
 
+// The sizes quoted above.
+const _: () = assert!(
+    core::mem::size_of::<PostVertex<3>>() == 28 && core::mem::size_of::<PostVertex<0>>() == 16
+);
+
 impl<const N: usize> PostVertex<N> {
     /// A placeholder value for caller-provided cache arrays (overwritten by
     /// [`ShadedMesh::shade`]); it marks a vertex the shader could not represent.
@@ -85,7 +90,7 @@ pub trait VertexSource<const N: usize> {
     }
 
     /// The triangles that can draw in pixel rows `y0..y1` with face culling `cull` are among
-    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`] narrows it
+    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`](crate::pipeline::BinnedMesh) narrows it
     /// per frame).
     #[inline(always)]
     fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
@@ -95,7 +100,7 @@ pub trait VertexSource<const N: usize> {
 
     /// `true` when triangle `t` certainly draws nothing in pixel rows `y0..y1` with face culling
     /// `cull`, decided before any of its vertices is fetched (never by default; see
-    /// [`BinnedMesh`]).
+    /// [`BinnedMesh`](crate::pipeline::BinnedMesh)).
     #[inline(always)]
     fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
         let _ = (t, y0, y1, cull);
@@ -110,6 +115,14 @@ pub struct OnTheFly<'m, 'a, S> {
     pub mesh: &'m Mesh<'a>,
     /// The vertex shader.
     pub shader: &'m S,
+}
+
+impl<S> core::fmt::Debug for OnTheFly<'_, '_, S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("OnTheFly")
+            .field("mesh", self.mesh)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S> {
@@ -143,11 +156,21 @@ pub struct ShadedMesh<'c, 'm, 'a, S, const N: usize> {
     src: OnTheFly<'m, 'a, S>,
 }
 
+impl<S, const N: usize> core::fmt::Debug for ShadedMesh<'_, '_, '_, S, N> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ShadedMesh")
+            .field("cache", &self.cache.len())
+            .field("mesh", self.src.mesh)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N> {
     /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
     ///
     /// ```
-    /// use fixel::prelude::*;
+    /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
+    /// use fixel::shade::TransformVs;
     /// use fixel::pipeline::DrawError;
     /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
     /// let mesh = fixel::scenes::sphere_mesh().unwrap();

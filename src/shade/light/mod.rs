@@ -106,7 +106,8 @@
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 //! use fixel::shade::light::{Intensity, Light, Lighting, Lights, Material, PhongFs, PhongVs, Transforms};
 //! use fixel::shade::perspective::{Exact, PerspectiveFs};
-//! use fixel::prelude::*;
+//! use fixel::math::{Mat4F, Vec3};
+//! use fixel::pipeline::{CullMode, Depth16, RenderState, Renderer, SubPixelBits, Viewport};
 //!
 //! // The S1 sphere; on a unit sphere the normals are the positions.
 //! let sphere = fixel::scenes::sphere_mesh().unwrap().with_normals(&fixel::scenes::SPHERE_POSITIONS).unwrap();
@@ -198,6 +199,9 @@ static RSQRT_SEEDS: [u16; 256] = {
     }
     t
 };
+
+// The flash quoted in the module docs.
+const _: () = assert!(core::mem::size_of_val(&RSQRT_SEEDS) == 512);
 
 /// The reciprocal square root of `s >= 1` as `(r, k)` with `1/sqrt(s) ≈ r / 2^k`,
 /// `r` in `[2^30, 2^31]` and `k` in `[31, 62]`; `(0, 0)` for `s = 0`.

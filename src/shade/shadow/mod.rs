@@ -233,6 +233,8 @@ pub struct LightSpace {
     ratio: u32,
 }
 
+const _: () = assert!(core::mem::size_of::<LightSpace>() == 80);
+
 impl LightSpace {
     /// A light travelling along `direction`, fitted to the sphere `centre`, `radius`.
     ///
@@ -746,6 +748,17 @@ pub struct ShadowMap<'a> {
     stats: ShadowStats,
 }
 
+impl core::fmt::Debug for ShadowMap<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ShadowMap")
+            .field("size", &self.size)
+            .field("row0", &self.row0)
+            .field("rows", &self.rows)
+            .field("texels", &self.texels.len())
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'a> ShadowMap<'a> {
     /// A full `size x size` map (`1 <= size <= 4096`) over `texels` (at least `size²`),
     /// cleared, with the default bias.
@@ -994,6 +1007,9 @@ pub struct ShadowView<'a> {
     constant: u32,
     slope_k: u64,
 }
+
+#[cfg(target_pointer_width = "32")]
+const _: () = assert!(core::mem::size_of::<ShadowView<'static>>() == 32);
 
 impl ShadowView<'_> {
     /// The stored texel at map column `i`, row `j`; [`CLEAR`] outside the map or the band.
