@@ -267,15 +267,27 @@ fn construction_errors() {
     let small = Texture::gray8(2, 2, &b[..4]).unwrap();
     assert_eq!(
         CubeMap::new([sq, sq, sq, wide, sq, sq]).unwrap_err(),
-        CubeMapError::NotSquare { face: Face::NegY }
+        CubeMapError::NotSquare {
+            face: Face::NegY,
+            width: 8,
+            height: 2
+        }
     );
     assert_eq!(
         CubeMap::new([sq, sq, sq, sq, sq, small]).unwrap_err(),
-        CubeMapError::SizeMismatch { face: Face::NegZ }
+        CubeMapError::SizeMismatch {
+            face: Face::NegZ,
+            size: 2,
+            expected: 4
+        }
     );
     assert_eq!(
         CubeMap::new([wide, sq, sq, sq, sq, sq]).unwrap_err(),
-        CubeMapError::NotSquare { face: Face::PosX }
+        CubeMapError::NotSquare {
+            face: Face::PosX,
+            width: 8,
+            height: 2
+        }
     );
     let faces = [[0u16; 16]; 6];
     assert!(CubeMap::rgb565(&faces, 4).is_ok());

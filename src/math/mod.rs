@@ -59,6 +59,18 @@ pub enum FloatError {
     OutOfRange,
 }
 
+impl core::fmt::Display for FloatError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            FloatError::NotANumber => "the value is NaN",
+            FloatError::Infinite => "the value is infinite",
+            FloatError::OutOfRange => "the value is outside the range of its fixed-point format",
+        })
+    }
+}
+
+impl core::error::Error for FloatError {}
+
 /// Converts an `f32` to [`Scalar`], rounding to nearest, rejecting NaN, infinities and
 /// values outside `[-limit, limit]`.
 ///
@@ -187,6 +199,27 @@ pub enum MatrixError {
     /// The parameters describe no valid transform (zero field of view, `near >= far`,
     /// `near <= 0`, zero aspect, eye equal to target, up parallel to the view direction).
     Degenerate,
+}
+
+impl core::fmt::Display for MatrixError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            MatrixError::Float(e) => write!(f, "a matrix parameter or entry is unusable: {e}"),
+            MatrixError::Degenerate => f.write_str(
+                "the matrix parameters describe no transform (an empty field of view, aspect \
+                 or box, near <= 0, far <= near, eye at the target, or up along the view)",
+            ),
+        }
+    }
+}
+
+impl core::error::Error for MatrixError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            MatrixError::Float(e) => Some(e),
+            MatrixError::Degenerate => None,
+        }
+    }
 }
 
 impl From<FloatError> for MatrixError {
@@ -861,6 +894,36 @@ mod tests {
         assert_eq!(
             Mat4F::look_at([0.0; 3], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]),
             Err(MatrixError::Degenerate)
+        );
+    }
+
+    #[test]
+    fn error_messages() {
+        use core::fmt::Write;
+        fn text(e: &dyn core::error::Error) -> heapless::String<256> {
+            let mut s = heapless::String::new();
+            write!(s, "{e}").unwrap();
+            s
+        }
+        assert_eq!(text(&FloatError::NotANumber), "the value is NaN");
+        assert_eq!(text(&FloatError::Infinite), "the value is infinite");
+        assert_eq!(
+            text(&FloatError::OutOfRange),
+            "the value is outside the range of its fixed-point format"
+        );
+        let e = MatrixError::Float(FloatError::Infinite);
+        assert_eq!(
+            text(&e),
+            "a matrix parameter or entry is unusable: the value is infinite"
+        );
+        assert_eq!(
+            core::error::Error::source(&e).map(text).as_deref(),
+            Some("the value is infinite")
+        );
+        assert_eq!(
+            text(&MatrixError::Degenerate),
+            "the matrix parameters describe no transform (an empty field of view, aspect or box, \
+             near <= 0, far <= near, eye at the target, or up along the view)"
         );
     }
 }

@@ -70,6 +70,39 @@ pub enum MeshError {
     },
 }
 
+impl core::fmt::Display for MeshError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            MeshError::IndexOutOfRange {
+                triangle,
+                index,
+                vertex_count,
+            } => write!(
+                f,
+                "triangle {triangle} names vertex {index}, but the mesh has {vertex_count} vertices"
+            ),
+            MeshError::AttributeLength => {
+                f.write_str("an attribute array's length differs from the number of positions")
+            }
+            MeshError::PositionOutOfRange { vertex } => write!(
+                f,
+                "vertex {vertex} has a component beyond ±{}",
+                crate::math::POSITION_LIMIT
+            ),
+            MeshError::TooManyVertices => {
+                write!(f, "the mesh has more than {} vertices", u32::MAX)
+            }
+            MeshError::UvOutOfRange { vertex } => write!(
+                f,
+                "vertex {vertex} has a texture coordinate beyond ±{} periods",
+                1u32 << crate::math::VARYING_LIMIT_BITS
+            ),
+        }
+    }
+}
+
+impl core::error::Error for MeshError {}
+
 /// One vertex's attributes as the vertex shader sees them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct VertexAttributes {
@@ -244,5 +277,46 @@ impl<'a> Mesh<'a> {
             normal: self.normals.and_then(|n| n.get(i).copied()),
             uv: self.uvs.and_then(|n| n.get(i).copied()),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MeshError;
+    use core::fmt::Write;
+
+    fn text(e: &dyn core::error::Error) -> heapless::String<128> {
+        let mut s = heapless::String::new();
+        write!(s, "{e}").unwrap();
+        s
+    }
+
+    #[test]
+    fn error_messages() {
+        let e = MeshError::IndexOutOfRange {
+            triangle: 7,
+            index: 12,
+            vertex_count: 12,
+        };
+        assert_eq!(
+            text(&e),
+            "triangle 7 names vertex 12, but the mesh has 12 vertices"
+        );
+        assert_eq!(
+            text(&MeshError::AttributeLength),
+            "an attribute array's length differs from the number of positions"
+        );
+        assert_eq!(
+            text(&MeshError::PositionOutOfRange { vertex: 3 }),
+            "vertex 3 has a component beyond ±16384"
+        );
+        assert_eq!(
+            text(&MeshError::TooManyVertices),
+            "the mesh has more than 4294967295 vertices"
+        );
+        assert_eq!(
+            text(&MeshError::UvOutOfRange { vertex: 2 }),
+            "vertex 2 has a texture coordinate beyond ±16384 periods"
+        );
     }
 }

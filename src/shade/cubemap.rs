@@ -89,6 +89,18 @@ impl Face {
     pub const fn index(self) -> usize {
         self as usize
     }
+
+    /// The face's name: `"+x"`, `"-x"`, `"+y"`, `"-y"`, `"+z"` or `"-z"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Face::PosX => "+x",
+            Face::NegX => "-x",
+            Face::PosY => "+y",
+            Face::NegY => "-y",
+            Face::PosZ => "+z",
+            Face::NegZ => "-z",
+        }
+    }
 }
 
 /// Where a direction meets the cube: the face and `(s, t)` in `[0, 1]` (Q16.16), the face
@@ -193,14 +205,57 @@ pub enum CubeMapError {
     NotSquare {
         /// The face.
         face: Face,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
     },
     /// A face's size differs from the +X face's.
     SizeMismatch {
         /// The face.
         face: Face,
+        /// Its side.
+        size: u32,
+        /// The +X face's side.
+        expected: u32,
     },
     /// A face's texture was rejected (size or data length).
     Texture(TextureError),
+}
+
+impl core::fmt::Display for CubeMapError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            CubeMapError::NotSquare {
+                face,
+                width,
+                height,
+            } => write!(
+                f,
+                "cube face {} is {width}x{height}, not square",
+                face.name()
+            ),
+            CubeMapError::SizeMismatch {
+                face,
+                size,
+                expected,
+            } => write!(
+                f,
+                "cube face {} is {size}x{size}, the +x face is {expected}x{expected}",
+                face.name()
+            ),
+            CubeMapError::Texture(e) => write!(f, "a cube face's texture was rejected: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for CubeMapError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            CubeMapError::Texture(e) => Some(e),
+            _ => None,
+        }
+    }
 }
 
 /// Six square faces of one size and format, sampled by direction.
@@ -234,11 +289,20 @@ impl<'a, F: TexelFormat> CubeMap<'a, F> {
         let size = faces[0].width();
         let mut i = 0;
         while i < 6 {
-            if faces[i].width() != faces[i].height() {
-                return Err(CubeMapError::NotSquare { face: Face::ALL[i] });
+            let (width, height) = (faces[i].width(), faces[i].height());
+            if width != height {
+                return Err(CubeMapError::NotSquare {
+                    face: Face::ALL[i],
+                    width,
+                    height,
+                });
             }
-            if faces[i].width() != size {
-                return Err(CubeMapError::SizeMismatch { face: Face::ALL[i] });
+            if width != size {
+                return Err(CubeMapError::SizeMismatch {
+                    face: Face::ALL[i],
+                    size: width,
+                    expected: size,
+                });
             }
             i += 1;
         }
@@ -282,7 +346,8 @@ impl<'a> CubeMap<'a, format::Rgb565> {
     /// `T = size²` texels (what [`fill_sky`] fills).
     ///
     /// ```
-    /// use fixel::shade::cubemap::{fill_sky, CubeMap, SkyFaces, SKY_SIZE};
+    /// use fixel::scenes::sky::{fill_sky, SkyFaces, SKY_SIZE};
+    /// use fixel::shade::cubemap::CubeMap;
     /// use fixel::math::Vec3;
     /// use fixel::shade::texture::Rgba8;
     /// let mut faces: Box<SkyFaces> = Box::new([[0; 64 * 64]; 6]);
@@ -316,6 +381,37 @@ impl<'a> CubeMap<'a, format::Rgb565> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn error_messages() {
+        use core::fmt::Write;
+        let text = |e: &dyn core::error::Error| {
+            let mut s = heapless::String::<128>::new();
+            write!(s, "{e}").unwrap();
+            s
+        };
+        let e = CubeMapError::NotSquare {
+            face: Face::NegY,
+            width: 16,
+            height: 8,
+        };
+        assert_eq!(text(&e), "cube face -y is 16x8, not square");
+        let e = CubeMapError::SizeMismatch {
+            face: Face::PosZ,
+            size: 8,
+            expected: 16,
+        };
+        assert_eq!(text(&e), "cube face +z is 8x8, the +x face is 16x16");
+        let e = CubeMapError::Texture(TextureError::Size {
+            width: 0,
+            height: 0,
+        });
+        assert_eq!(
+            text(&e),
+            "a cube face's texture was rejected: texture size 0x0 is outside 1..=4096 per side"
+        );
+        assert!(core::error::Error::source(&e).is_some());
+    }
 
     /// `ratio` against exact division over every denominator and the numerators at the
     /// ends and the middle of its range.

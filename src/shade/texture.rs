@@ -245,6 +245,31 @@ pub enum TextureError {
     },
 }
 
+impl core::fmt::Display for TextureError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TextureError::Size { width, height } => write!(
+                f,
+                "texture size {width}x{height} is outside 1..={MAX_SIZE} per side"
+            ),
+            TextureError::Length { expected, actual } => write!(
+                f,
+                "texture data has {actual} elements, its size needs exactly {expected}"
+            ),
+            TextureError::PaletteLength { len } => write!(
+                f,
+                "the palette has {len} entries, it must have 1..={MAX_PALETTE}"
+            ),
+            TextureError::IndexOutOfPalette { texel, index } => write!(
+                f,
+                "texel {texel} holds index {index}, which names no palette entry"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for TextureError {}
+
 mod sealed {
     pub trait Sealed {}
 }
@@ -962,6 +987,38 @@ pub fn rebase_lane<W: Wrap, const N: usize>(lanes: &mut [[i32; N]; 3], lane: usi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn error_messages() {
+        use core::fmt::Write;
+        let text = |e: TextureError| {
+            let mut s = heapless::String::<128>::new();
+            write!(s, "{e}").unwrap();
+            s
+        };
+        assert_eq!(
+            text(TextureError::Size {
+                width: 0,
+                height: 8
+            }),
+            "texture size 0x8 is outside 1..=4096 per side"
+        );
+        assert_eq!(
+            text(TextureError::Length {
+                expected: 64,
+                actual: 63
+            }),
+            "texture data has 63 elements, its size needs exactly 64"
+        );
+        assert_eq!(
+            text(TextureError::PaletteLength { len: 257 }),
+            "the palette has 257 entries, it must have 1..=256"
+        );
+        assert_eq!(
+            text(TextureError::IndexOutOfPalette { texel: 5, index: 9 }),
+            "texel 5 holds index 9, which names no palette entry"
+        );
+    }
 
     /// The clamp-first shortcut of `ClampToEdge::taps` against the unclamped `i64` formula.
     #[test]
