@@ -297,3 +297,22 @@ impl std::fmt::Display for Metrics {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::LengthError;
+    use std::string::ToString;
+
+    #[test]
+    fn error_message() {
+        let e = LengthError {
+            what: "measured.rgb",
+            expected: 230_400,
+            given: 100,
+        };
+        assert_eq!(
+            e.to_string(),
+            "measured.rgb has length 100, expected 230400"
+        );
+    }
+}

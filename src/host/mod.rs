@@ -140,12 +140,21 @@ impl std::fmt::Display for PngError {
             PngError::Io(e) => write!(f, "i/o error: {e}"),
             PngError::Encode(e) => write!(f, "png encoding error: {e}"),
             PngError::Decode(e) => write!(f, "png decoding error: {e}"),
-            PngError::Format => write!(f, "unsupported png format (need 8-bit RGB or RGBA)"),
+            PngError::Format => write!(f, "unsupported png format (need 8-bit rgb or rgba)"),
         }
     }
 }
 
-impl std::error::Error for PngError {}
+impl std::error::Error for PngError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PngError::Io(e) => Some(e),
+            PngError::Encode(e) => Some(e),
+            PngError::Decode(e) => Some(e),
+            PngError::Format => None,
+        }
+    }
+}
 
 /// Writes packed 8-bit RGB pixels as a PNG.
 pub fn write_png(
@@ -206,6 +215,28 @@ pub enum StrictError {
     /// A flush that was not one whole rectangle via `fill_contiguous`/`fill_solid`.
     NotBulk,
 }
+
+impl std::fmt::Display for StrictError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StrictError::OutOfBounds(p) => {
+                write!(
+                    f,
+                    "a flush at ({}, {}) reaches outside the screen",
+                    p.x, p.y
+                )
+            }
+            StrictError::Overdraw(p) => {
+                write!(f, "pixel ({}, {}) was written twice in one frame", p.x, p.y)
+            }
+            StrictError::NotBulk => f.write_str(
+                "a flush was not one whole rectangle through fill_contiguous or fill_solid",
+            ),
+        }
+    }
+}
+
+impl std::error::Error for StrictError {}
 
 /// A test display that fails on any write outside the screen, on any pixel written twice,
 /// and on per-pixel writes (`draw_iter`): it checks the tile flush contract.
@@ -355,4 +386,37 @@ where
     let mut frame = FrameBuffer::new(s.width, s.height);
     let stats = crate::scene::render(scene, &plan, &mut buffers, &mut frame)?;
     Ok(RenderedScene { frame, plan, stats })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+    use std::string::ToString;
+
+    #[test]
+    fn error_messages() {
+        assert_eq!(
+            StrictError::OutOfBounds(Point::new(0, 32)).to_string(),
+            "a flush at (0, 32) reaches outside the screen"
+        );
+        assert_eq!(
+            StrictError::Overdraw(Point::new(3, 4)).to_string(),
+            "pixel (3, 4) was written twice in one frame"
+        );
+        assert_eq!(
+            StrictError::NotBulk.to_string(),
+            "a flush was not one whole rectangle through fill_contiguous or fill_solid"
+        );
+        assert_eq!(
+            PngError::Format.to_string(),
+            "unsupported png format (need 8-bit rgb or rgba)"
+        );
+        let io = PngError::Io(std::io::Error::new(std::io::ErrorKind::NotFound, "no file"));
+        assert_eq!(io.to_string(), "i/o error: no file");
+        assert_eq!(
+            io.source().map(|e| e.to_string()).as_deref(),
+            Some("no file")
+        );
+    }
 }

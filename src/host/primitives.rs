@@ -985,4 +985,31 @@ mod tests {
             Err(PrimitiveError::Segments { min: 1, .. })
         ));
     }
+
+    #[test]
+    fn error_messages() {
+        let e = PrimitiveError::BadSize {
+            what: "radius",
+            value: -1.0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "radius is -1, it must be a finite number above 0"
+        );
+        let e = PrimitiveError::Segments {
+            what: "slices",
+            value: 2,
+            min: 3,
+        };
+        assert_eq!(e.to_string(), "slices is 2, it must be in 3..=1024");
+        let e = PrimitiveError::BadVector { what: "facing" };
+        assert_eq!(
+            e.to_string(),
+            "facing must be finite (and not zero for a direction)"
+        );
+        assert_eq!(
+            PrimitiveError::OutOfRange.to_string(),
+            "the shape reaches beyond ±16384, the largest coordinate a mesh admits"
+        );
+    }
 }

@@ -933,3 +933,26 @@ fn to_u8(v: f64) -> u8 {
     // `as` saturates and maps NaN to 0.
     (v + 0.5).floor().clamp(0.0, 255.0) as u8
 }
+
+#[cfg(test)]
+mod tests {
+    use super::ReferenceError;
+    use std::string::ToString;
+
+    #[test]
+    fn error_messages() {
+        let e = ReferenceError::AttributeCount {
+            expected: 9,
+            given: 8,
+        };
+        assert_eq!(e.to_string(), "attribute slice has 8 values, expected 9");
+        let e = ReferenceError::Index { triangle: 4 };
+        assert_eq!(e.to_string(), "triangle 4 has an index out of range");
+        let e = ReferenceError::NonFinite { vertex: 2 };
+        assert_eq!(e.to_string(), "vertex 2 is not finite");
+        let e = ReferenceError::OutOfRange { vertex: 1 };
+        assert_eq!(e.to_string(), "vertex 1 has a coordinate beyond 2^64");
+        let e = ReferenceError::TooManyTriangles;
+        assert_eq!(e.to_string(), "more than 2^32 triangles in a frame");
+    }
+}
