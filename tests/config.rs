@@ -19,7 +19,7 @@ where
     let (mut color, mut depth) = (vec![C::default(); n], vec![D::CLEAR; n]);
     let mut r = Renderer::<C, D>::new(vp, Size::new(tw, th), &mut color, &mut depth).unwrap();
     let mut fb = FrameBuffer::<C>::new(w, h);
-    r.render(&mut fb, |_| Ok(())).unwrap();
+    r.render(&mut fb, |_| {}).unwrap();
     r.stats().buffer_bytes
 }
 
@@ -37,7 +37,7 @@ fn buffer_bytes_are_the_ram_table() {
     let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
     let (mut c, mut d) = (vec![Rgb565::BLACK; 4096], vec![0u16; 4096]);
     let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(8, 8), &mut c, &mut d).unwrap();
-    r.render(&mut FrameBuffer::new(64, 64), |_| Ok(())).unwrap();
+    r.render(&mut FrameBuffer::new(64, 64), |_| {}).unwrap();
     assert_eq!(r.stats().buffer_bytes, 256);
     assert_eq!(r.stats().tiles_flushed, 64);
 }
@@ -73,7 +73,11 @@ fn bad_tile_sizes_and_small_buffers_are_config_errors() {
         (u32::MAX, 1),
     ] {
         let r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(tw, th), &mut c, &mut d);
-        assert_eq!(r.err(), Some(ConfigError::TileSize), "{tw}x{th}");
+        let tile_size = ConfigError::TileSize {
+            tile: Size::new(tw, th),
+            screen: Size::new(320, 240),
+        };
+        assert_eq!(r.err(), Some(tile_size), "{tw}x{th}");
     }
     assert!(Renderer::<Rgb565, Depth16>::new(vp, Size::new(320, 240), &mut c, &mut d).is_ok());
     let (mut c, mut d) = (vec![Rgb565::BLACK; 3839], vec![0u16; 3840]);
@@ -105,12 +109,28 @@ fn target_errors_pass_through() {
     let (mut c, mut d) = ([Rgb888::BLACK; 64 * 16], [0u16; 64 * 16]);
     let mut r = Renderer::<Rgb888, Depth16>::new(vp, Size::new(64, 16), &mut c, &mut d).unwrap();
     let mut st = StrictTarget::<Rgb888>::new(64, 40);
-    let err = r.render(&mut st, |_| Ok(())).unwrap_err();
+    let err = r.render(&mut st, |_| {}).unwrap_err();
+    assert_eq!(err, StrictError::OutOfBounds(Point::new(0, 32)));
+    assert_eq!(st.flushes.len(), 2);
+    // The same through `try_render`, and a draw error stops the frame before its tile.
+    let mut st = StrictTarget::<Rgb888>::new(64, 40);
+    let err = r.try_render(&mut st, |_| Ok::<(), ()>(())).unwrap_err();
     assert_eq!(
         err,
         RenderError::Target(StrictError::OutOfBounds(Point::new(0, 32)))
     );
-    assert_eq!(st.flushes.len(), 2);
+    let mut st = StrictTarget::<Rgb888>::new(64, 48);
+    let err = r
+        .try_render(&mut st, |t| {
+            if t.rect().top_left.y == 16 {
+                Err(7)
+            } else {
+                Ok(())
+            }
+        })
+        .unwrap_err();
+    assert_eq!(err, RenderError::Draw(7));
+    assert_eq!(st.flushes.len(), 1);
 }
 
 #[test]
@@ -121,7 +141,7 @@ fn clear_colour_fills_empty_tiles() {
     let mut r = Renderer::<Rgb888, Depth16>::new(vp, Size::new(8, 8), &mut c, &mut d).unwrap();
     r.set_clear_color(Rgb888::BLUE);
     let mut st = StrictTarget::<Rgb888>::new(16, 16);
-    r.render(&mut st, |_| Ok(())).unwrap();
+    r.render(&mut st, |_| {}).unwrap();
     assert!(st.frame.pixels().iter().all(|p| *p == Rgb888::BLUE));
     assert_eq!((r.stats().tiles_flushed, r.stats().tiles_solid), (4, 4));
 }

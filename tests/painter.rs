@@ -21,7 +21,7 @@ use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
 use fixel::order::{DepthKey, SortEntry, SortedMesh};
 use fixel::pipeline::DepthFormat;
-use fixel::pipeline::{DrawError, NoDepth};
+use fixel::pipeline::NoDepth;
 use fixel::prelude::*;
 
 type Frame = Vec<Rgb888>;
@@ -33,7 +33,7 @@ const KEYS: [DepthKey; 3] = [DepthKey::Centroid, DepthKey::Farthest, DepthKey::C
 fn render<D: DepthFormat>(
     (w, h): (u32, u32),
     tile: (u32, u32),
-    mut draw: impl FnMut(&mut Tile<'_, Rgb888, D>) -> Result<(), DrawError>,
+    mut draw: impl FnMut(&mut Tile<'_, Rgb888, D>),
 ) -> (Vec<Rgb888>, Stats) {
     let n = (tile.0 * tile.1) as usize;
     let mut color = vec![Rgb888::BLACK; n];
@@ -386,12 +386,12 @@ fn long_triangle_is_misordered_by_its_key() {
 /// The painter's mode really uses no depth RAM: the renderer counts colour bytes only.
 #[test]
 fn no_depth_uses_zero_depth_bytes() {
-    let (_, stats) = render::<NoDepth>(S1, (S1.0, 16), |_| Ok(()));
+    let (_, stats) = render::<NoDepth>(S1, (S1.0, 16), |_| {});
     assert_eq!(
         stats.buffer_bytes,
         320 * 16 * core::mem::size_of::<Rgb888>()
     );
-    let (_, stats) = render::<Depth16>(S1, (S1.0, 16), |_| Ok(()));
+    let (_, stats) = render::<Depth16>(S1, (S1.0, 16), |_| {});
     assert_eq!(
         stats.buffer_bytes,
         320 * 16 * (core::mem::size_of::<Rgb888>() + 2)

@@ -31,7 +31,7 @@ fn s1_vs() -> TransformVs {
 fn render(
     (w, h): (u32, u32),
     band: u32,
-    mut draw: impl FnMut(&mut Tile<'_, Rgb888, Depth16>) -> Result<(), DrawError>,
+    mut draw: impl FnMut(&mut Tile<'_, Rgb888, Depth16>),
 ) -> (Vec<Rgb888>, Vec<u16>, Stats) {
     let n = (w * band) as usize;
     let mut color = vec![Rgb888::BLACK; n];
@@ -375,8 +375,8 @@ fn nothing_to_sort_takes_zero_entries() {
         alpha: 128,
     };
     let (_, _, stats) = render(SCREEN, 16, |tile| {
-        tile.draw_source(&s, &glass, &RenderState::default())?;
-        tile.draw_source(&t, &glass, &RenderState::default())
+        tile.draw_source(&s, &glass, &RenderState::default());
+        tile.draw_source(&t, &glass, &RenderState::default());
     });
     assert_eq!((stats.triangles_in, stats.fragments_tested), (0, 0));
     assert_eq!((stats.tiles_flushed, stats.tiles_solid), (4, 4));
@@ -462,11 +462,10 @@ fn glass_frame(panes: &[&[Rect]], fs: &[AlphaBlend<Rgb888>]) -> (Vec<Rgb888>, Ve
         .map(|(s, e)| SortedMesh::sort(&vp, s, CullMode::None, DepthKey::Centroid, e).unwrap())
         .collect();
     let (img, depth, _) = render(SCREEN, 64, |t| {
-        t.draw(&bg, &vs, &ConstantColor(BACKGROUND), &OPAQUE)?;
+        t.draw(&bg, &vs, &ConstantColor(BACKGROUND), &OPAQUE);
         for (s, f) in sorted.iter().zip(fs) {
-            t.draw_source(s, f, &GLASS)?;
+            t.draw_source(s, f, &GLASS);
         }
-        Ok(())
     });
     (img, depth)
 }
@@ -556,7 +555,7 @@ fn overlapping_panes_blend_far_first_in_either_mesh_order() {
             SortedMesh::sort(&vp, &src, CullMode::None, DepthKey::Centroid, &mut e).unwrap();
         let fs = GouraudBlend { alpha: 128 };
         render(SCREEN, 16, |t| {
-            t.draw(&bg, &vs, &ConstantColor(BACKGROUND), &OPAQUE)?;
+            t.draw(&bg, &vs, &ConstantColor(BACKGROUND), &OPAQUE);
             if sort {
                 t.draw_source(&sorted, &fs, &GLASS)
             } else {
@@ -616,9 +615,9 @@ fn opaque_in_front_hides_a_pane() {
         alpha: 100,
     };
     let (img, _, stats) = render(SCREEN, 16, |t| {
-        t.draw(&bg, &vs, &ConstantColor(BACKGROUND), &OPAQUE)?;
-        t.draw(&opaque, &vs, &ConstantColor(Rgb888::WHITE), &OPAQUE)?;
-        t.draw_source(&sorted, &glass, &GLASS)
+        t.draw(&bg, &vs, &ConstantColor(BACKGROUND), &OPAQUE);
+        t.draw(&opaque, &vs, &ConstantColor(Rgb888::WHITE), &OPAQUE);
+        t.draw_source(&sorted, &glass, &GLASS);
     });
     // Opaque: [8, 32) x [8, 57) = 24·49; pane [16, 48) x [16, 47), of which [32, 48) shows.
     assert_eq!(count(&img, Rgb888::WHITE), 24 * 49);

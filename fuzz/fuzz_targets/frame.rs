@@ -111,22 +111,21 @@ fn render<D: DepthFormat>(
         for d in draws {
             let st = state(d);
             match (d.gouraud, cached) {
-                (true, false) => t.draw(mesh, &gouraud, &GouraudFs, &st)?,
-                (true, true) => t.draw_source(&s3, &GouraudFs, &st)?,
+                (true, false) => t.draw(mesh, &gouraud, &GouraudFs, &st),
+                (true, true) => t.draw_source(&s3, &GouraudFs, &st),
                 (false, false) => t.draw(
                     mesh,
                     &flat,
                     &ConstantColor(Rgb888::new(d.color[0], d.color[1], d.color[2])),
                     &st,
-                )?,
+                ),
                 (false, true) => t.draw_source(
                     &s0,
                     &ConstantColor(Rgb888::new(d.color[0], d.color[1], d.color[2])),
                     &st,
-                )?,
+                ),
             }
         }
-        Ok(())
     })
     .expect("flush contract");
     assert!(target.complete(), "a pixel was never flushed");

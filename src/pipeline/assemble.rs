@@ -33,7 +33,13 @@ pub struct RenderState {
     pub depth: DepthState,
 }
 
-/// Why a draw could not run.
+/// Why caller storage for a draw's per-frame data was refused.
+///
+/// ```
+/// use fixel::pipeline::DrawError;
+/// let e = DrawError::CacheTooSmall { needed: 994, capacity: 10 };
+/// assert_eq!(e.to_string(), "caller storage holds 10 entries, 994 needed");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DrawError {
     /// Caller storage is too small: the vertex cache holds `capacity` entries but the mesh has
@@ -46,6 +52,19 @@ pub enum DrawError {
         capacity: usize,
     },
 }
+
+impl core::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DrawError::CacheTooSmall { needed, capacity } => write!(
+                f,
+                "caller storage holds {capacity} entries, {needed} needed"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for DrawError {}
 
 /// Draws every triangle of `src` that touches `tile`.
 pub(crate) fn draw<const N: usize, D, Src, F, C>(

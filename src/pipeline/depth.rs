@@ -137,7 +137,7 @@ impl DepthFormat for Depth32 {
 /// assert_eq!(core::mem::size_of_val(&depth), 0);
 /// let mut r = Renderer::<Rgb888, NoDepth>::new(vp, Size::new(32, 8), &mut color, &mut depth).unwrap();
 /// let mut fb = fixel::host::FrameBuffer::<Rgb888>::new(32, 32);
-/// r.render(&mut fb, |_| Ok(())).unwrap();
+/// r.render(&mut fb, |_| {}).unwrap();
 /// assert_eq!(r.stats().buffer_bytes, 32 * 8 * core::mem::size_of::<Rgb888>()); // colour only
 /// ```
 #[derive(Debug, Clone, Copy, Default)]

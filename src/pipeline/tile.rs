@@ -20,17 +20,34 @@ use crate::pipeline::DepthFormat;
 use crate::pipeline::FragmentShader;
 use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
-use crate::pipeline::{DrawError, RenderState, VertexSource};
+use crate::pipeline::{RenderState, VertexSource};
+use core::fmt;
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::PixelColor;
 use embedded_graphics_core::primitives::Rectangle;
 
 /// Why a renderer could not be configured.
+///
+/// ```
+/// use embedded_graphics_core::geometry::Size;
+/// use fixel::pipeline::ConfigError;
+/// let e = ConfigError::TileSize { tile: Size::new(300, 16), screen: Size::new(240, 240) };
+/// assert_eq!(e.to_string(), "tile 300x16 is larger than the 240x240 screen");
+/// let e = ConfigError::TileSize { tile: Size::new(0, 16), screen: Size::new(240, 240) };
+/// assert_eq!(e.to_string(), "tile 0x16 has a zero side");
+/// let e = ConfigError::BufferTooSmall { needed: 3840, given: 1000 };
+/// assert_eq!(e.to_string(), "a tile buffer holds 1000 entries, the tile needs 3840");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ConfigError {
     /// A tile side is zero or larger than the screen.
-    TileSize,
+    TileSize {
+        /// The tile asked for.
+        tile: Size,
+        /// The screen (the viewport's size).
+        screen: Size,
+    },
     /// A buffer has fewer than `tile_w · tile_h` entries.
     BufferTooSmall {
         /// Entries needed.
@@ -40,24 +57,64 @@ pub enum ConfigError {
     },
 }
 
-/// Why a frame could not be rendered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RenderError<E> {
-    /// The draw target failed; its error, passed through.
-    Target(E),
-    /// A draw call failed.
-    Draw(DrawError),
-    /// The renderer configuration was rejected (by helpers that build one).
-    Config(ConfigError),
-    /// A matrix could not be built (by helpers that build one).
-    Matrix(crate::math::MatrixError),
-    /// A mesh was rejected (by helpers that build one).
-    Mesh(crate::mesh::MeshError),
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::TileSize { tile, .. } if tile.width == 0 || tile.height == 0 => {
+                write!(f, "tile {}x{} has a zero side", tile.width, tile.height)
+            }
+            ConfigError::TileSize { tile, screen } => write!(
+                f,
+                "tile {}x{} is larger than the {}x{} screen",
+                tile.width, tile.height, screen.width, screen.height
+            ),
+            ConfigError::BufferTooSmall { needed, given } => write!(
+                f,
+                "a tile buffer holds {given} entries, the tile needs {needed}"
+            ),
+        }
+    }
 }
 
-impl<E> From<DrawError> for RenderError<E> {
-    fn from(e: DrawError) -> Self {
-        RenderError::Draw(e)
+impl core::error::Error for ConfigError {}
+
+/// Why a frame drawn with [`Renderer::try_render`] stopped: the draw target's error `T` or
+/// the draw closure's error `D`, passed through.
+///
+/// ```
+/// use fixel::pipeline::{DrawError, RenderError};
+/// let e: RenderError<core::convert::Infallible, DrawError> =
+///     RenderError::Draw(DrawError::CacheTooSmall { needed: 1984, capacity: 100 });
+/// assert_eq!(e.to_string(), "a draw failed: caller storage holds 100 entries, 1984 needed");
+/// assert!(core::error::Error::source(&e).is_some());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RenderError<T, D> {
+    /// The draw target failed.
+    Target(T),
+    /// The draw closure failed.
+    Draw(D),
+}
+
+impl<T: fmt::Display, D: fmt::Display> fmt::Display for RenderError<T, D> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RenderError::Target(e) => write!(f, "the draw target failed: {e}"),
+            RenderError::Draw(e) => write!(f, "a draw failed: {e}"),
+        }
+    }
+}
+
+impl<T, D> core::error::Error for RenderError<T, D>
+where
+    T: core::error::Error + 'static,
+    D: core::error::Error + 'static,
+{
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            RenderError::Target(e) => Some(e),
+            RenderError::Draw(e) => Some(e),
+        }
     }
 }
 
@@ -114,7 +171,10 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
             || tile.width > viewport.width()
             || tile.height > viewport.height()
         {
-            return Err(ConfigError::TileSize);
+            return Err(ConfigError::TileSize {
+                tile,
+                screen: Size::new(viewport.width(), viewport.height()),
+            });
         }
         let needed = (tile.width * tile.height) as usize;
         let given = color.len().min(depth.len());
@@ -147,15 +207,51 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
     }
 
     /// Renders one frame: for every tile, clears it, runs `draw_calls` on it, flushes it to
-    /// `target` with one bulk call. Errors from `target` and from draw calls pass through.
-    pub fn render<T, F>(
+    /// `target` with one bulk call. The target's errors pass through (the frame stops at the
+    /// first).
+    pub fn render<T, F>(&mut self, target: &mut T, mut draw_calls: F) -> Result<(), T::Error>
+    where
+        T: DrawTarget<Color = C>,
+        F: FnMut(&mut Tile<'_, C, D>),
+    {
+        self.try_render(target, |tile| {
+            draw_calls(tile);
+            Ok::<(), core::convert::Infallible>(())
+        })
+        .map_err(|e| match e {
+            RenderError::Target(e) => e,
+            RenderError::Draw(never) => match never {},
+        })
+    }
+
+    /// [`Renderer::render`] with draw calls that can fail, e.g. a per-tile
+    /// [`crate::order::SortedMesh::sort`] into bounded storage: the first error of
+    /// `draw_calls` stops the frame before that tile is flushed ([`RenderError::Draw`]), the
+    /// target's errors pass through as [`RenderError::Target`].
+    ///
+    /// ```
+    /// use embedded_graphics::mock_display::MockDisplay;
+    /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
+    /// use fixel::pipeline::RenderError;
+    /// use fixel::prelude::*;
+    ///
+    /// let mut color = [Rgb565::BLACK; 8 * 4];
+    /// let mut depth = [0u16; 8 * 4];
+    /// let vp = Viewport::new(8, 8, SubPixelBits::DEFAULT).unwrap();
+    /// let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(8, 4), &mut color, &mut depth).unwrap();
+    /// let mut display = MockDisplay::<Rgb565>::new();
+    /// let e = r.try_render(&mut display, |tile| if tile.rect().top_left.y > 0 { Err("second band") } else { Ok(()) });
+    /// assert_eq!(e, Err(RenderError::Draw("second band")));
+    /// assert_eq!(r.stats().tiles_flushed, 1);
+    /// ```
+    pub fn try_render<T, F, E>(
         &mut self,
         target: &mut T,
         mut draw_calls: F,
-    ) -> Result<(), RenderError<T::Error>>
+    ) -> Result<(), RenderError<T::Error, E>>
     where
         T: DrawTarget<Color = C>,
-        F: FnMut(&mut Tile<'_, C, D>) -> Result<(), DrawError>,
+        F: FnMut(&mut Tile<'_, C, D>) -> Result<(), E>,
     {
         self.stats = Stats {
             buffer_bytes: (self.tile.width * self.tile.height) as usize
@@ -185,7 +281,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
                     stats: &mut self.stats,
                     written: false,
                 };
-                draw_calls(&mut tile)?;
+                draw_calls(&mut tile).map_err(RenderError::Draw)?;
                 let written = tile.written;
                 let rect = Rectangle::new(Point::new(tx as i32, ty as i32), Size::new(w, h));
                 if written {
@@ -234,8 +330,7 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
         vs: &VS,
         fs: &FS,
         state: &RenderState,
-    ) -> Result<(), DrawError>
-    where
+    ) where
         VS: crate::pipeline::VertexShader<N>,
         FS: FragmentShader<N, C>,
     {
@@ -244,12 +339,7 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
     }
 
     /// Draws from any vertex source, e.g. a [`crate::pipeline::ShadedMesh`] shaded once per frame.
-    pub fn draw_source<const N: usize, S, FS>(
-        &mut self,
-        src: &S,
-        fs: &FS,
-        state: &RenderState,
-    ) -> Result<(), DrawError>
+    pub fn draw_source<const N: usize, S, FS>(&mut self, src: &S, fs: &FS, state: &RenderState)
     where
         S: VertexSource<N>,
         FS: FragmentShader<N, C>,
@@ -257,7 +347,6 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
         let passed =
             draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
         self.written |= passed > 0;
-        Ok(())
     }
 }
 

@@ -418,15 +418,18 @@ pub enum SceneError {
         /// The limit.
         limit: usize,
     },
-    /// Width, height, tile or map sizes out of range (zero, tile larger than the screen,
-    /// screen or map larger than 4096).
+    /// Width, height, tile or map size outside `1..=max` (a screen or map side is at most
+    /// [`MAX_SIZE`], a tile side at most the screen's).
     BadSize {
         /// Which size.
         what: &'static str,
         /// Its value.
         value: u32,
+        /// The largest admitted.
+        max: u32,
     },
-    /// A camera value is NaN, infinite or degenerate.
+    /// The camera's or an object's matrix could not be built (a value NaN, infinite, out of
+    /// range or degenerate).
     Camera(crate::math::MatrixError),
     /// A light is invalid (zero or non-finite direction).
     Light(LightError),
@@ -440,6 +443,46 @@ pub enum SceneError {
     MissingColors(usize),
     /// The shadow map could not be set up.
     Shadow(crate::shade::shadow::ShadowError),
+}
+
+impl core::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SceneError::TooManyObjects { count, limit } => {
+                write!(f, "{count} objects, a scene has at most {limit}")
+            }
+            SceneError::TooManyLights { count, limit } => {
+                write!(f, "{count} lights, a scene has at most {limit}")
+            }
+            SceneError::BadSize { what, value, max } => {
+                write!(f, "the {what} is {value}, it must be 1..={max}")
+            }
+            SceneError::Camera(e) => write!(f, "the camera or a model matrix is unusable: {e}"),
+            SceneError::Light(e) => write!(f, "a light is unusable: {e:?}"),
+            SceneError::Float(e) => write!(f, "a scene value is unusable: {e}"),
+            SceneError::MissingNormals(i) => {
+                write!(f, "object {i} is lit but its mesh has no normals")
+            }
+            SceneError::MissingUvs(i) => write!(
+                f,
+                "object {i} is textured but its mesh has no texture coordinates"
+            ),
+            SceneError::MissingColors(i) => {
+                write!(f, "object {i} uses vertex colours but its mesh has none")
+            }
+            SceneError::Shadow(e) => write!(f, "the shadow map cannot be set up: {e:?}"),
+        }
+    }
+}
+
+impl core::error::Error for SceneError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            SceneError::Camera(e) => Some(e),
+            SceneError::Float(e) => Some(e),
+            _ => None,
+        }
+    }
 }
 
 impl From<crate::math::MatrixError> for SceneError {
@@ -585,5 +628,74 @@ fn sample_any_q8<F: crate::shade::texture::TexelFormat>(
             [c.r, c.g, c.b, c.a].map(|x| (x as u16) << 8)
         }
         FilterMode::Bilinear => with_wraps!(wrap_u, wrap_v, |WU, WV| t.bilinear_q8::<WU, WV>(u, v)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SceneError;
+    use crate::math::{FloatError, MatrixError};
+    use core::fmt::Write;
+
+    fn text(e: &dyn core::error::Error) -> heapless::String<256> {
+        let mut s = heapless::String::new();
+        write!(s, "{e}").unwrap();
+        s
+    }
+
+    #[test]
+    fn error_messages() {
+        let cases: [(SceneError, &str); 9] = [
+            (
+                SceneError::TooManyObjects {
+                    count: 17,
+                    limit: 16,
+                },
+                "17 objects, a scene has at most 16",
+            ),
+            (
+                SceneError::TooManyLights { count: 9, limit: 8 },
+                "9 lights, a scene has at most 8",
+            ),
+            (
+                SceneError::BadSize {
+                    what: "tile width",
+                    value: 300,
+                    max: 240,
+                },
+                "the tile width is 300, it must be 1..=240",
+            ),
+            (
+                SceneError::Camera(MatrixError::Degenerate),
+                "the camera or a model matrix is unusable: the matrix parameters describe no \
+                 transform (an empty field of view, aspect or box, near <= 0, far <= near, eye \
+                 at the target, or up along the view)",
+            ),
+            (
+                SceneError::Float(FloatError::NotANumber),
+                "a scene value is unusable: the value is NaN",
+            ),
+            (
+                SceneError::MissingNormals(1),
+                "object 1 is lit but its mesh has no normals",
+            ),
+            (
+                SceneError::MissingUvs(2),
+                "object 2 is textured but its mesh has no texture coordinates",
+            ),
+            (
+                SceneError::MissingColors(3),
+                "object 3 uses vertex colours but its mesh has none",
+            ),
+            (
+                SceneError::Light(crate::shade::light::LightError::ZeroDirection),
+                "a light is unusable: ZeroDirection",
+            ),
+        ];
+        for (e, want) in cases {
+            assert_eq!(text(&e), want);
+        }
+        let e = SceneError::Float(FloatError::Infinite);
+        assert!(core::error::Error::source(&e).is_some());
     }
 }

@@ -190,9 +190,9 @@ pub struct Plan {
     pub tile_pixels: usize,
 }
 
-fn check_size(what: &'static str, value: u32) -> Result<(), SceneError> {
-    if value == 0 || value > MAX_SIZE {
-        return Err(SceneError::BadSize { what, value });
+fn check_size(what: &'static str, value: u32, max: u32) -> Result<(), SceneError> {
+    if value == 0 || value > max {
+        return Err(SceneError::BadSize { what, value, max });
     }
     Ok(())
 }
@@ -201,22 +201,10 @@ impl Plan {
     /// Derives the plan of `scene` for a colour format of `color_bytes` bytes per pixel.
     pub fn new(scene: &Scene<'_>, color_bytes: usize) -> Result<Plan, SceneError> {
         let s = &scene.settings;
-        check_size("width", s.width)?;
-        check_size("height", s.height)?;
-        check_size("tile width", s.tile_width)?;
-        check_size("tile height", s.tile_height)?;
-        if s.tile_width > s.width {
-            return Err(SceneError::BadSize {
-                what: "tile width (larger than the screen)",
-                value: s.tile_width,
-            });
-        }
-        if s.tile_height > s.height {
-            return Err(SceneError::BadSize {
-                what: "tile height (larger than the screen)",
-                value: s.tile_height,
-            });
-        }
+        check_size("width", s.width, MAX_SIZE)?;
+        check_size("height", s.height, MAX_SIZE)?;
+        check_size("tile width", s.tile_width, s.width)?;
+        check_size("tile height", s.tile_height, s.height)?;
         if scene.objects.len() > MAX_OBJECTS {
             return Err(SceneError::TooManyObjects {
                 count: scene.objects.len(),
@@ -252,7 +240,7 @@ impl Plan {
                     && matches!(l.source, super::LightSource::Directional { .. })
                     && shadow_light.is_none()
                 {
-                    check_size("shadow map size", s.shadow_map_size)?;
+                    check_size("shadow map size", s.shadow_map_size, MAX_SIZE)?;
                     let casters = scene.objects.iter().filter(|o| o.casts_shadow).count();
                     let _ = plan.passes.push(Pass::Shadow {
                         light: i,
@@ -268,7 +256,7 @@ impl Plan {
         if fx.reflections {
             for (i, o) in scene.objects.iter().enumerate() {
                 if matches!(o.material.reflection, Reflection::Dynamic) {
-                    check_size("environment size", s.environment_size)?;
+                    check_size("environment size", s.environment_size, MAX_SIZE)?;
                     let _ = plan.passes.push(Pass::Environment {
                         object: i,
                         size: s.environment_size,

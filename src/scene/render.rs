@@ -72,7 +72,7 @@ use crate::pipeline::Viewport;
 use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
 use crate::pipeline::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
 use crate::pipeline::{DrawError, OnTheFly, RenderState};
-use crate::pipeline::{Renderer, Tile};
+use crate::pipeline::{RenderError, Renderer, Tile};
 use crate::shade::blend::Blend;
 use crate::shade::cubemap::{CubeMap, Face};
 use crate::shade::light::{
@@ -83,6 +83,7 @@ use crate::shade::perspective::{Affine, Exact, PerspectiveFs, PerspectiveMode, S
 use crate::shade::shadow::{LightSpace, ShadowMap};
 use crate::shade::texture::{format, Bilinear, Nearest, Rgba8, Texture};
 use crate::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
+use core::fmt;
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::raw::{RawData, RawU16};
@@ -135,6 +136,22 @@ pub struct SceneStats {
 }
 
 /// Why a frame could not be rendered.
+///
+/// Apart from [`SceneRenderError::Target`], these come from a plan that does not fit the scene
+/// or the buffers ([`Plan::new`] of the same scene and buffers of the sizes it gives never
+/// fail that way).
+///
+/// ```
+/// use fixel::scene::{SceneError, SceneRenderError};
+/// let e = SceneRenderError::<core::convert::Infallible>::BufferTooSmall {
+///     what: "sort entries",
+///     needed: 1984,
+///     given: 100,
+/// };
+/// assert_eq!(e.to_string(), "the sort entries buffer holds 100 elements, the plan needs 1984");
+/// let e = SceneRenderError::<core::convert::Infallible>::Scene(SceneError::MissingNormals(2));
+/// assert_eq!(e.to_string(), "the scene was refused: object 2 is lit but its mesh has no normals");
+/// ```
 #[derive(Debug)]
 pub enum SceneRenderError<E> {
     /// The scene is invalid (as [`Plan::new`] would say).
@@ -148,28 +165,45 @@ pub enum SceneRenderError<E> {
         /// Elements given.
         given: usize,
     },
-    /// A draw failed.
+    /// A sorted draw needs more entries than [`SceneBuffers::sort`] holds
+    /// ([`crate::order::SortedMesh::sort`]).
     Draw(DrawError),
     /// The renderer refused the tile configuration.
     Config(crate::pipeline::ConfigError),
-    /// A mesh was invalid.
-    Mesh(crate::mesh::MeshError),
     /// The display failed.
     Target(E),
 }
 
-/// The tile renderer's errors as a scene's, with `target` for the display's own.
-fn render_error<E, F>(
-    e: crate::pipeline::RenderError<F>,
-    target: impl FnOnce(F) -> SceneRenderError<E>,
-) -> SceneRenderError<E> {
-    use crate::pipeline::RenderError as R;
-    match e {
-        R::Config(c) => SceneRenderError::Config(c),
-        R::Matrix(m) => SceneRenderError::Scene(SceneError::Camera(m)),
-        R::Mesh(m) => SceneRenderError::Mesh(m),
-        R::Draw(d) => SceneRenderError::Draw(d),
-        R::Target(t) => target(t),
+impl<E: fmt::Display> fmt::Display for SceneRenderError<E> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneRenderError::Scene(e) => write!(f, "the scene was refused: {e}"),
+            SceneRenderError::BufferTooSmall {
+                what,
+                needed,
+                given,
+            } => write!(
+                f,
+                "the {what} buffer holds {given} elements, the plan needs {needed}"
+            ),
+            SceneRenderError::Draw(e) => write!(f, "a sorted draw failed: {e}"),
+            SceneRenderError::Config(e) => {
+                write!(f, "the tile renderer refused the settings: {e}")
+            }
+            SceneRenderError::Target(e) => write!(f, "the display failed: {e}"),
+        }
+    }
+}
+
+impl<E: core::error::Error + 'static> core::error::Error for SceneRenderError<E> {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            SceneRenderError::Scene(e) => Some(e),
+            SceneRenderError::BufferTooSmall { .. } => None,
+            SceneRenderError::Draw(e) => Some(e),
+            SceneRenderError::Config(e) => Some(e),
+            SceneRenderError::Target(e) => Some(e),
+        }
     }
 }
 
@@ -732,12 +766,12 @@ where
     let src = OnTheFly { mesh, shader: vs };
     match sort {
         None => {
-            tile.draw_source(&src, fs, state)?;
+            tile.draw_source(&src, fs, state);
             Ok(0)
         }
         Some(entries) => {
             let sorted = SortedMesh::sort(vp, &src, state.cull, DepthKey::Centroid, entries)?;
-            tile.draw_source(&sorted, fs, state)?;
+            tile.draw_source(&sorted, fs, state);
             Ok(sorted.stats().sorted)
         }
     }
@@ -1101,6 +1135,7 @@ where
             let fvp = Viewport::new(size, size, s.subpixel).ok_or(SceneError::BadSize {
                 what: "environment size",
                 value: size,
+                max: super::MAX_SIZE,
             })?;
             let band = plan.environment_band_texels / size as usize;
             for (f, face) in faces.chunks_mut(face_len).enumerate() {
@@ -1118,7 +1153,7 @@ where
                 let mut target = FaceTarget { face, size };
                 let mut sorted = 0u32;
                 let persp = (s.perspective, s.precision);
-                r.render(&mut target, |tile| {
+                r.try_render(&mut target, |tile| {
                     draw_all(
                         tile,
                         &fvp,
@@ -1129,7 +1164,10 @@ where
                         &mut sorted,
                     )
                 })
-                .map_err(|e| render_error(e, |i| match i {}))?;
+                .map_err(|e| match e {
+                    RenderError::Draw(d) => SceneRenderError::Draw(d),
+                    RenderError::Target(never) => match never {},
+                })?;
                 stats.sort_entries += sorted;
                 stats.cube_faces_rendered += 1;
             }
@@ -1155,9 +1193,16 @@ where
 
     // 3. Colour passes, tile by tile.
     let draws = prepare_all(scene, plan, &camera, &lights, shadow_view, &envs, None)?;
-    let vp = Viewport::new(s.width, s.height, s.subpixel).ok_or(SceneError::BadSize {
-        what: "width or height",
-        value: s.width.max(s.height),
+    let vp = Viewport::new(s.width, s.height, s.subpixel).ok_or_else(|| {
+        let (what, value) = match s.width {
+            1..=super::MAX_SIZE => ("height", s.height),
+            _ => ("width", s.width),
+        };
+        SceneError::BadSize {
+            what,
+            value,
+            max: super::MAX_SIZE,
+        }
     })?;
     let tile = Size::new(s.tile_width, s.tile_height);
     let painter = s.depth == DepthMode::Painter;
@@ -1241,10 +1286,13 @@ where
 {
     let mut r = Renderer::<C, D>::new(vp, tile, color, depth).map_err(SceneRenderError::Config)?;
     r.set_clear_color(C::from(scene.clear));
-    r.render(target, |t| {
+    r.try_render(target, |t| {
         draw_all(t, &vp, draws, persp, painter, &mut *sort, &mut *sorted)
     })
-    .map_err(|e| render_error(e, SceneRenderError::Target))?;
+    .map_err(|e| match e {
+        RenderError::Draw(d) => SceneRenderError::Draw(d),
+        RenderError::Target(t) => SceneRenderError::Target(t),
+    })?;
     Ok(*r.stats())
 }
 

@@ -302,7 +302,7 @@ pub fn render_s2_frame<T>(
     depth: &mut [u16],
     target: &mut T,
     stats: &mut crate::pipeline::Stats,
-) -> Result<(), crate::pipeline::RenderError<T::Error>>
+) -> Result<(), S2Error<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
 {
@@ -330,12 +330,12 @@ pub fn render_s2_gouraud_perspective<T, M>(
     cache: Option<&mut [PostVertex<4>]>,
     target: &mut T,
     stats: &mut crate::pipeline::Stats,
-) -> Result<(), crate::pipeline::RenderError<T::Error>>
+) -> Result<(), S2Error<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
     M: crate::shade::perspective::PerspectiveMode,
 {
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::pipeline::RenderError::Matrix)?;
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(S2Error::Matrix)?;
     let fs =
         crate::shade::perspective::PerspectiveFs::<_, M, 5>::new(crate::shade::GouraudRgb565Fs);
     render_s2(
@@ -358,11 +358,11 @@ pub fn render_s2_flat<T>(
     cache: Option<&mut [PostVertex<0>]>,
     target: &mut T,
     stats: &mut crate::pipeline::Stats,
-) -> Result<(), crate::pipeline::RenderError<T::Error>>
+) -> Result<(), S2Error<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
 {
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::pipeline::RenderError::Matrix)?;
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(S2Error::Matrix)?;
     let fs = ConstantColor(Rgb565::from(S1_FLAT_COLOR));
     render_s2(
         &TransformVs { mvp },
@@ -384,11 +384,11 @@ pub fn render_s2_gouraud<T>(
     cache: Option<&mut [PostVertex<3>]>,
     target: &mut T,
     stats: &mut crate::pipeline::Stats,
-) -> Result<(), crate::pipeline::RenderError<T::Error>>
+) -> Result<(), S2Error<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
 {
-    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(crate::pipeline::RenderError::Matrix)?;
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(S2Error::Matrix)?;
     render_s2(
         &GouraudVs { mvp },
         &GouraudFs,
@@ -409,29 +409,81 @@ fn render_s2<T, VS, FS, const N: usize>(
     cache: Option<&mut [PostVertex<N>]>,
     target: &mut T,
     stats: &mut crate::pipeline::Stats,
-) -> Result<(), crate::pipeline::RenderError<T::Error>>
+) -> Result<(), S2Error<T::Error>>
 where
     T: DrawTarget<Color = Rgb565>,
     VS: VertexShader<N>,
     FS: FragmentShader<N, Rgb565>,
 {
-    use crate::pipeline::RenderError;
-    let vp = Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT)
-        .ok_or(RenderError::Config(crate::pipeline::ConfigError::TileSize))?;
+    let vp = S2_VIEWPORT;
     let mut r =
         Renderer::<Rgb565, Depth16>::new(vp, Size::new(S2_WIDTH, S2_BAND_HEIGHT), color, depth)
-            .map_err(RenderError::Config)?;
-    let mesh = sphere_mesh().map_err(RenderError::Mesh)?;
+            .map_err(S2Error::Buffer)?;
+    let mesh = sphere_mesh().map_err(S2Error::Mesh)?;
     let state = RenderState::default();
     let result = match cache {
         Some(cache) => {
-            let shaded = ShadedMesh::shade(&vp, &mesh, vs, cache).map_err(RenderError::Draw)?;
+            let shaded = ShadedMesh::shade(&vp, &mesh, vs, cache).map_err(S2Error::Cache)?;
             r.render(target, |tile| tile.draw_source(&shaded, fs, &state))
         }
         None => r.render(target, |tile| tile.draw(&mesh, vs, fs, &state)),
     };
     *stats = *r.stats();
-    result
+    result.map_err(S2Error::Target)
+}
+
+/// The S2 screen (a constant: checked when the crate is compiled).
+const S2_VIEWPORT: Viewport = match Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT) {
+    Some(vp) => vp,
+    None => panic!("240x240 is a valid viewport"),
+};
+
+/// Why an S2 frame was not rendered.
+///
+/// ```
+/// use fixel::pipeline::ConfigError;
+/// use fixel::scenes::S2Error;
+/// let e = S2Error::<core::convert::Infallible>::Buffer(ConfigError::BufferTooSmall { needed: 3840, given: 100 });
+/// assert_eq!(e.to_string(), "the S2 band buffers are too small: a tile buffer holds 100 entries, the tile needs 3840");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum S2Error<E> {
+    /// `color` or `depth` is shorter than one 240x16 band.
+    Buffer(crate::pipeline::ConfigError),
+    /// The vertex cache is shorter than the sphere's [`SPHERE_VERTICES`].
+    Cache(crate::pipeline::DrawError),
+    /// The display failed.
+    Target(E),
+    /// The S1 matrices were refused: not for any frame number with the shipped constants
+    /// (the frame's angle is reduced to one turn first); the matrix constructors' error.
+    Matrix(MatrixError),
+    /// The S1 mesh was refused: not with the shipped data (tested); the mesh constructor's
+    /// error.
+    Mesh(crate::mesh::MeshError),
+}
+
+impl<E: core::fmt::Display> core::fmt::Display for S2Error<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            S2Error::Buffer(e) => write!(f, "the S2 band buffers are too small: {e}"),
+            S2Error::Cache(e) => write!(f, "the S2 vertex cache is too small: {e}"),
+            S2Error::Target(e) => write!(f, "the display failed: {e}"),
+            S2Error::Matrix(e) => write!(f, "the S1 matrices were refused: {e}"),
+            S2Error::Mesh(e) => write!(f, "the S1 mesh was refused: {e}"),
+        }
+    }
+}
+
+impl<E: core::error::Error + 'static> core::error::Error for S2Error<E> {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            S2Error::Buffer(e) => Some(e),
+            S2Error::Cache(e) => Some(e),
+            S2Error::Target(e) => Some(e),
+            S2Error::Matrix(e) => Some(e),
+            S2Error::Mesh(e) => Some(e),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -397,7 +397,7 @@ pub fn render_s1<C, D, T>(
     (w, h): (u32, u32),
     (tw, th): (u32, u32),
     shading: Shading,
-) -> Result<Stats, fixel::pipeline::RenderError<T::Error>>
+) -> Result<Stats, T::Error>
 where
     C: embedded_graphics_core::pixelcolor::PixelColor + Default + From<Rgb888>,
     D: fixel::pipeline::DepthFormat,

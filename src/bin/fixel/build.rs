@@ -236,24 +236,21 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             Origin::Default => format!("{}: the default {value}: {problem}", src.path.display()),
         }
     };
-    let max = fixel::scene::MAX_SIZE;
     let message = match e {
-        SceneError::BadSize { what, value } => {
-            let (o, limit) = match what {
-                "width" => (&r.width, format!("1..={max}")),
-                "height" => (&r.height, format!("1..={max}")),
-                "tile width" | "tile height" => (&r.tile, format!("1..={max}")),
-                "tile width (larger than the screen)" => {
-                    (&r.tile, format!("at most the screen width {}", s.width))
-                }
-                "tile height (larger than the screen)" => {
-                    (&r.tile, format!("at most the screen height {}", s.height))
-                }
-                "shadow map size" => (&r.shadow_map, format!("1..={max}")),
-                "environment size" => (&r.environment, format!("1..={max}")),
-                _ => (&Origin::Default, format!("1..={max}")),
+        SceneError::BadSize { what, value, max } => {
+            let o = match what {
+                "width" => &r.width,
+                "height" => &r.height,
+                "tile width" | "tile height" => &r.tile,
+                "shadow map size" => &r.shadow_map,
+                "environment size" => &r.environment,
+                _ => &Origin::Default,
             };
-            let what = what.split(" (").next().unwrap_or(what);
+            let limit = match what {
+                "tile width" if value > max => format!("at most the screen width {max}"),
+                "tile height" if value > max => format!("at most the screen height {max}"),
+                _ => format!("1..={max}"),
+            };
             let value_text = match what {
                 "tile width" | "tile height" => format!("{}x{}", s.tile_width, s.tile_height),
                 _ => value.to_string(),
@@ -315,7 +312,7 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             src.path.display()
         ),
         SceneError::Float(f) => format!(
-            "{}: a value is not a usable number ({f:?})",
+            "{}: a value is not a usable number ({f})",
             src.path.display()
         ),
     };
@@ -352,7 +349,7 @@ pub fn matrix_problem(e: MatrixError, what: &str) -> String {
             "{what} is degenerate (eye equal to target, up parallel to the view direction, \
              near not below far, or a zero field of view)"
         ),
-        MatrixError::Float(f) => format!("{what} has a value out of range ({f:?})"),
+        MatrixError::Float(f) => format!("{what} has a value out of range ({f})"),
     }
 }
 
@@ -377,14 +374,14 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
         v.meshes.push(o.mesh.mesh().map_err(|e| {
             CliError::new(
                 Exit::Asset,
-                format!("{}: the mesh was rejected: {e:?}", o.label),
+                format!("{}: the mesh was rejected: {e}", o.label),
             )
         })?);
         v.textures.push(match &o.texture {
             Some(t) => Some(texture(t).map_err(|e| {
                 CliError::new(
                     Exit::Asset,
-                    format!("{}: the texture was rejected: {e:?}", o.label),
+                    format!("{}: the texture was rejected: {e}", o.label),
                 )
             })?),
             None => None,
@@ -392,7 +389,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
         v.cubes.push(match &o.cube {
             Some(CubeFaces::Sky(faces)) => Some(
                 CubeMap::rgb565(faces, fixel::scenes::sky::SKY_SIZE)
-                    .map_err(|e| CliError::new(Exit::Render, format!("sky: {e:?}")))?,
+                    .map_err(|e| CliError::new(Exit::Render, format!("sky: {e}")))?,
             ),
             Some(CubeFaces::Files(side, faces)) => {
                 let face = |k: usize| Texture::rgb565(*side, *side, &faces[k]);
@@ -400,7 +397,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
                 let mut textures = Vec::with_capacity(6);
                 for t in all {
                     textures.push(t.map_err(|e| {
-                        CliError::new(Exit::Asset, format!("{}: cube face: {e:?}", o.label))
+                        CliError::new(Exit::Asset, format!("{}: cube face: {e}", o.label))
                     })?);
                 }
                 let arr: [Texture<'_, format::Rgb565>; 6] = [
@@ -412,7 +409,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
                     textures[5],
                 ];
                 Some(CubeMap::new(arr).map_err(|e| {
-                    CliError::new(Exit::Asset, format!("{}: cube map: {e:?}", o.label))
+                    CliError::new(Exit::Asset, format!("{}: cube map: {e}", o.label))
                 })?)
             }
             None => None,

@@ -187,14 +187,14 @@ pub fn overdraw_counts(scene: &Scene<'_>) -> Result<Vec<u32>, String> {
     let mut color = vec![Rgb888::BLACK; pixels];
     let mut depth = vec![0u16; pixels];
     let mut r = Renderer::<Rgb888, Depth16>::new(vp, Size::new(w, h), &mut color, &mut depth)
-        .map_err(|e| format!("{e:?}"))?;
-    let vp_matrix = view_projection(scene).map_err(|e| format!("{e:?}"))?;
+        .map_err(|e| e.to_string())?;
+    let vp_matrix = view_projection(scene).map_err(|e| e.to_string())?;
     let mut draws = Vec::with_capacity(scene.objects.len());
     for o in scene.objects {
         let mvp = vp_matrix
             .mul(&o.model)
             .to_fixed()
-            .map_err(|e| format!("{e:?}"))?;
+            .map_err(|e| e.to_string())?;
         draws.push((o.mesh, TransformVs { mvp }, o.cull));
     }
     let mut fb = FrameBuffer::<Rgb888>::new(w, h);
@@ -207,11 +207,10 @@ pub fn overdraw_counts(scene: &Scene<'_>) -> Result<Vec<u32>, String> {
                     write: false,
                 },
             };
-            tile.draw(mesh, vs, &CountFs, &state)?;
+            tile.draw(mesh, vs, &CountFs, &state);
         }
-        Ok(())
     })
-    .map_err(|e| format!("{e:?}"))?;
+    .unwrap_or_else(|never| match never {});
     Ok(fb
         .pixels()
         .iter()

@@ -364,7 +364,7 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
             let mut faces: Box<fixel::scenes::sky::SkyFaces> =
                 Box::new([[0; (fixel::scenes::sky::SKY_SIZE * fixel::scenes::sky::SKY_SIZE) as usize]; 6]);
             fixel::scenes::sky::fill_sky(&mut faces, fixel::scenes::sky::SKY_SIZE).map_err(|e| {
-                CliError::new(Exit::Render, format!("the built-in sky failed: {e:?}"))
+                CliError::new(Exit::Render, format!("the built-in sky failed: {e}"))
             })?;
             Ok(Some(CubeFaces::Sky(faces)))
         }

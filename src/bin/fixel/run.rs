@@ -306,18 +306,10 @@ impl<C: Copy + Default> Buffers<C> {
     }
 }
 
-fn render_failed<E: core::fmt::Debug>(e: SceneRenderError<E>) -> CliError {
+fn render_failed<E: core::fmt::Display>(e: SceneRenderError<E>) -> CliError {
     let message = match e {
-        SceneRenderError::Scene(e) => format!("the scene was refused while rendering: {e:?}"),
-        SceneRenderError::BufferTooSmall {
-            what,
-            needed,
-            given,
-        } => format!("internal: the {what} buffer holds {given}, the plan needs {needed}"),
-        SceneRenderError::Draw(e) => format!("a draw failed: {e:?}"),
-        SceneRenderError::Config(e) => format!("the tile renderer refused the settings: {e:?}"),
-        SceneRenderError::Mesh(e) => format!("a mesh was refused: {e:?}"),
-        SceneRenderError::Target(e) => format!("the display failed: {e:?}"),
+        SceneRenderError::BufferTooSmall { .. } => format!("internal: {e}"),
+        e => e.to_string(),
     };
     CliError::new(Exit::Render, message)
 }
