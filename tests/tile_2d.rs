@@ -10,7 +10,7 @@ use embedded_graphics::primitives::{
 use embedded_graphics::text::Text;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use fixel::host::FrameBuffer;
-use fixel::pipeline::{Depth16, DrawError, RenderState, Renderer, Stats, SubPixelBits, Viewport};
+use fixel::pipeline::{Depth16, RenderState, Renderer, Stats, SubPixelBits, Viewport};
 use fixel::shade::{GouraudFs, GouraudVs};
 use std::convert::Infallible;
 
@@ -92,7 +92,7 @@ fn overlay<T: DrawTarget<Color = Rgb565, Error = Infallible>>(t: &mut T) {
 fn tiled(
     tw: u32,
     th: u32,
-    mut draw: impl FnMut(&mut fixel::pipeline::Tile<'_, Rgb565, Depth16>) -> Result<(), DrawError>,
+    mut draw: impl FnMut(&mut fixel::pipeline::Tile<'_, Rgb565, Depth16>),
 ) -> (FrameBuffer<Rgb565>, Stats) {
     let vp = Viewport::new(W, H, SubPixelBits::DEFAULT).unwrap();
     let n = (tw * th) as usize;
@@ -125,7 +125,6 @@ fn primitives_land_as_on_a_frame_buffer_for_every_tile_size() {
     for (tw, th) in [(W, H), (W, 8), (13, 7), (1, H), (W, 1)] {
         let (fb, stats) = tiled(tw, th, |tile| {
             overlay(tile);
-            Ok(())
         });
         assert!(
             fb == reference,
@@ -144,7 +143,6 @@ fn untouched_tiles_stay_solid() {
         let Ok(()) = Rectangle::new(Point::new(10, 17), Size::new(3, 2))
             .into_styled(PrimitiveStyle::with_fill(Rgb565::RED))
             .draw(tile);
-        Ok(())
     });
     assert_eq!((stats.tiles_flushed, stats.tiles_solid), (5, 4));
     let red: Vec<(u32, u32)> = (0..H)
@@ -165,9 +163,8 @@ fn overlay_composites_over_meshes_in_the_same_flush() {
     };
     let frame = |tw, th| {
         tiled(tw, th, |tile| {
-            tile.draw(&sphere, &vs, &GouraudFs, &RenderState::default())?;
+            tile.draw(&sphere, &vs, &GouraudFs, &RenderState::default());
             overlay(tile);
-            Ok(())
         })
     };
     let (bands, stats) = frame(W, 8);
@@ -179,7 +176,7 @@ fn overlay_composites_over_meshes_in_the_same_flush() {
     assert!(stats.fragments_passed > 500);
     // Sphere pixels survive where nothing 2D was drawn, and the overlay covers the sphere.
     let (sphere_only, _) = tiled(W, 8, |tile| {
-        tile.draw(&sphere, &vs, &GouraudFs, &RenderState::default())
+        tile.draw(&sphere, &vs, &GouraudFs, &RenderState::default());
     });
     let mut reference = PixelsOnly(sphere_only.clone());
     overlay(&mut reference);
@@ -223,7 +220,6 @@ fn extreme_areas_are_clipped_without_overflow() {
                 Pixel(Point::new(W as i32, 0), Rgb565::RED),
                 Pixel(Point::new(5, 0), Rgb565::GREEN),
             ]);
-            Ok(())
         });
         assert_eq!(stats.tiles_solid, 0);
         for y in 0..H {

@@ -23,6 +23,27 @@ pub enum MatrixError {
     Degenerate,
 }
 
+impl core::fmt::Display for MatrixError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            MatrixError::Float(e) => write!(f, "a matrix parameter or entry is unusable: {e}"),
+            MatrixError::Degenerate => f.write_str(
+                "the matrix parameters describe no transform (an empty field of view, aspect \
+                 or box, near <= 0, far <= near, eye at the target, or up along the view)",
+            ),
+        }
+    }
+}
+
+impl core::error::Error for MatrixError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            MatrixError::Float(e) => Some(e),
+            MatrixError::Degenerate => None,
+        }
+    }
+}
+
 impl From<FloatError> for MatrixError {
     fn from(e: FloatError) -> Self {
         MatrixError::Float(e)

@@ -72,6 +72,18 @@ pub enum FloatError {
     OutOfRange,
 }
 
+impl core::fmt::Display for FloatError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            FloatError::NotANumber => "the value is NaN",
+            FloatError::Infinite => "the value is infinite",
+            FloatError::OutOfRange => "the value is outside the range of its fixed-point format",
+        })
+    }
+}
+
+impl core::error::Error for FloatError {}
+
 /// Converts an `f32` to [`Scalar`], rounding to nearest, rejecting NaN, infinities and
 /// values outside `[-limit, limit]`.
 ///
@@ -117,5 +129,35 @@ mod tests {
         assert_eq!(to_scalar(-1.5, 1.0), Err(FloatError::OutOfRange));
         assert_eq!(to_scalar(40000.0, 1e9), Err(FloatError::OutOfRange));
         assert_eq!(to_scalar(-0.25, 1.0).unwrap().to_bits(), -(1 << 14));
+    }
+
+    #[test]
+    fn error_messages() {
+        use core::fmt::Write;
+        fn text(e: &dyn core::error::Error) -> heapless::String<256> {
+            let mut s = heapless::String::new();
+            write!(s, "{e}").unwrap();
+            s
+        }
+        assert_eq!(text(&FloatError::NotANumber), "the value is NaN");
+        assert_eq!(text(&FloatError::Infinite), "the value is infinite");
+        assert_eq!(
+            text(&FloatError::OutOfRange),
+            "the value is outside the range of its fixed-point format"
+        );
+        let e = MatrixError::Float(FloatError::Infinite);
+        assert_eq!(
+            text(&e),
+            "a matrix parameter or entry is unusable: the value is infinite"
+        );
+        assert_eq!(
+            core::error::Error::source(&e).map(text).as_deref(),
+            Some("the value is infinite")
+        );
+        assert_eq!(
+            text(&MatrixError::Degenerate),
+            "the matrix parameters describe no transform (an empty field of view, aspect or box, \
+             near <= 0, far <= near, eye at the target, or up along the view)"
+        );
     }
 }
