@@ -39,7 +39,7 @@ mod shading;
 
 use fixel::host::metrics::Metrics;
 use fixel::scene::{
-    AttributePrecision, DepthMode, FilterMode, PerspectiveChoice, Shading, ShadowFilter,
+    AttributePrecision, DepthMode, FilterMode, PerspectiveChoice, Shading, ShadowFilterMode,
 };
 use fixel_run::{Knob, Owned};
 use measure::{combine, rmse, time_interleaved, Job, Row, Timing};
@@ -80,9 +80,9 @@ fn knob_settings() -> Vec<Vec<Knob>> {
             .map(Knob::Filter)
             .to_vec(),
         [
-            ShadowFilter::None,
-            ShadowFilter::Pcf2x2,
-            ShadowFilter::Pcf3x3,
+            ShadowFilterMode::None,
+            ShadowFilterMode::Pcf2x2,
+            ShadowFilterMode::Pcf3x3,
         ]
         .map(Knob::Shadow)
         .to_vec(),
@@ -108,7 +108,7 @@ const FASTEST: [Option<Knob>; 7] = [
     None,
     Some(Knob::Shading(Shading::Flat)),
     Some(Knob::Filter(FilterMode::Nearest)),
-    Some(Knob::Shadow(ShadowFilter::None)),
+    Some(Knob::Shadow(ShadowFilterMode::None)),
 ];
 
 /// A scene to sweep: its frames (built from the default), its truths, what it responds to.

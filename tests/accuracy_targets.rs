@@ -16,7 +16,7 @@ mod s1;
 mod shading;
 
 use fixel::host::metrics::Metrics;
-use fixel::scene::ShadowFilter;
+use fixel::scene::ShadowFilterMode;
 use fixel_run::Owned;
 use reference::{SceneTruth, ShadowTruth};
 
@@ -31,7 +31,7 @@ fn against(truth: &SceneTruth, f: &s1::Frame) -> Metrics {
 #[test]
 fn s3_at_exact_settings_matches_the_reference() {
     let o = Owned::s3();
-    assert_eq!(o.settings.shadow_filter, ShadowFilter::Pcf2x2);
+    assert_eq!(o.settings.shadow_filter, ShadowFilterMode::Pcf2x2);
     let truth = truth_of(&o);
     let m = fixel_run::measure(&o, &truth, true).unwrap();
     // Zero coverage mismatches and zero depth-order errors, every pixel compared.

@@ -6,7 +6,7 @@ use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::{render_scene, FrameBuffer};
 use fixel::math::Mat4F;
 use fixel::scene::{
-    DepthMode, Effects, Lanes, LightingKind, Material, Opacity, Pass, Plan, Scene, SceneError,
+    DepthMode, Effects, Lanes, LightingKind, Opacity, Pass, Plan, Scene, SceneError, SceneMaterial,
     Shading,
 };
 use fixel::scenes::s3;
@@ -255,10 +255,10 @@ fn shadows_fall_where_the_geometry_says_and_the_floor_has_no_acne() {
     // Which pixels show the floor: the floor white, everything else black, no effects.
     let mut mask_scene = s3::scene(Effects::NONE).unwrap();
     for (i, o) in mask_scene.objects.iter_mut().enumerate() {
-        o.material = Material {
+        o.material = SceneMaterial {
             shading: Shading::Unlit,
             color: if i == 0 { Rgb888::WHITE } else { Rgb888::BLACK },
-            ..Material::default()
+            ..SceneMaterial::default()
         };
         o.material.opacity = Opacity::Opaque;
     }

@@ -19,8 +19,8 @@ use fixel::mesh::{Indices, Mesh, VertexAttributes};
 use fixel::prelude::*;
 use fixel::shade::perspective::{with_clip_w, Exact, PerspectiveFs};
 use fixel::shade::shadow::{
-    LightSpace, Nearest, Pcf2x2, Pcf3x3, ShadowBias, ShadowError, ShadowFilter, ShadowMap,
-    ShadowStats, ShadowView, CLEAR,
+    LightSpace, Pcf2x2, Pcf3x3, ShadowBias, ShadowError, ShadowFilter, ShadowMap, ShadowStats,
+    ShadowView, SingleTap, CLEAR,
 };
 
 const SIZE: u32 = 128;
@@ -179,18 +179,18 @@ fn occluder_shadows_the_floor_below_and_not_beside() {
         let c = floor_cos(&sun);
         let under = sun.lanes(v3(0.1, 0.0, -0.2));
         let beside = sun.lanes(v3(1.5, 0.0, 1.5));
-        assert_eq!(map.visibility::<Nearest>(&under, c), 0, "{cull:?}");
+        assert_eq!(map.visibility::<SingleTap>(&under, c), 0, "{cull:?}");
         assert_eq!(map.visibility::<Pcf2x2>(&under, c), 0, "{cull:?}");
         assert_eq!(map.visibility::<Pcf3x3>(&under, c), 0, "{cull:?}");
-        assert_eq!(map.visibility::<Nearest>(&beside, c), 255, "{cull:?}");
+        assert_eq!(map.visibility::<SingleTap>(&beside, c), 255, "{cull:?}");
         assert_eq!(map.visibility::<Pcf2x2>(&beside, c), 255, "{cull:?}");
         assert_eq!(map.visibility::<Pcf3x3>(&beside, c), 255, "{cull:?}");
         // The box's top face is lit.
         let top = sun.lanes(v3(0.1, 1.5, -0.2));
         assert_eq!(map.visibility::<Pcf3x3>(&top, c), 255, "{cull:?}");
         // Facing away from the light: no light whatever the map says.
-        assert_eq!(map.visibility::<Nearest>(&beside, Scalar::ZERO), 0);
-        assert_eq!(map.visibility::<Nearest>(&beside, -Scalar::ONE), 0);
+        assert_eq!(map.visibility::<SingleTap>(&beside, Scalar::ZERO), 0);
+        assert_eq!(map.visibility::<SingleTap>(&beside, -Scalar::ONE), 0);
         // After the pass the map becomes a shared, copyable view with the same answers.
         let view = map.into_view();
         let copy = view;
@@ -362,7 +362,7 @@ fn pcf_penumbra_is_strictly_between() {
         Scalar::from_bits(64 << 17),
         floor_depth,
     ];
-    assert_eq!(map.visibility::<Nearest>(&edge, c), 0);
+    assert_eq!(map.visibility::<SingleTap>(&edge, c), 0);
     // The 2x2 filter weighs both columns by one half.
     assert_eq!(map.visibility::<Pcf2x2>(&edge, c), 128);
     // 3 of 9 taps lit.
@@ -432,7 +432,7 @@ fn no_acne_on_a_lit_floor_with_the_default_bias() {
         map.draw(&floor(), &sun.caster(Mat4::IDENTITY), CullMode::None);
         let t = direction(a, 0.6).map(|c| -c);
         assert_eq!(
-            floor_errors::<Nearest>(&map, &sun, t, false).0,
+            floor_errors::<SingleTap>(&map, &sun, t, false).0,
             0,
             "nearest {a}"
         );
@@ -442,7 +442,7 @@ fn no_acne_on_a_lit_floor_with_the_default_bias() {
             // The test can fail: without bias, or without its slope term, the floor shadows
             // itself.
             map.set_bias(ShadowBias::NONE);
-            let acne = floor_errors::<Nearest>(&map, &sun, t, false).0;
+            let acne = floor_errors::<SingleTap>(&map, &sun, t, false).0;
             assert!(acne > 1000, "no bias {a}: {acne}");
             map.set_bias(ShadowBias {
                 slope: 0,
@@ -466,7 +466,7 @@ fn box_shadow_matches_the_analytic_shadow() {
             map.draw(&box_mesh(BOX_MIN, BOX_MAX), &caster, cull);
             let t = direction(a, 0.6).map(|c| -c);
             for (name, (bl, bs, lit, sh)) in [
-                ("nearest", floor_errors::<Nearest>(&map, &sun, t, true)),
+                ("nearest", floor_errors::<SingleTap>(&map, &sun, t, true)),
                 ("2x2", floor_errors::<Pcf2x2>(&map, &sun, t, true)),
                 ("3x3", floor_errors::<Pcf3x3>(&map, &sun, t, true)),
             ] {
@@ -515,7 +515,7 @@ fn front_culling_needs_no_bias_on_closed_casters() {
                     let c = nrm[0] * toward[0] + nrm[1] * toward[1] + nrm[2] * toward[2];
                     assert!(c > 0.1, "{nrm:?} faces the light");
                     let l = sun.lanes(v3(p[0], p[1], p[2]));
-                    let v = map.visibility::<Nearest>(&l, Scalar::from_num(c));
+                    let v = map.visibility::<SingleTap>(&l, Scalar::from_num(c));
                     acne[k] += (v != 255) as u32;
                 }
             }
@@ -780,7 +780,7 @@ fn camera_view_of_the_shadowed_floor_matches_the_analytic_shadow() {
         map.draw(&box_mesh(BOX_MIN, BOX_MAX), &caster, CullMode::None);
         let t = direction(a, 0.6).map(|c| -c);
         for (k, (name, (bl, bs, lit, sh))) in [
-            ("nearest", camera_errors::<Nearest>(view, &sun, &map, t)),
+            ("nearest", camera_errors::<SingleTap>(view, &sun, &map, t)),
             ("2x2", camera_errors::<Pcf2x2>(view, &sun, &map, t)),
             ("3x3", camera_errors::<Pcf3x3>(view, &sun, &map, t)),
         ]
@@ -809,7 +809,7 @@ fn bias_follows_its_formula() {
     for (cos, tan) in [(1.0, 0u64), (0.5, 444), (0.0625, 2048)] {
         let c = Scalar::from_num(cos);
         for (got, reach) in [
-            (map.depth_bias::<Nearest>(c), 193u64),
+            (map.depth_bias::<SingleTap>(c), 193u64),
             (map.depth_bias::<Pcf2x2>(c), 374),
             (map.depth_bias::<Pcf3x3>(c), 555),
         ] {
@@ -934,7 +934,7 @@ fn extreme_inputs_do_not_panic() {
                     Scalar::ONE,
                     Scalar::MAX,
                 ] {
-                    let a = map.visibility::<Nearest>(&l, c);
+                    let a = map.visibility::<SingleTap>(&l, c);
                     let b = map.visibility::<Pcf2x2>(&l, c);
                     let e = map.visibility::<Pcf3x3>(&l, c);
                     if c <= Scalar::ZERO {

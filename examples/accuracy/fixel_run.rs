@@ -9,15 +9,16 @@ use fixel::host::FrameBuffer;
 use fixel::order::SortEntry;
 use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
-    render, AttributePrecision, Camera, DepthMode, FilterMode, Light, Material, Object, Opacity,
-    PerspectiveChoice, Plan, Reflection, Scene, SceneBuffers, Settings, Shading, ShadowFilter,
+    render, AttributePrecision, Camera, DepthMode, FilterMode, Object, Opacity, PerspectiveChoice,
+    Plan, Reflection, Scene, SceneBuffers, SceneLight, SceneMaterial, Settings, Shading,
+    ShadowFilterMode,
 };
 
 /// A scene that owns its object and light lists.
 #[derive(Clone)]
 pub struct Owned {
     pub objects: Vec<Object<'static>>,
-    pub lights: Vec<Light>,
+    pub lights: Vec<SceneLight>,
     pub ambient: f32,
     pub camera: Camera,
     pub clear: Rgb888,
@@ -61,7 +62,7 @@ pub enum Knob {
     /// The shading of every material that is Phong in the scene as built.
     Shading(Shading),
     Filter(FilterMode),
-    Shadow(ShadowFilter),
+    Shadow(ShadowFilterMode),
 }
 
 impl Knob {
@@ -93,9 +94,9 @@ impl Knob {
             Knob::Precision(AttributePrecision::Q21) => "Q11.21".into(),
             Knob::Shading(s) => format!("{s:?}"),
             Knob::Filter(f) => format!("{f:?}"),
-            Knob::Shadow(ShadowFilter::None) => "1 tap".into(),
-            Knob::Shadow(ShadowFilter::Pcf2x2) => "PCF 2x2".into(),
-            Knob::Shadow(ShadowFilter::Pcf3x3) => "PCF 3x3".into(),
+            Knob::Shadow(ShadowFilterMode::None) => "1 tap".into(),
+            Knob::Shadow(ShadowFilterMode::Pcf2x2) => "PCF 2x2".into(),
+            Knob::Shadow(ShadowFilterMode::Pcf3x3) => "PCF 3x3".into(),
         }
     }
 
@@ -271,11 +272,11 @@ pub fn visible_objects(o: &Owned, covered: &[bool]) -> Result<Vec<Option<u32>>, 
             continue;
         }
         let mut obj = *obj;
-        obj.material = Material {
+        obj.material = SceneMaterial {
             shading: Shading::Unlit,
             color: key(i),
             reflection: Reflection::None,
-            ..Material::default()
+            ..SceneMaterial::default()
         };
         kept.push((i, obj));
     }

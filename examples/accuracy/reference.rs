@@ -46,8 +46,8 @@ use super::shading::{
 use fixel::host::reference::{ClipMesh, DepthMode, DrawOptions, Mat4d, ReferenceFrame};
 use fixel::mesh::Indices;
 use fixel::scene::{
-    shadow_light_space, Effects, LightSource, Object, Opacity, Reflection, Scene, SceneTexture,
-    Shading, ShadowFilter, WrapMode,
+    shadow_light_space, Effects, Object, Opacity, Reflection, Scene, SceneLightSource,
+    SceneTexture, Shading, ShadowFilterMode, WrapMode,
 };
 use fixel::shade::texture::{TexelFormat, Texture};
 
@@ -67,9 +67,9 @@ pub struct Shadowing {
 /// How the reference decides shadows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ShadowTruth {
-    /// An exact shadow map filtered like fixel's [`ShadowFilter`] (module docs): the truth of
+    /// An exact shadow map filtered like fixel's [`ShadowFilterMode`] (module docs): the truth of
     /// the shadow-mapping algorithm at the map's resolution.
-    Map(ShadowFilter),
+    Map(ShadowFilterMode),
     /// Exact hard shadows: one ray from the pixel's surface point toward the light.
     Ray,
 }
@@ -349,7 +349,7 @@ struct MapModel {
     /// Rows 0 and 1 of the light's orthographic matrix (`ndc = row·(p, 1)`), as `f64`.
     rows: [[f64; 4]; 2],
     size: f64,
-    filter: ShadowFilter,
+    filter: ShadowFilterMode,
 }
 
 impl MapModel {
@@ -394,8 +394,8 @@ impl MapModel {
             }
         };
         match self.filter {
-            ShadowFilter::None => lit(tx.floor(), ty.floor()),
-            ShadowFilter::Pcf2x2 => {
+            ShadowFilterMode::None => lit(tx.floor(), ty.floor()),
+            ShadowFilterMode::Pcf2x2 => {
                 let (x, y) = (tx - 0.5, ty - 0.5);
                 let (i, j) = (x.floor(), y.floor());
                 let (fx, fy) = (x - i, y - j);
@@ -404,7 +404,7 @@ impl MapModel {
                     + (1.0 - fx) * fy * lit(i, j + 1.0)
                     + fx * fy * lit(i + 1.0, j + 1.0)
             }
-            ShadowFilter::Pcf3x3 => {
+            ShadowFilterMode::Pcf3x3 => {
                 let (i, j) = (tx.floor(), ty.floor());
                 let mut n = 0.0;
                 for dj in -1..=1 {
@@ -483,14 +483,14 @@ pub fn render(scene: &Scene<'_>, shadows: ShadowTruth) -> Result<SceneTruth, Str
     for l in scene.lights {
         let rgb = [l.color.r(), l.color.g(), l.color.b()];
         match l.source {
-            LightSource::Directional { direction } => {
+            SceneLightSource::Directional { direction } => {
                 let d = DirLight::new(direction, rgb);
                 if l.casts_shadow && shadow_dir.is_none() {
                     shadow_dir = Some((d.toward, direction));
                 }
                 lights.push(d);
             }
-            LightSource::Point { .. } => {
+            SceneLightSource::Point { .. } => {
                 return Err("point lights are not supported by the reference".into())
             }
         }

@@ -10,7 +10,9 @@ use fixel::host::metrics::{compare, Measured, Metrics, Truth};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4F, Scalar};
 use fixel::prelude::*;
-use fixel::scene::{Camera, Light, LightSource, Material, Object, Settings, Shading};
+use fixel::scene::{
+    Camera, Object, SceneLight, SceneLightSource, SceneMaterial, Settings, Shading,
+};
 use fixel::scenes::{
     s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, S1_FRAMES, SPHERE_COLORS, SPHERE_INDICES,
     SPHERE_POSITIONS,
@@ -54,29 +56,29 @@ pub fn scene(v: Variant, frame: u32) -> Owned {
     let (mesh, material) = match v {
         Variant::Flat => (
             mesh,
-            Material {
+            SceneMaterial {
                 shading: Shading::Unlit,
                 color: S1_FLAT_COLOR,
-                ..Material::default()
+                ..SceneMaterial::default()
             },
         ),
         Variant::Gouraud => (
             mesh,
-            Material {
+            SceneMaterial {
                 shading: Shading::Unlit,
                 vertex_colors: true,
-                ..Material::default()
+                ..SceneMaterial::default()
             },
         ),
         Variant::Lit => (
             mesh.with_normals(&SPHERE_POSITIONS)
                 .expect("unit sphere normals"),
-            Material {
+            SceneMaterial {
                 shading: Shading::Phong,
                 color: S1_FLAT_COLOR,
                 specular: 128,
                 shininess: 32,
-                ..Material::default()
+                ..SceneMaterial::default()
             },
         ),
     };
@@ -89,8 +91,8 @@ pub fn scene(v: Variant, frame: u32) -> Owned {
             casts_shadow: false,
             receives_shadow: false,
         }],
-        lights: vec![Light {
-            source: LightSource::Directional {
+        lights: vec![SceneLight {
+            source: SceneLightSource::Directional {
                 direction: fixel::scenes::s3::LIGHT_DIRECTION,
             },
             color: Rgb888::WHITE,

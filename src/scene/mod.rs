@@ -29,6 +29,19 @@
 //! their colour with the material's shading), no transparency (blended materials are drawn
 //! opaque, their alpha test still cuts), no textures (the material colour instead of the texture), no
 //! Phong (Phong materials are shaded Gouraud). With every switch off S3 is a plain Gouraud scene.
+//!
+//! # Scene types and the shading library's
+//!
+//! A scene describes its lights and materials as a scene file does: `f32` positions and
+//! directions, 8-bit colours, and a material that also carries a texture, a reflection and an
+//! opacity ([`SceneLight`], [`SceneLightSource`], [`SceneMaterial`], [`ShadowFilterMode`]).
+//! The shading library's types are the validated fixed-point values its formulas read
+//! ([`crate::shade::light::Light`] and [`crate::shade::light::Material`]: Q16.16 intensities,
+//! a unit vector toward the light; the filter types of [`crate::shade::shadow::ShadowFilter`],
+//! chosen at compile time). The render pass converts the first into the second once per frame,
+//! which is where an invalid value is reported ([`SceneError::Light`]). They are different
+//! types for different stages, so they have different names: code that uses both needs no
+//! aliases.
 
 mod plan;
 mod render;
@@ -141,9 +154,9 @@ pub struct TextureBinding<'a> {
     pub wrap_v: WrapMode,
 }
 
-/// What a surface looks like.
+/// What a surface looks like: shading model, colour, texture, opacity and reflection.
 #[derive(Debug, Clone, Copy)]
-pub struct Material<'a> {
+pub struct SceneMaterial<'a> {
     /// Lighting model.
     pub shading: Shading,
     /// Base colour (multiplied by the texture when there is one).
@@ -165,9 +178,9 @@ pub struct Material<'a> {
     pub vertex_colors: bool,
 }
 
-impl Default for Material<'_> {
+impl Default for SceneMaterial<'_> {
     fn default() -> Self {
-        Material {
+        SceneMaterial {
             shading: Shading::Gouraud,
             color: Rgb888::new(255, 255, 255),
             alpha: 255,
@@ -190,7 +203,7 @@ pub struct Object<'a> {
     /// Model matrix (rotation, uniform scale and translation).
     pub model: Mat4F,
     /// Material.
-    pub material: Material<'a>,
+    pub material: SceneMaterial<'a>,
     /// Which faces are drawn.
     pub cull: CullMode,
     /// Whether the object is drawn into shadow maps.
@@ -199,9 +212,9 @@ pub struct Object<'a> {
     pub receives_shadow: bool,
 }
 
-/// A light source.
+/// Where a scene light is (`f32`, world space).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LightSource {
+pub enum SceneLightSource {
     /// A directional light travelling along `direction` (not necessarily normalised).
     Directional {
         /// The direction light travels.
@@ -214,11 +227,11 @@ pub enum LightSource {
     },
 }
 
-/// A light.
+/// A scene light: where it is, its 8-bit colour and whether it casts shadows.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Light {
+pub struct SceneLight {
     /// Directional or point.
-    pub source: LightSource,
+    pub source: SceneLightSource,
     /// Its colour.
     pub color: Rgb888,
     /// Whether it casts shadows (directional lights only: an orthographic shadow map).
@@ -279,9 +292,11 @@ pub enum AttributePrecision {
     Q21,
 }
 
-/// Shadow-map filtering.
+/// Shadow-map filtering, chosen at run time: each mode is one of the lookup's filter types
+/// ([`crate::shade::shadow::SingleTap`], [`crate::shade::shadow::Pcf2x2`],
+/// [`crate::shade::shadow::Pcf3x3`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ShadowFilter {
+pub enum ShadowFilterMode {
     /// One comparison.
     None,
     /// Percentage-closer filtering over 2x2 texels.
@@ -356,7 +371,7 @@ pub struct Settings {
     /// Shadow-map size (square, texels).
     pub shadow_map_size: u32,
     /// Shadow filter.
-    pub shadow_filter: ShadowFilter,
+    pub shadow_filter: ShadowFilterMode,
     /// Environment-map face size (square, texels).
     pub environment_size: u32,
     /// Effect switches.
@@ -377,7 +392,7 @@ impl Settings {
             precision: AttributePrecision::Q21,
             filter: FilterMode::Bilinear,
             shadow_map_size: 256,
-            shadow_filter: ShadowFilter::Pcf2x2,
+            shadow_filter: ShadowFilterMode::Pcf2x2,
             environment_size: 64,
             effects: Effects::ALL,
         }
@@ -390,7 +405,7 @@ pub struct Scene<'a> {
     /// The objects, drawn in this order within a pass.
     pub objects: &'a [Object<'a>],
     /// The lights.
-    pub lights: &'a [Light],
+    pub lights: &'a [SceneLight],
     /// Ambient light intensity, `0..=4` (S3: 0.15).
     pub ambient: f32,
     /// The camera.

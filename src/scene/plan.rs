@@ -249,7 +249,7 @@ impl Plan {
         if fx.shadows && any_caster && any_receiver {
             for (i, l) in scene.lights.iter().enumerate() {
                 if l.casts_shadow
-                    && matches!(l.source, super::LightSource::Directional { .. })
+                    && matches!(l.source, super::SceneLightSource::Directional { .. })
                     && shadow_light.is_none()
                 {
                     check_size("shadow map size", s.shadow_map_size)?;

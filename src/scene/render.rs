@@ -76,8 +76,8 @@ use crate::pipeline::{Renderer, Tile};
 use crate::shade::blend::Blend;
 use crate::shade::cubemap::{CubeMap, Face};
 use crate::shade::light::{
-    normalize, FlatLitFs, FlatLitVs, GouraudLitVs, Intensity, Light as LitLight, Lighting, Lights,
-    Material as LitMaterial, Transforms,
+    normalize, FlatLitFs, FlatLitVs, GouraudLitVs, Intensity, Light, Lighting, Lights, Material,
+    Transforms,
 };
 use crate::shade::perspective::{Affine, Exact, PerspectiveFs, PerspectiveMode, Subdivided};
 use crate::shade::shadow::{LightSpace, ShadowMap};
@@ -207,8 +207,8 @@ fn scene_lights(scene: &Scene<'_>) -> Result<Lights<K>, SceneError> {
     for l in scene.lights {
         let c = [l.color.r(), l.color.g(), l.color.b()].map(|c| c as f32 / 255.0);
         let light = match l.source {
-            super::LightSource::Directional { direction } => LitLight::directional(direction, c)?,
-            super::LightSource::Point { position } => LitLight::point(position, c)?,
+            super::SceneLightSource::Directional { direction } => Light::directional(direction, c)?,
+            super::SceneLightSource::Point { position } => Light::point(position, c)?,
         };
         lights.push(light)?;
     }
@@ -235,7 +235,7 @@ pub(crate) struct Surface<'s> {
     lighting: Lighting<K>,
     /// `A_c` raw Q16.16 intensity (the same for the three channels).
     ambient: u32,
-    shadow: Option<ShadowView<'s>>,
+    shadow: Option<ShadowLookup<'s>>,
     env: Option<EnvMap<'s>>,
     eye: [i32; 3],
     transforms: Transforms,
@@ -245,13 +245,13 @@ pub(crate) struct Surface<'s> {
 
 /// The shadow map as the shaders see it: the map, the light and the filter.
 #[derive(Clone, Copy)]
-pub(crate) struct ShadowView<'s> {
+pub(crate) struct ShadowLookup<'s> {
     map: crate::shade::shadow::ShadowView<'s>,
     light: LightSpace,
-    filter: super::ShadowFilter,
+    filter: super::ShadowFilterMode,
 }
 
-impl ShadowView<'_> {
+impl ShadowLookup<'_> {
     /// The light-space lanes of a model-space position (the world point the pass saw).
     #[inline]
     fn light_space(&self, model: &Mat4, p: Vec3) -> Option<[i32; 3]> {
@@ -262,12 +262,12 @@ impl ShadowView<'_> {
     /// Visibility `0..=255` at light-space lanes `ls` for a surface with `n·l` (Q16.16).
     #[inline]
     fn visibility(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
-        use crate::shade::shadow::{Nearest as One, Pcf2x2, Pcf3x3};
+        use crate::shade::shadow::{Pcf2x2, Pcf3x3, SingleTap};
         let ls = ls.map(Scalar::from_bits);
         (match self.filter {
-            super::ShadowFilter::None => self.map.visibility::<One>(&ls, n_dot_l),
-            super::ShadowFilter::Pcf2x2 => self.map.visibility::<Pcf2x2>(&ls, n_dot_l),
-            super::ShadowFilter::Pcf3x3 => self.map.visibility::<Pcf3x3>(&ls, n_dot_l),
+            super::ShadowFilterMode::None => self.map.visibility::<SingleTap>(&ls, n_dot_l),
+            super::ShadowFilterMode::Pcf2x2 => self.map.visibility::<Pcf2x2>(&ls, n_dot_l),
+            super::ShadowFilterMode::Pcf3x3 => self.map.visibility::<Pcf3x3>(&ls, n_dot_l),
         }) as u32
     }
 
@@ -604,7 +604,7 @@ struct View {
 }
 
 /// A draw ready to go: its plan and shaders' state for one view.
-struct Prepared<'s> {
+struct PreparedDraw<'s> {
     plan: DrawPlan,
     object: &'s Object<'s>,
     surface: Surface<'s>,
@@ -644,14 +644,14 @@ fn prepare<'s>(
     plan: &DrawPlan,
     view: &View,
     lights: &Lights<K>,
-    shadow: Option<ShadowView<'s>>,
+    shadow: Option<ShadowLookup<'s>>,
     env: Option<EnvMap<'s>>,
-) -> Result<Prepared<'s>, SceneError> {
+) -> Result<PreparedDraw<'s>, SceneError> {
     let o = &scene.objects[plan.object];
     let m = &o.material;
     let transforms = Transforms::new(&o.model, &view.vp)?;
     let eye = Vec3::from_f32(view.eye[0], view.eye[1], view.eye[2])?;
-    let lit = LitMaterial::new(
+    let lit = Material::new(
         m.color,
         1.0,
         m.specular as f32 / 255.0,
@@ -704,7 +704,7 @@ fn prepare<'s>(
     let dist = (c[0] - e[0]) * (c[0] - e[0])
         + (c[1] - e[1]) * (c[1] - e[1])
         + (c[2] - e[2]) * (c[2] - e[2]);
-    Ok(Prepared {
+    Ok(PreparedDraw {
         plan: *plan,
         object: o,
         surface,
@@ -747,7 +747,7 @@ where
 fn general<const N: usize, M, const H: u32, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    d: &Prepared<'_>,
+    d: &PreparedDraw<'_>,
     sort: Option<&mut [SortEntry]>,
 ) -> Result<u32, DrawError>
 where
@@ -769,7 +769,7 @@ where
 fn general_n<const N: usize, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    d: &Prepared<'_>,
+    d: &PreparedDraw<'_>,
     persp: (PerspectiveChoice, AttributePrecision),
     sort: Option<&mut [SortEntry]>,
 ) -> Result<u32, DrawError>
@@ -792,7 +792,7 @@ where
 fn draw_object<C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    d: &Prepared<'_>,
+    d: &PreparedDraw<'_>,
     persp: (PerspectiveChoice, AttributePrecision),
     sort: Option<&mut [SortEntry]>,
 ) -> Result<u32, DrawError>
@@ -846,7 +846,7 @@ where
 
 /// The draws of one view, ready: opaque ones first, then transparent ones back to front.
 struct Draws<'s> {
-    list: heapless::Vec<Prepared<'s>, { super::MAX_OBJECTS }>,
+    list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }>,
 }
 
 fn prepare_all<'s>(
@@ -854,11 +854,11 @@ fn prepare_all<'s>(
     plan: &Plan,
     view: &View,
     lights: &Lights<K>,
-    shadow: Option<ShadowView<'s>>,
+    shadow: Option<ShadowLookup<'s>>,
     envs: &[(usize, EnvMap<'s>)],
     skip: Option<usize>,
 ) -> Result<Draws<'s>, SceneError> {
-    let mut list: heapless::Vec<Prepared<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
+    let mut list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
     for d in &plan.draws {
         if Some(d.object) == skip {
             continue;
@@ -1063,13 +1063,13 @@ where
     };
 
     // 1. Shadow pass: an orthographic map fitted to the casters and receivers.
-    let mut shadow_view: Option<ShadowView<'_>> = None;
+    let mut shadow_view: Option<ShadowLookup<'_>> = None;
     if let Some(&Pass::Shadow { light, size, .. }) = plan
         .passes
         .iter()
         .find(|p| matches!(p, Pass::Shadow { .. }))
     {
-        if let super::LightSource::Directional { direction } = scene.lights[light].source {
+        if let super::SceneLightSource::Directional { direction } = scene.lights[light].source {
             let ls = shadow_light_space(scene, direction)?;
             let n = (size * size) as usize;
             let mut map =
@@ -1081,7 +1081,7 @@ where
             }
             stats.shadow_texels_written = map.stats().texels_written;
             stats.passes += 1;
-            shadow_view = Some(ShadowView {
+            shadow_view = Some(ShadowLookup {
                 map: map.into_view(),
                 light: ls,
                 filter: s.shadow_filter,

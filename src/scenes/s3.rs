@@ -425,8 +425,8 @@ use crate::scenes::sky::{fill_sky, SkyFaces, SKY_SIZE};
 use crate::mesh::{Indices, Mesh, MeshError};
 use crate::pipeline::CullMode;
 use crate::scene::{
-    Camera, Effects, Light, LightSource, Material, Object, Opacity, Reflection, Scene,
-    SceneTexture, Settings, Shading, TextureBinding, WrapMode,
+    Camera, Effects, Object, Opacity, Reflection, Scene, SceneLight, SceneLightSource,
+    SceneMaterial, SceneTexture, Settings, Shading, TextureBinding, WrapMode,
 };
 use crate::shade::cubemap::CubeMap;
 use crate::shade::texture::{format, Texture};
@@ -473,7 +473,7 @@ pub struct S3 {
     /// Floor, torus, ball, pane.
     pub objects: [Object<'static>; 4],
     /// The light.
-    pub lights: [Light; 1],
+    pub lights: [SceneLight; 1],
     /// Settings (320x240 in one tile, every knob at its default, `effects` as asked).
     pub settings: Settings,
 }
@@ -524,7 +524,7 @@ pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
     let pane = Mesh::new(&PANE_POSITIONS, Indices::U16(&PANE_INDICES))?
         .with_normals(&PANE_NORMALS)?
         .with_uvs(&PANE_UVS)?;
-    let object = |mesh: Mesh<'static>, material: Material<'static>| Object {
+    let object = |mesh: Mesh<'static>, material: SceneMaterial<'static>| Object {
         mesh,
         model: crate::math::Mat4F::IDENTITY,
         material,
@@ -543,30 +543,30 @@ pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
                 receives_shadow: true,
                 ..object(
                     floor,
-                    Material {
+                    SceneMaterial {
                         shading: Shading::Gouraud,
                         texture: Some(TextureBinding {
                             texture: SceneTexture::Rgb565(CHECKER),
                             wrap_u: WrapMode::Repeat,
                             wrap_v: WrapMode::Repeat,
                         }),
-                        ..Material::default()
+                        ..SceneMaterial::default()
                     },
                 )
             },
             object(
                 torus,
-                Material {
+                SceneMaterial {
                     shading: Shading::Phong,
                     color: TORUS_COLOR,
                     specular: 128,
                     shininess: TORUS_SHININESS,
-                    ..Material::default()
+                    ..SceneMaterial::default()
                 },
             ),
             object(
                 ball,
-                Material {
+                SceneMaterial {
                     shading: Shading::Phong,
                     color: BALL_COLOR,
                     specular: 128,
@@ -576,7 +576,7 @@ pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
                     } else {
                         Reflection::Static(&SKY)
                     },
-                    ..Material::default()
+                    ..SceneMaterial::default()
                 },
             ),
             Object {
@@ -584,7 +584,7 @@ pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
                 casts_shadow: false,
                 ..object(
                     pane,
-                    Material {
+                    SceneMaterial {
                         shading: Shading::Unlit,
                         texture: Some(TextureBinding {
                             texture: SceneTexture::Rgba8888(PANE),
@@ -592,13 +592,13 @@ pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
                             wrap_v: WrapMode::Clamp,
                         }),
                         opacity: Opacity::Blend,
-                        ..Material::default()
+                        ..SceneMaterial::default()
                     },
                 )
             },
         ],
-        lights: [Light {
-            source: LightSource::Directional {
+        lights: [SceneLight {
+            source: SceneLightSource::Directional {
                 direction: LIGHT_DIRECTION,
             },
             color: Rgb888::new(255, 255, 255),

@@ -14,9 +14,9 @@ use fixel::mesh::Mesh;
 use fixel::pipeline::CullMode;
 use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
-    Camera, DepthMode, Effects, FilterMode, Light, LightSource, Material, Object, Opacity,
-    PerspectiveChoice, Reflection, Scene, SceneError, SceneTexture, Settings, Shading,
-    ShadowFilter, TextureBinding, WrapMode,
+    Camera, DepthMode, Effects, FilterMode, Object, Opacity, PerspectiveChoice, Reflection, Scene,
+    SceneError, SceneLight, SceneLightSource, SceneMaterial, SceneTexture, Settings, Shading,
+    ShadowFilterMode, TextureBinding, WrapMode,
 };
 use fixel::shade::cubemap::CubeMap;
 use fixel::shade::texture::{format, Texture};
@@ -200,9 +200,9 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
     };
     s.shadow_map_size = shadow_map;
     s.shadow_filter = match o.shadow_filter.or(r.shadow_filter).unwrap_or_default() {
-        ShadowFilterName::None => ShadowFilter::None,
-        ShadowFilterName::Pcf2x2 => ShadowFilter::Pcf2x2,
-        ShadowFilterName::Pcf3x3 => ShadowFilter::Pcf3x3,
+        ShadowFilterName::None => ShadowFilterMode::None,
+        ShadowFilterName::Pcf2x2 => ShadowFilterMode::Pcf2x2,
+        ShadowFilterName::Pcf3x3 => ShadowFilterMode::Pcf3x3,
     };
     s.environment_size = environment;
     s.effects = Effects {
@@ -526,7 +526,7 @@ pub fn objects<'a>(
         out.push(Object {
             mesh: views.meshes[i],
             model: model(loaded, i, frame)?,
-            material: Material {
+            material: SceneMaterial {
                 shading: match m.shading {
                     ShadingName::Unlit => Shading::Unlit,
                     ShadingName::Flat => Shading::Flat,
@@ -584,7 +584,7 @@ pub fn check_transforms(loaded: &Loaded, scene: &Scene<'_>, frame: u32) -> Resul
 }
 
 /// The lights.
-pub fn lights(loaded: &Loaded) -> Vec<Light> {
+pub fn lights(loaded: &Loaded) -> Vec<SceneLight> {
     loaded
         .file
         .lights
@@ -593,10 +593,12 @@ pub fn lights(loaded: &Loaded) -> Vec<Light> {
         .map(|l| {
             let l = l.get_ref();
             let [r, g, b] = l.color.0;
-            Light {
+            SceneLight {
                 source: match l.kind {
-                    LightKind::Directional(direction) => LightSource::Directional { direction },
-                    LightKind::Point(position) => LightSource::Point { position },
+                    LightKind::Directional(direction) => {
+                        SceneLightSource::Directional { direction }
+                    }
+                    LightKind::Point(position) => SceneLightSource::Point { position },
                 },
                 color: Rgb888::new(r, g, b),
                 casts_shadow: l.shadows,
@@ -609,7 +611,7 @@ pub fn lights(loaded: &Loaded) -> Vec<Light> {
 pub fn scene<'a>(
     loaded: &Loaded,
     objects: &'a [Object<'a>],
-    lights: &'a [Light],
+    lights: &'a [SceneLight],
     settings: Settings,
 ) -> Scene<'a> {
     let c = &loaded.file.camera;

@@ -2,7 +2,7 @@
 //!
 //! **Input → output.** [`ShadowBias`] (a constant and a slope factor) and the receiver's `n·l`
 //! give the bias a lookup subtracts from the fragment's depth; a [`ShadowFilter`] type
-//! ([`Nearest`], [`Pcf2x2`], [`Pcf3x3`]) turns the lit/shadowed answers of its taps into a
+//! ([`SingleTap`], [`Pcf2x2`], [`Pcf3x3`]) turns the lit/shadowed answers of its taps into a
 //! visibility `0..=255`. The filter is chosen by type, so the lookup does not branch on it.
 //!
 //! # The bias
@@ -14,7 +14,7 @@
 //! slope_k = min(slope_unit · slope >> 8, 2^40)
 //! slope_unit = ceil((2^32 - 3·2^16) · ratio / size),  ratio = xy extent / depth extent (Q16.16, rounded up, + 2^-5)
 //! TAN[c] = ceil(256 · tan(acos(i / 256))), i = floor(256 · c), at most 8.0 (2048): an upper bound of tan θ
-//! REACH = ceil(256 · √2 · (k + 1/32)): k = 0.5 nearest, 1 for 2x2, 1.5 for 3x3
+//! REACH = ceil(256 · √2 · (k + 1/32)): k = 0.5 for one tap, 1 for 2x2, 1.5 for 3x3
 //! ```
 //!
 //! `c = n·l` (geometric normal, unit vector toward the light). A receiver plane at angle `θ`
@@ -117,9 +117,9 @@ pub trait ShadowFilter {
     fn filter(x8: i64, y8: i64, lit: impl Fn(i64, i64) -> bool) -> u8;
 }
 
-/// No filtering: the nearest texel (visibility 0 or 255).
+/// One tap, no filtering: the texel under the sample point (visibility 0 or 255).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Nearest;
+pub struct SingleTap;
 
 /// 2x2 percentage-closer filtering, bilinearly weighted (8-bit weights): a smooth penumbra one
 /// texel wide.
@@ -130,7 +130,7 @@ pub struct Pcf2x2;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Pcf3x3;
 
-impl ShadowFilter for Nearest {
+impl ShadowFilter for SingleTap {
     const REACH_Q8: u64 = 193;
     const ROWS_AROUND: u32 = 0;
     #[inline(always)]
@@ -215,7 +215,7 @@ mod tests {
     #[test]
     fn reach_constants_follow_their_formula() {
         let reach = |k: f64| (256.0 * 2f64.sqrt() * (k + 1.0 / 32.0)).ceil() as u64;
-        assert_eq!(Nearest::REACH_Q8, reach(0.5));
+        assert_eq!(SingleTap::REACH_Q8, reach(0.5));
         assert_eq!(Pcf2x2::REACH_Q8, reach(1.0));
         assert_eq!(Pcf3x3::REACH_Q8, reach(1.5));
         for (k, v) in NINTHS.iter().enumerate() {

@@ -22,7 +22,7 @@
 //! |---|---|
 //! | [`light_space`] | [`LightSpace`]: the light's orthographic view fitted to the bounds, the light-space lanes |
 //! | [`pass`] | [`ShadowMap`], [`CasterVs`]: the caster pass into caller texels, bands, RAM |
-//! | [`filter`] | [`ShadowBias`], [`ShadowFilter`] and its filters [`Nearest`], [`Pcf2x2`], [`Pcf3x3`] |
+//! | [`filter`] | [`ShadowBias`], [`ShadowFilter`] and its filters [`SingleTap`], [`Pcf2x2`], [`Pcf3x3`] |
 //! | [`view`] | [`ShadowView`]: the lookup, its depth compare and visibility |
 //!
 //! Every item is re-exported here (`fixel::shade::shadow::ShadowMap`).
@@ -45,7 +45,7 @@ pub mod light_space;
 pub mod pass;
 pub mod view;
 
-pub use filter::{Nearest, Pcf2x2, Pcf3x3, ShadowBias, ShadowFilter};
+pub use filter::{Pcf2x2, Pcf3x3, ShadowBias, ShadowFilter, SingleTap};
 pub use light_space::{LightSpace, MAX_HALF_EXTENT};
 pub use pass::{CasterVs, ShadowMap, ShadowStats};
 pub use view::ShadowView;

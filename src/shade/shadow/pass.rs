@@ -137,7 +137,7 @@ impl ShadowStats {
 /// use fixel::math::{Mat4, Scalar, Vec3};
 /// use fixel::mesh::{Indices, Mesh};
 /// use fixel::pipeline::CullMode;
-/// use fixel::shade::shadow::{LightSpace, Nearest, Pcf2x2, ShadowMap};
+/// use fixel::shade::shadow::{LightSpace, SingleTap, Pcf2x2, ShadowMap};
 ///
 /// // A unit quad at height 1 facing up, lit from above; bounds: a sphere of radius 4.
 /// static QUAD: [Vec3; 4] = [
@@ -158,7 +158,7 @@ impl ShadowStats {
 /// let up = Scalar::ONE; // n·l of a floor facing the light
 /// let under = sun.lanes(Vec3::from_f32(0.0, 0.0, 0.0).unwrap());
 /// let beside = sun.lanes(Vec3::from_f32(2.0, 0.0, 0.0).unwrap());
-/// assert_eq!(map.visibility::<Nearest>(&under, up), 0);
+/// assert_eq!(map.visibility::<SingleTap>(&under, up), 0);
 /// // The pass is over: a shared, `Copy` view for fragment shaders.
 /// let view = map.into_view();
 /// assert_eq!(view.visibility::<Pcf2x2>(&beside, up), 255);

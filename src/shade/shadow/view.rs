@@ -62,16 +62,16 @@ impl ShadowView<'_> {
     ///
     /// ```
     /// use fixel::math::Scalar;
-    /// use fixel::shade::shadow::{LightSpace, Nearest, Pcf3x3, ShadowMap};
+    /// use fixel::shade::shadow::{LightSpace, SingleTap, Pcf3x3, ShadowMap};
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// let mut texels = [0u16; 64 * 64];
     /// let map = ShadowMap::new(&mut texels, 64, sun).unwrap();
     /// // Facing the light: the constant alone, 4 units.
     /// let view = map.view();
-    /// assert_eq!(view.depth_bias::<Nearest>(Scalar::ONE), 4 << 16);
+    /// assert_eq!(view.depth_bias::<SingleTap>(Scalar::ONE), 4 << 16);
     /// // Wider filters and steeper receivers need more.
     /// let half = Scalar::from_num(0.5);
-    /// assert!(view.depth_bias::<Pcf3x3>(half) > view.depth_bias::<Nearest>(half));
+    /// assert!(view.depth_bias::<Pcf3x3>(half) > view.depth_bias::<SingleTap>(half));
     /// ```
     #[inline(always)]
     pub fn depth_bias<F: ShadowFilter>(&self, n_dot_l: Scalar) -> u64 {
@@ -113,12 +113,12 @@ impl ShadowView<'_> {
     ///
     /// ```
     /// use fixel::math::Scalar;
-    /// use fixel::shade::shadow::{LightSpace, Nearest, Pcf3x3, ShadowMap};
+    /// use fixel::shade::shadow::{LightSpace, SingleTap, Pcf3x3, ShadowMap};
     /// let sun = LightSpace::directional_sphere([0.0, -1.0, 0.0], [0.0; 3], 4.0).unwrap();
     /// let mut texels = [0u16; 64 * 64];
     /// let map = ShadowMap::new(&mut texels, 64, sun).unwrap();
     /// let (a, b) = (Scalar::from_bits(1 << 22), Scalar::from_bits(1 << 23)); // 1/4 .. 1/2
-    /// assert_eq!(map.view().rows_for::<Nearest>(a, b), 16..33);
+    /// assert_eq!(map.view().rows_for::<SingleTap>(a, b), 16..33);
     /// assert_eq!(map.view().rows_for::<Pcf3x3>(a, b), 15..34);
     /// ```
     pub fn rows_for<F: ShadowFilter>(&self, v_min: Scalar, v_max: Scalar) -> Range<u32> {
