@@ -10,7 +10,7 @@
 //! Include a generated file as its own module: `mod checker { include!("checker.rs"); }`.
 //! The committed example output in `firmware/common/src/baked/` is made with
 //! `cargo run --example bake_assets -- tests/data/checker.png tests/data/quad.obj firmware/common/src/baked`.
-use fixel::host::assets::{bake_mesh, bake_name, bake_texture, Image, MeshData, TexelFormat};
+use fixel::host::assets::{bake_mesh, bake_name, bake_texture, Image, MeshData, TexelEncoding};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -18,21 +18,28 @@ fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("bake_assets: {e}");
+            // The error and its causes, each after a ": ".
+            let mut message = e.to_string();
+            let mut cause = e.source();
+            while let Some(c) = cause {
+                message = format!("{message}: {c}");
+                cause = c.source();
+            }
+            eprintln!("bake_assets: {message}");
             ExitCode::FAILURE
         }
     }
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
-    let mut format = TexelFormat::Rgb565;
+    let mut format = TexelEncoding::Rgb565;
     let mut positional = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         if arg == "--format" {
             let name = args.next().ok_or("--format needs a value")?;
-            format =
-                TexelFormat::from_name(&name).ok_or_else(|| format!("unknown format {name:?}"))?;
+            format = TexelEncoding::from_name(&name)
+                .ok_or_else(|| format!("unknown format {name:?}"))?;
         } else {
             positional.push(PathBuf::from(arg));
         }

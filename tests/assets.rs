@@ -5,8 +5,8 @@
 use embedded_graphics_core::pixelcolor::raw::{RawData, RawU16};
 use embedded_graphics_core::pixelcolor::{Gray8, GrayColor, Rgb565, Rgb888};
 use fixel::host::assets::{
-    bake_mesh, bake_name, bake_texture, AssetError, Image, MeshData, ObjAttribute, TexelFormat,
-    Texels, MAX_TEXTURE_SIZE,
+    bake_mesh, bake_name, bake_texture, BakeNameError, Image, ImageError, MeshData, ObjAttribute,
+    ObjError, PngError, TexelEncoding, Texels, TooManyColors, MAX_TEXTURE_SIZE,
 };
 use fixel::math::{FloatError, Scalar, Vec3};
 use fixel::mesh::Indices;
@@ -119,7 +119,7 @@ fn decode_png_from_bytes_names_the_label() {
     let image = Image::decode_png(&bytes, "in-memory checker").unwrap();
     assert_eq!(image.pixels(), &checker_rgba()[..]);
     let err = Image::decode_png(&bytes[..40], "in-memory checker").unwrap_err();
-    assert!(matches!(err, AssetError::PngDecode { .. }), "{err:?}");
+    assert!(matches!(err, PngError::Decode { .. }), "{err:?}");
     assert!(err
         .to_string()
         .starts_with("in-memory checker: not a valid PNG"));
@@ -132,7 +132,7 @@ fn image_size_limits() {
     for (w, h) in [(0, 1), (1, 0), (max + 1, 1), (1, max + 1)] {
         let err = Image::from_rgba(w, h, vec![], "sized").unwrap_err();
         assert!(
-            matches!(err, AssetError::ImageSize { width, height, .. } if (width, height) == (w, h)),
+            matches!(err, ImageError::Size { width, height, .. } if (width, height) == (w, h)),
             "{err:?}"
         );
     }
@@ -141,7 +141,7 @@ fn image_size_limits() {
     let err = Image::from_rgba(2, 2, vec![[0; 4]; 3], "short").unwrap_err();
     assert!(matches!(
         err,
-        AssetError::PixelCount {
+        ImageError::PixelCount {
             expected: 4,
             actual: 3,
             ..
@@ -159,7 +159,7 @@ fn image_size_limits() {
     let err = Image::load_png(&path).unwrap_err();
     assert!(matches!(
         err,
-        AssetError::ImageSize {
+        PngError::Size {
             width: 4097,
             height: 1,
             ..
@@ -172,7 +172,7 @@ fn image_size_limits() {
 // Texel formats
 // ------------------------------------------------------------------------------------------
 
-fn one(p: [u8; 4], format: TexelFormat) -> Texels {
+fn one(p: [u8; 4], format: TexelEncoding) -> Texels {
     Image::from_rgba(1, 1, vec![p], "px")
         .unwrap()
         .to_texture(format)
@@ -193,7 +193,7 @@ fn rgb565_known_values() {
     ];
     for (p, want) in cases {
         assert_eq!(
-            one(p, TexelFormat::Rgb565),
+            one(p, TexelEncoding::Rgb565),
             Texels::Rgb565(vec![want]),
             "{p:?}"
         );
@@ -216,7 +216,7 @@ fn rgb565_matches_embedded_graphics_for_every_channel_value() {
     let n = pixels.len() as u32;
     let t = Image::from_rgba(n, 1, pixels.clone(), "sweep")
         .unwrap()
-        .to_texture(TexelFormat::Rgb565)
+        .to_texture(TexelEncoding::Rgb565)
         .unwrap();
     let want: Vec<u16> = pixels.iter().map(|p| eg565(p[0], p[1], p[2])).collect();
     assert_eq!(t.texels(), &Texels::Rgb565(want));
@@ -226,11 +226,11 @@ fn rgb565_matches_embedded_graphics_for_every_channel_value() {
 fn gray8_matches_embedded_graphics_luma() {
     // (77 r + 150 g + 29 b + 128) >> 8: (255, 128, 0) -> (19635 + 19200 + 128) >> 8 = 152.
     assert_eq!(
-        one([255, 128, 0, 255], TexelFormat::Gray8),
+        one([255, 128, 0, 255], TexelEncoding::Gray8),
         Texels::Gray8(vec![152])
     );
     assert_eq!(
-        one([255, 255, 255, 0], TexelFormat::Gray8),
+        one([255, 255, 255, 0], TexelEncoding::Gray8),
         Texels::Gray8(vec![255])
     );
     let pixels: Vec<[u8; 4]> = (0..=255u8)
@@ -245,7 +245,7 @@ fn gray8_matches_embedded_graphics_luma() {
         .collect();
     let t = Image::from_rgba(pixels.len() as u32, 1, pixels.clone(), "sweep")
         .unwrap()
-        .to_texture(TexelFormat::Gray8)
+        .to_texture(TexelEncoding::Gray8)
         .unwrap();
     let want: Vec<u8> = pixels
         .iter()
@@ -266,11 +266,11 @@ fn gray8_matches_embedded_graphics_luma() {
 fn byte_formats_copy_channels() {
     let p = [255, 128, 0, 77];
     assert_eq!(
-        one(p, TexelFormat::Rgb888),
+        one(p, TexelEncoding::Rgb888),
         Texels::Rgb888(vec![255, 128, 0])
     );
     assert_eq!(
-        one(p, TexelFormat::Rgba8888),
+        one(p, TexelEncoding::Rgba8888),
         Texels::Rgba8888(vec![255, 128, 0, 77])
     );
 }
@@ -287,7 +287,7 @@ fn argb4444_known_values() {
     ];
     for (p, want) in cases {
         assert_eq!(
-            one(p, TexelFormat::Argb4444),
+            one(p, TexelEncoding::Argb4444),
             Texels::Argb4444(vec![want]),
             "{p:?}"
         );
@@ -297,7 +297,7 @@ fn argb4444_known_values() {
 #[test]
 fn palette8_orders_colours_by_first_appearance() {
     let image = Image::load_png(data("checker.png")).unwrap();
-    let t = image.to_texture(TexelFormat::Palette8).unwrap();
+    let t = image.to_texture(TexelEncoding::Palette8).unwrap();
     let palette = vec![
         [255, 0, 0, 255],
         [0, 255, 0, 255],
@@ -319,7 +319,7 @@ fn palette8_accepts_256_colours_and_rejects_257() {
         |n: u32| -> Vec<[u8; 4]> { (0..n).map(|i| [i as u8, (i >> 8) as u8, 7, 255]).collect() };
     let t = Image::from_rgba(256, 1, colours(256), "p256")
         .unwrap()
-        .to_texture(TexelFormat::Palette8)
+        .to_texture(TexelEncoding::Palette8)
         .unwrap();
     let Texels::Palette8 { indices, palette } = t.texels() else {
         panic!("not a palette")
@@ -334,11 +334,8 @@ fn palette8_accepts_256_colours_and_rejects_257() {
     let path = tmp("many_colours.png");
     fixel::host::write_png(&path, 17, 16, &rgb).unwrap();
     let image = Image::load_png(&path).unwrap();
-    let err = image.to_texture(TexelFormat::Palette8).unwrap_err();
-    assert!(
-        matches!(err, AssetError::TooManyColors { found: 257, .. }),
-        "{err:?}"
-    );
+    let err = image.to_texture(TexelEncoding::Palette8).unwrap_err();
+    assert!(matches!(err, TooManyColors { found: 257, .. }), "{err:?}");
     let msg = err.to_string();
     assert!(
         msg.starts_with(&format!(
@@ -348,20 +345,20 @@ fn palette8_accepts_256_colours_and_rejects_257() {
         "{msg}"
     );
     // Other formats do not care.
-    assert!(image.to_texture(TexelFormat::Rgb565).is_ok());
+    assert!(image.to_texture(TexelEncoding::Rgb565).is_ok());
 }
 
 #[test]
 fn formats_sizes_and_names() {
     let image = Image::load_png(data("checker.png")).unwrap();
     let bytes = [32, 48, 16, 64, 32, 16 + 32];
-    for (format, want) in TexelFormat::ALL.into_iter().zip(bytes) {
+    for (format, want) in TexelEncoding::ALL.into_iter().zip(bytes) {
         let t = image.to_texture(format).unwrap();
         assert_eq!((t.width(), t.height(), t.format()), (4, 4, format));
         assert_eq!(t.flash_bytes(), want, "{format:?}");
-        assert_eq!(TexelFormat::from_name(format.name()), Some(format));
+        assert_eq!(TexelEncoding::from_name(format.name()), Some(format));
     }
-    assert_eq!(TexelFormat::from_name("rgb555"), None);
+    assert_eq!(TexelEncoding::from_name("rgb555"), None);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -468,7 +465,7 @@ fn read_obj_from_a_reader() {
 // Errors
 // ------------------------------------------------------------------------------------------
 
-fn message_names(err: &AssetError, path: &Path) -> String {
+fn message_names(err: &dyn std::error::Error, path: &Path) -> String {
     let msg = err.to_string();
     assert!(
         msg.starts_with(&format!("{}: ", path.display())),
@@ -482,13 +479,13 @@ fn missing_files_are_io_errors() {
     let path = data("no-such-file.png");
     let err = Image::load_png(&path).unwrap_err();
     assert!(
-        matches!(&err, AssetError::Io { error, .. } if error.kind() == std::io::ErrorKind::NotFound)
+        matches!(&err, PngError::Io { error, .. } if error.kind() == std::io::ErrorKind::NotFound)
     );
     message_names(&err, &path);
     assert!(std::error::Error::source(&err).is_some());
     let path = data("no-such-file.obj");
     let err = MeshData::load_obj(&path).unwrap_err();
-    assert!(matches!(err, AssetError::Io { .. }));
+    assert!(matches!(err, ObjError::Io { .. }));
     message_names(&err, &path);
 }
 
@@ -497,10 +494,7 @@ fn truncated_and_garbage_png_are_decode_errors() {
     for name in ["truncated.png", "garbage.png"] {
         let path = data(name);
         let err = Image::load_png(&path).unwrap_err();
-        assert!(
-            matches!(err, AssetError::PngDecode { .. }),
-            "{name}: {err:?}"
-        );
+        assert!(matches!(err, PngError::Decode { .. }), "{name}: {err:?}");
         let msg = message_names(&err, &path);
         assert!(msg.contains("not a valid PNG"), "{msg}");
     }
@@ -513,7 +507,7 @@ fn obj_with_bad_index_names_line_and_index() {
     assert!(
         matches!(
             err,
-            AssetError::IndexOutOfRange {
+            ObjError::IndexOutOfRange {
                 line: 5,
                 attribute: ObjAttribute::Position,
                 index: 4,
@@ -568,7 +562,7 @@ fn obj_with_bad_index_names_line_and_index() {
         let err = MeshData::parse_obj(text, "case.obj").unwrap_err();
         let want_line = text.lines().count();
         assert!(
-            matches!(err, AssetError::IndexOutOfRange { line, attribute, index, count, .. }
+            matches!(err, ObjError::IndexOutOfRange { line, attribute, index, count, .. }
                 if line == want_line && attribute == attr && index == idx && count == n),
             "{text:?}: {err:?}"
         );
@@ -577,7 +571,7 @@ fn obj_with_bad_index_names_line_and_index() {
     let err = MeshData::parse_obj("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n", "late.obj").unwrap_err();
     assert!(matches!(
         err,
-        AssetError::IndexOutOfRange {
+        ObjError::IndexOutOfRange {
             line: 3,
             index: 3,
             count: 2,
@@ -593,7 +587,7 @@ fn obj_with_nan_names_line_and_vertex() {
     assert!(
         matches!(
             err,
-            AssetError::BadCoordinate {
+            ObjError::BadCoordinate {
                 line: Some(3),
                 attribute: ObjAttribute::Position,
                 element: 2,
@@ -658,7 +652,7 @@ fn obj_with_nan_names_line_and_vertex() {
     for (text, want_line, attr, n, e) in cases {
         let err = MeshData::parse_obj(&text, "case.obj").unwrap_err();
         assert!(
-            matches!(err, AssetError::BadCoordinate { line: Some(l), attribute, element, error, .. }
+            matches!(err, ObjError::BadCoordinate { line: Some(l), attribute, element, error, .. }
                 if l == want_line && attribute == attr && element == n && error == e),
             "{text:?}: {err:?}"
         );
@@ -673,12 +667,12 @@ fn obj_with_nan_names_line_and_vertex() {
 fn empty_obj_is_an_empty_mesh() {
     let path = data("empty.obj");
     let err = MeshData::load_obj(&path).unwrap_err();
-    assert!(matches!(err, AssetError::EmptyMesh { .. }), "{err:?}");
+    assert!(matches!(err, ObjError::EmptyMesh { .. }), "{err:?}");
     assert!(message_names(&err, &path).ends_with("the mesh has no triangle"));
     for text in ["", "# nothing\n", "v 0 0 0\nl 1 1\n"] {
         let err = MeshData::parse_obj(text, "e.obj").unwrap_err();
         assert!(
-            matches!(err, AssetError::EmptyMesh { .. }),
+            matches!(err, ObjError::EmptyMesh { .. }),
             "{text:?}: {err:?}"
         );
     }
@@ -712,14 +706,14 @@ fn tobj_parse_errors_carry_the_line() {
     for (text, want_line, want) in cases {
         let err = MeshData::parse_obj(text, "p.obj").unwrap_err();
         assert!(
-            matches!(&err, AssetError::ObjParse { line: Some(l), message, .. } if *l == want_line && message == want),
+            matches!(&err, ObjError::Parse { line: Some(l), message, .. } if *l == want_line && message == want),
             "{text:?}: {err:?}"
         );
         assert_eq!(err.to_string(), format!("p.obj: line {want_line}: {want}"));
     }
     let err = MeshData::read_obj(&b"v 0 0 0\nv 1 \xFF 0\n"[..], "bin.obj").unwrap_err();
     assert!(
-        matches!(err, AssetError::ObjParse { line: Some(2), .. }),
+        matches!(err, ObjError::Parse { line: Some(2), .. }),
         "{err:?}"
     );
     assert_eq!(err.to_string(), "bin.obj: line 2: not UTF-8 text");
@@ -732,7 +726,7 @@ fn normals_or_uvs_on_some_vertices_only_is_an_error() {
     assert!(
         matches!(
             err,
-            AssetError::MissingAttribute {
+            ObjError::MissingAttribute {
                 attribute: ObjAttribute::TexCoord,
                 present: 2,
                 vertices: 3,
@@ -749,7 +743,7 @@ fn normals_or_uvs_on_some_vertices_only_is_an_error() {
     let err = MeshData::parse_obj(text, "mixed.obj").unwrap_err();
     assert!(matches!(
         err,
-        AssetError::MissingAttribute {
+        ObjError::MissingAttribute {
             attribute: ObjAttribute::Normal,
             present: 2,
             ..
@@ -777,7 +771,7 @@ fn baked_texture_golden() {
         "tiny",
     )
     .unwrap();
-    let rgb565 = bake_texture("TINY", &image.to_texture(TexelFormat::Rgb565).unwrap()).unwrap();
+    let rgb565 = bake_texture("TINY", &image.to_texture(TexelEncoding::Rgb565).unwrap()).unwrap();
     assert_eq!(
         rgb565,
         "\
@@ -795,7 +789,8 @@ pub static TINY_TEXELS: [u16; 6] = [
 ];
 "
     );
-    let palette = bake_texture("TINY", &image.to_texture(TexelFormat::Palette8).unwrap()).unwrap();
+    let palette =
+        bake_texture("TINY", &image.to_texture(TexelEncoding::Palette8).unwrap()).unwrap();
     assert_eq!(
         palette,
         "\
@@ -817,7 +812,7 @@ pub static TINY_TEXELS: [u8; 6] = [
 ];
 "
     );
-    let rgb888 = bake_texture("TINY", &image.to_texture(TexelFormat::Rgb888).unwrap()).unwrap();
+    let rgb888 = bake_texture("TINY", &image.to_texture(TexelEncoding::Rgb888).unwrap()).unwrap();
     assert!(rgb888.ends_with(
         "pub static TINY_TEXELS: [u8; 18] = [
     0xFF, 0x80, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0x80, 0x00,
@@ -897,12 +892,12 @@ fn index_width_switches_to_u32_past_65536_vertices() {
 fn bake_names_are_checked() {
     let t = Image::from_rgba(1, 1, vec![[0; 4]], "n")
         .unwrap()
-        .to_texture(TexelFormat::Gray8)
+        .to_texture(TexelEncoding::Gray8)
         .unwrap();
     for bad in ["", "_", "floor", "9LIVES", "A-B", "ÄPFEL"] {
         let err = bake_texture(bad, &t).unwrap_err();
         assert!(
-            matches!(&err, AssetError::InvalidName { name } if name == bad),
+            matches!(&err, BakeNameError { name } if name == bad),
             "{bad:?}"
         );
     }
@@ -919,7 +914,7 @@ fn bake_names_are_checked() {
 fn committed_baked_pair_is_current_and_round_trips() {
     let texture = Image::load_png(data("checker.png"))
         .unwrap()
-        .to_texture(TexelFormat::Rgb565)
+        .to_texture(TexelEncoding::Rgb565)
         .unwrap();
     assert_eq!(
         bake_texture("CHECKER", &texture).unwrap(),

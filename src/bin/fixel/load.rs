@@ -6,7 +6,7 @@ use crate::schema::{
     MaterialTable, MeshTable, ObjectTable, ReflectionName, SceneFile, TexelFormatName, TextureTable,
 };
 use embedded_graphics_core::pixelcolor::Rgb888;
-use fixel::host::assets::{AssetError, Image, MeshData, TexelFormat, Texels, TextureData};
+use fixel::host::assets::{Image, MeshData, TexelEncoding, Texels, TextureData};
 use fixel::host::primitives::{Cube, Plane, PrimitiveMesh, Quad, Sphere, Torus};
 use fixel::math::Vec3;
 use fixel::mesh::{Mesh, MeshError};
@@ -140,8 +140,16 @@ pub fn parse(source: &Source) -> Result<SceneFile, CliError> {
     })
 }
 
-fn asset(e: AssetError) -> CliError {
-    CliError::new(Exit::Asset, e.to_string())
+/// An asset error with its causes, each after a `": "` (`floor.png: cannot read: No such file
+/// or directory (os error 2)`).
+fn asset(e: &dyn std::error::Error) -> CliError {
+    let mut message = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        message = format!("{message}: {c}");
+        cause = c.source();
+    }
+    CliError::new(Exit::Asset, message)
 }
 
 /// Names where in the scene file an asset was named: `(scene.toml:12:7, objects[0].mesh)`.
@@ -167,7 +175,7 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
         MeshTable::Obj(file) => {
             let path = relative_to(&source.path, file);
             let data = MeshData::load_obj(&path).map_err(|e| {
-                let mut err = asset(e);
+                let mut err = asset(&e);
                 err.message = format!(
                     "{}\n  {}",
                     err.message,
@@ -274,21 +282,21 @@ fn build_primitive(
     }
 }
 
-fn texel_format(name: TexelFormatName) -> TexelFormat {
+fn texel_format(name: TexelFormatName) -> TexelEncoding {
     match name {
-        TexelFormatName::Rgb565 => TexelFormat::Rgb565,
-        TexelFormatName::Rgb888 => TexelFormat::Rgb888,
-        TexelFormatName::Gray8 => TexelFormat::Gray8,
-        TexelFormatName::Rgba8888 => TexelFormat::Rgba8888,
-        TexelFormatName::Argb4444 => TexelFormat::Argb4444,
-        TexelFormatName::Palette8 => TexelFormat::Palette8,
+        TexelFormatName::Rgb565 => TexelEncoding::Rgb565,
+        TexelFormatName::Rgb888 => TexelEncoding::Rgb888,
+        TexelFormatName::Gray8 => TexelEncoding::Gray8,
+        TexelFormatName::Rgba8888 => TexelEncoding::Rgba8888,
+        TexelFormatName::Argb4444 => TexelEncoding::Argb4444,
+        TexelFormatName::Palette8 => TexelEncoding::Palette8,
     }
 }
 
 fn load_texture(source: &Source, i: usize, t: &TextureTable) -> Result<TextureData, CliError> {
     let path = relative_to(&source.path, t.file.get_ref());
     let key = format!("objects[{i}].material.texture.file");
-    let with_origin = |e: AssetError| {
+    let with_origin = |e: &dyn std::error::Error| {
         let mut err = asset(e);
         err.message = format!(
             "{}\n  {}",
@@ -297,13 +305,13 @@ fn load_texture(source: &Source, i: usize, t: &TextureTable) -> Result<TextureDa
         );
         err
     };
-    let image = Image::load_png(&path).map_err(with_origin)?;
+    let image = Image::load_png(&path).map_err(|e| with_origin(&e))?;
     let format = match t.format {
         Some(f) => texel_format(f),
-        None if image.pixels().iter().any(|p| p[3] != 255) => TexelFormat::Rgba8888,
-        None => TexelFormat::Rgb565,
+        None if image.pixels().iter().any(|p| p[3] != 255) => TexelEncoding::Rgba8888,
+        None => TexelEncoding::Rgb565,
     };
-    image.to_texture(format).map_err(with_origin)
+    image.to_texture(format).map_err(|e| with_origin(&e))
 }
 
 fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<CubeFaces>, CliError> {
@@ -336,7 +344,7 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
             for (k, file) in list.iter().enumerate() {
                 let path = relative_to(&source.path, file.get_ref());
                 let image = Image::load_png(&path).map_err(|e| {
-                    let mut err = asset(e);
+                    let mut err = asset(&e);
                     err.message = format!("{}\n  {}", err.message, named_at(source, &file.span(), &key));
                     err
                 })?;
@@ -353,7 +361,7 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
                     ));
                 }
                 side = Some(w);
-                let tex = image.to_texture(TexelFormat::Rgb565).map_err(asset)?;
+                let tex = image.to_texture(TexelEncoding::Rgb565).map_err(|e| asset(&e))?;
                 if let Texels::Rgb565(t) = tex.texels() {
                     faces[k] = t.clone();
                 }
