@@ -1131,8 +1131,20 @@ fn model_apply(m: &Mat4F, p: [f64; 3], w: f64) -> [f64; 3] {
 /// A UV sphere of 64 stacks x 64 slices, normals = positions.
 const FINE_V: usize = 2 + 63 * 64;
 const FINE_T: usize = 2 * 64 + 62 * 64 * 2;
-static FINE_POS: [Vec3; FINE_V] = fixel::scenes::uv_sphere_positions::<64, 64, FINE_V>(1.0);
-static FINE_IDX: [[u16; 3]; FINE_T] = fixel::scenes::uv_sphere_indices::<64, 64, FINE_T>();
+static FINE: fixel::mesh::generate::MeshArrays<FINE_V, FINE_T> = {
+    use fixel::mesh::generate::{MeshArrays, Shape, Sphere};
+    let fine = Sphere {
+        stacks: 64,
+        slices: 64,
+        ..Sphere::DEFAULT
+    };
+    match MeshArrays::generate(&Shape::Sphere(fine)) {
+        Ok(m) => m,
+        Err(_) => panic!("a valid sphere"),
+    }
+};
+static FINE_POS: &[Vec3; FINE_V] = &FINE.positions;
+static FINE_IDX: &[[u16; 3]; FINE_T] = &FINE.indices;
 
 /// Phong on a sphere: the brightest pixel of a specular-only render is the pixel whose centre
 /// sees the point of the exact sphere where `n·h` is largest (computed by casting a ray
@@ -1141,9 +1153,9 @@ static FINE_IDX: [[u16; 3]; FINE_T] = fixel::scenes::uv_sphere_indices::<64, 64,
 #[test]
 fn phong_highlight_is_where_n_dot_h_is_largest() {
     let (w, h) = (128u32, 128u32);
-    let mesh = Mesh::new(&FINE_POS, Indices::U16(&FINE_IDX))
+    let mesh = Mesh::new(FINE_POS, Indices::U16(FINE_IDX))
         .unwrap()
-        .with_normals(&FINE_POS)
+        .with_normals(FINE_POS)
         .unwrap();
     let eye = [0.0f32, 0.0, 3.0];
     let vp_m = camera(eye, [0.0; 3], w, h);

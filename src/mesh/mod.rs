@@ -6,6 +6,8 @@
 //! [`Mesh::triangle_count`] / [`Mesh::vertex_count`], and the pipeline indexes without checks
 //! that could panic (it still uses `get` so that a logic error can never become a panic).
 
+pub mod generate;
+
 use crate::math::{Scalar, Vec3};
 use embedded_graphics_core::pixelcolor::Rgb888;
 

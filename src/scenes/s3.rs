@@ -1,7 +1,8 @@
-//! Benchmark scene S3 `effects` (shared/SCENES.md): every effect of the pipeline in one view.
+//! Benchmark scene S3 `effects` (`docs/scenes.md`): every effect of the pipeline in one view.
 //!
 //! All geometry is in **world space** (the model matrix of every object is the identity), as
-//! `const`-generated `static`s (flash on a microcontroller):
+//! `static`s generated at compile time by [`crate::mesh::generate`] (flash on a
+//! microcontroller):
 //!
 //! | object | vertices | triangles | attributes | material |
 //! |---|---:|---:|---|---|
@@ -13,7 +14,7 @@
 //! - **Torus**: vertex `24·i + j` at `φ = 2π·i/48` around the ring (in the `xz`-plane) and
 //!   `θ = 2π·j/24` around the tube: `C + ((R + r cos θ) cos φ, r sin θ, (R + r cos θ) sin φ)`,
 //!   normal `(cos θ cos φ, sin θ, cos θ sin φ)`.
-//! - **Pane**: SCENES.md puts it at `x = -1.3`, `y` from -1 to 0, `z` from 0.4 to 1.4,
+//! - **Pane**: `docs/scenes.md` puts it at `x = -1.3`, `y` from -1 to 0, `z` from 0.4 to 1.4,
 //!   "rotated to face the camera". We rotate the quad about its vertical centre line
 //!   (`x = -1.3, z = 0.9`) so that its normal points at the eye's horizontal position:
 //!   `n = normalize(1.3, 0, 2.6)`; it keeps its 1x1 size and `y` range.
@@ -27,8 +28,8 @@
 //!
 //! Every triangle is counter-clockwise seen from its front (tested).
 
-use super::{q16, sin_cos_f64, uv_sphere_indices, uv_sphere_positions};
 use crate::math::{Scalar, Vec3};
+use crate::mesh::generate::{MeshArrays, Plane, Quad, Shape, Sphere, Torus};
 use embedded_graphics_core::pixelcolor::Rgb888;
 
 /// Output width.
@@ -84,194 +85,75 @@ pub const CHECKER_SIZE: usize = 64;
 /// Pane texture size (square).
 pub const PANE_SIZE: usize = 32;
 
-const fn v3(x: f64, y: f64, z: f64) -> Vec3 {
-    Vec3::from_bits(q16(x), q16(y), q16(z))
-}
+/// The floor: 6 x 6 at `y = -1`, 8 x 8 cells, 4 texture periods each way.
+pub const FLOOR_SHAPE: Plane = Plane {
+    size: [6.0, 6.0],
+    subdivisions: [8, 8],
+    uv_repeat: [4.0, 4.0],
+    center: [0.0, -1.0, 0.0],
+};
+/// The torus: `R = 0.6`, `r = 0.25`, 48 x 24, centre `(-0.4, -0.35, 0)`.
+pub const TORUS_SHAPE: Torus = Torus {
+    center: [-0.4, -0.35, 0.0],
+    ..Torus::DEFAULT
+};
+/// The mirror ball: `r = 0.5`, 24 x 24, centre [`BALL_CENTER`].
+pub const BALL_SHAPE: Sphere = Sphere {
+    radius: 0.5,
+    stacks: 24,
+    slices: 24,
+    center: [1.0, -0.5, -0.3],
+    seam: false,
+};
+/// The glass pane: 1 x 1, facing `(1.3, 0, 2.6)` (the eye's horizontal position), centre
+/// `(-1.3, -0.5, 0.9)`.
+pub const PANE_SHAPE: Quad = Quad {
+    size: [1.0, 1.0],
+    facing: [1.3, 0.0, 2.6],
+    center: [-1.3, -0.5, 0.9],
+};
 
-const fn floor_positions() -> [Vec3; FLOOR_VERTICES] {
-    let mut out = [Vec3::from_bits(0, 0, 0); FLOOR_VERTICES];
-    let mut k = 0;
-    while k < 9 {
-        let mut i = 0;
-        while i < 9 {
-            out[k * 9 + i] = v3(-3.0 + 0.75 * i as f64, -1.0, -3.0 + 0.75 * k as f64);
-            i += 1;
-        }
-        k += 1;
+/// `shape` as arrays of `V` vertices and `T` triangles, at compile time.
+const fn arrays<const V: usize, const T: usize>(shape: Shape) -> MeshArrays<V, T> {
+    match MeshArrays::generate(&shape) {
+        Ok(m) => m,
+        Err(_) => panic!("an S3 shape of these counts"),
     }
-    out
 }
 
-const fn floor_uvs() -> [[Scalar; 2]; FLOOR_VERTICES] {
-    let mut out = [[Scalar::ZERO; 2]; FLOOR_VERTICES];
-    let mut k = 0;
-    while k < 9 {
-        let mut i = 0;
-        while i < 9 {
-            out[k * 9 + i] = [
-                Scalar::from_bits(q16(0.5 * i as f64)),
-                Scalar::from_bits(q16(0.5 * k as f64)),
-            ];
-            i += 1;
-        }
-        k += 1;
-    }
-    out
-}
-
-const fn floor_indices() -> [[u16; 3]; FLOOR_TRIANGLES] {
-    let mut out = [[0u16; 3]; FLOOR_TRIANGLES];
-    let mut t = 0;
-    let mut k = 0;
-    while k < 8 {
-        let mut i = 0;
-        while i < 8 {
-            let a = (k * 9 + i) as u16;
-            let (b, c, d) = (a + 9, a + 1, a + 10);
-            // Counter-clockwise seen from +y: (x, z) -> (x, z + 1) -> (x + 1, z).
-            out[t] = [a, b, c];
-            out[t + 1] = [b, d, c];
-            t += 2;
-            i += 1;
-        }
-        k += 1;
-    }
-    out
-}
-
-const fn torus_attributes(normal: bool) -> [Vec3; TORUS_VERTICES] {
-    let (big, small) = (0.6, 0.25);
-    let (cx, cy, cz) = (-0.4, -0.35, 0.0);
-    let mut out = [Vec3::from_bits(0, 0, 0); TORUS_VERTICES];
-    let mut i = 0;
-    while i < 48 {
-        let (sp, cp) = sin_cos_f64(2.0 * core::f64::consts::PI * i as f64 / 48.0);
-        let mut j = 0;
-        while j < 24 {
-            let (st, ct) = sin_cos_f64(2.0 * core::f64::consts::PI * j as f64 / 24.0);
-            out[i * 24 + j] = if normal {
-                v3(ct * cp, st, ct * sp)
-            } else {
-                let ring = big + small * ct;
-                v3(cx + ring * cp, cy + small * st, cz + ring * sp)
-            };
-            j += 1;
-        }
-        i += 1;
-    }
-    out
-}
-
-const fn tv(i: usize, j: usize) -> u16 {
-    ((i % 48) * 24 + (j % 24)) as u16
-}
-
-const fn torus_indices() -> [[u16; 3]; TORUS_TRIANGLES] {
-    let mut out = [[0u16; 3]; TORUS_TRIANGLES];
-    let mut t = 0;
-    let mut i = 0;
-    while i < 48 {
-        let mut j = 0;
-        while j < 24 {
-            // Counter-clockwise from outside: (i, j) -> (i, j + 1) -> (i + 1, j).
-            out[t] = [tv(i, j), tv(i, j + 1), tv(i + 1, j)];
-            out[t + 1] = [tv(i, j + 1), tv(i + 1, j + 1), tv(i + 1, j)];
-            t += 2;
-            j += 1;
-        }
-        i += 1;
-    }
-    out
-}
-
-/// Centre + radius·(unit direction) in `f64`, rounded once (the formula of S1's sphere, of the
-/// torus and of `fixel::host::primitives::Sphere`).
-const fn ball_positions() -> [Vec3; BALL_VERTICES] {
-    let (r, c) = (0.5, [1.0, -0.5, -0.3]);
-    let mut out = [Vec3::from_bits(0, 0, 0); BALL_VERTICES];
-    out[0] = v3(c[0], c[1] + r, c[2]);
-    let mut i = 1;
-    while i < 24 {
-        let (st, ct) = sin_cos_f64(core::f64::consts::PI * i as f64 / 24.0);
-        let mut j = 0;
-        while j < 24 {
-            let (sp, cp) = sin_cos_f64(2.0 * core::f64::consts::PI * j as f64 / 24.0);
-            out[1 + (i - 1) * 24 + j] = v3(c[0] + r * st * cp, c[1] + r * ct, c[2] + r * st * sp);
-            j += 1;
-        }
-        i += 1;
-    }
-    out[BALL_VERTICES - 1] = v3(c[0], c[1] - r, c[2]);
-    out
-}
-
-/// Pane corner `k` (0 bottom-left, 1 bottom-right, 2 top-right, 3 top-left seen from the
-/// front).
-const fn pane_corner(k: usize) -> Vec3 {
-    let len = 1.3 * 1.3 + 2.6 * 2.6;
-    // sqrt by Newton in const f64 (converges to the last bit in these steps).
-    let mut s = 3.0;
-    let mut i = 0;
-    while i < 8 {
-        s = 0.5 * (s + len / s);
-        i += 1;
-    }
-    let (nx, nz) = (1.3 / s, 2.6 / s);
-    // right = (n.z, 0, -n.x), up = +y.
-    let (rx, rz) = (nz, -nx);
-    let (h, v) = match k {
-        0 => (-0.5, -0.5),
-        1 => (0.5, -0.5),
-        2 => (0.5, 0.5),
-        _ => (-0.5, 0.5),
-    };
-    v3(-1.3 + h * rx, -0.5 + v, 0.9 + h * rz)
-}
-
-const fn pane_normal() -> Vec3 {
-    // normalize(1.3, 0, 2.6) = (1, 0, 2)/sqrt(5).
-    let inv = 0.447_213_595_499_957_9;
-    v3(inv, 0.0, 2.0 * inv)
-}
+const FLOOR_ARRAYS: MeshArrays<FLOOR_VERTICES, FLOOR_TRIANGLES> = arrays(Shape::Plane(FLOOR_SHAPE));
+const TORUS_ARRAYS: MeshArrays<TORUS_VERTICES, TORUS_TRIANGLES> = arrays(Shape::Torus(TORUS_SHAPE));
+const BALL_ARRAYS: MeshArrays<BALL_VERTICES, BALL_TRIANGLES> = arrays(Shape::Sphere(BALL_SHAPE));
+const PANE_ARRAYS: MeshArrays<4, 2> = arrays(Shape::Quad(PANE_SHAPE));
 
 /// Floor positions.
-pub static FLOOR_POSITIONS: [Vec3; FLOOR_VERTICES] = floor_positions();
+pub static FLOOR_POSITIONS: [Vec3; FLOOR_VERTICES] = FLOOR_ARRAYS.positions;
 /// Floor normals (all `+y`).
-pub static FLOOR_NORMALS: [Vec3; FLOOR_VERTICES] = [v3(0.0, 1.0, 0.0); FLOOR_VERTICES];
+pub static FLOOR_NORMALS: [Vec3; FLOOR_VERTICES] = FLOOR_ARRAYS.normals;
 /// Floor texture coordinates, `0..4` periods in both directions.
-pub static FLOOR_UVS: [[Scalar; 2]; FLOOR_VERTICES] = floor_uvs();
+pub static FLOOR_UVS: [[Scalar; 2]; FLOOR_VERTICES] = FLOOR_ARRAYS.uvs;
 /// Floor triangles.
-pub static FLOOR_INDICES: [[u16; 3]; FLOOR_TRIANGLES] = floor_indices();
+pub static FLOOR_INDICES: [[u16; 3]; FLOOR_TRIANGLES] = FLOOR_ARRAYS.indices;
 /// Torus positions.
-pub static TORUS_POSITIONS: [Vec3; TORUS_VERTICES] = torus_attributes(false);
+pub static TORUS_POSITIONS: [Vec3; TORUS_VERTICES] = TORUS_ARRAYS.positions;
 /// Torus normals.
-pub static TORUS_NORMALS: [Vec3; TORUS_VERTICES] = torus_attributes(true);
+pub static TORUS_NORMALS: [Vec3; TORUS_VERTICES] = TORUS_ARRAYS.normals;
 /// Torus triangles.
-pub static TORUS_INDICES: [[u16; 3]; TORUS_TRIANGLES] = torus_indices();
+pub static TORUS_INDICES: [[u16; 3]; TORUS_TRIANGLES] = TORUS_ARRAYS.indices;
 /// Ball positions.
-pub static BALL_POSITIONS: [Vec3; BALL_VERTICES] = ball_positions();
+pub static BALL_POSITIONS: [Vec3; BALL_VERTICES] = BALL_ARRAYS.positions;
 /// Ball normals (the unit sphere).
-pub static BALL_NORMALS: [Vec3; BALL_VERTICES] = uv_sphere_positions::<24, 24, BALL_VERTICES>(1.0);
+pub static BALL_NORMALS: [Vec3; BALL_VERTICES] = BALL_ARRAYS.normals;
 /// Ball triangles.
-pub static BALL_INDICES: [[u16; 3]; BALL_TRIANGLES] = uv_sphere_indices::<24, 24, BALL_TRIANGLES>();
+pub static BALL_INDICES: [[u16; 3]; BALL_TRIANGLES] = BALL_ARRAYS.indices;
 /// Pane positions.
-pub static PANE_POSITIONS: [Vec3; 4] = [
-    pane_corner(0),
-    pane_corner(1),
-    pane_corner(2),
-    pane_corner(3),
-];
+pub static PANE_POSITIONS: [Vec3; 4] = PANE_ARRAYS.positions;
 /// Pane normals.
-pub static PANE_NORMALS: [Vec3; 4] = [pane_normal(); 4];
+pub static PANE_NORMALS: [Vec3; 4] = PANE_ARRAYS.normals;
 /// Pane texture coordinates (`v = 0` at the top).
-pub static PANE_UVS: [[Scalar; 2]; 4] = [
-    [Scalar::ZERO, Scalar::ONE],
-    [Scalar::ONE, Scalar::ONE],
-    [Scalar::ONE, Scalar::ZERO],
-    [Scalar::ZERO, Scalar::ZERO],
-];
+pub static PANE_UVS: [[Scalar; 2]; 4] = PANE_ARRAYS.uvs;
 /// Pane triangles.
-pub static PANE_INDICES: [[u16; 3]; 2] = [[0, 1, 2], [0, 2, 3]];
+pub static PANE_INDICES: [[u16; 3]; 2] = PANE_ARRAYS.indices;
 
 const fn ch(v: u8, max: u32) -> u16 {
     ((v as u32 * ((max << 24) / 255) + (1 << 23)) >> 24) as u16
@@ -511,7 +393,7 @@ pub fn scene(effects: Effects) -> Result<S3, MeshError> {
     scene_with(effects, false)
 }
 
-/// S3 with the ball reflecting a dynamic environment map when `dynamic` (SCENES.md's dynamic
+/// S3 with the ball reflecting a dynamic environment map when `dynamic` (the dynamic
 /// variant), else the static sky.
 pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
     let floor = Mesh::new(&FLOOR_POSITIONS, Indices::U16(&FLOOR_INDICES))?

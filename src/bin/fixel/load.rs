@@ -7,8 +7,9 @@ use crate::schema::{
 };
 use embedded_graphics_core::pixelcolor::Rgb888;
 use fixel::host::assets::{Image, MeshData, TexelEncoding, Texels, TextureData};
-use fixel::host::primitives::{Cube, Plane, PrimitiveMesh, Quad, Sphere, Torus};
-use fixel::math::Vec3;
+use fixel::host::primitives::PrimitiveMesh;
+use fixel::mesh::generate::{normal_color, Cube, Plane, Quad, Shape, ShapeError, Sphere, Torus};
+
 use fixel::mesh::{Mesh, MeshError};
 use std::path::Path;
 
@@ -171,8 +172,8 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
             source.error_at(&mesh_span, what, &format!("{label}: {message}")),
         )
     };
-    let mesh = match o.mesh.get_ref() {
-        MeshTable::Obj(file) => {
+    let mesh = match shape_of(o.mesh.get_ref()) {
+        Err(file) => {
             let path = relative_to(&source.path, file);
             let data = MeshData::load_obj(&path).map_err(|e| {
                 let mut err = asset(&e);
@@ -199,8 +200,8 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
             };
             OwnedMesh::Obj(data, colors)
         }
-        shape => {
-            let built = build_primitive(shape).map_err(|e| {
+        Ok(shape) => {
+            let built = PrimitiveMesh::generate(shape).map_err(|e: ShapeError| {
                 CliError::new(
                     Exit::Scene,
                     source.error_at(&mesh_span, &mesh_key, &e.to_string()),
@@ -226,60 +227,41 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
     })
 }
 
-/// `normal·0.5 + 0.5` per channel, `round(255·c)` (S1's Gouraud colours).
-fn normal_color(n: Vec3) -> Rgb888 {
-    let ch = |c: fixel::math::Scalar| {
-        let v = c.to_bits() as f64 / 65536.0;
-        ((v * 0.5 + 0.5) * 255.0 + 0.5).clamp(0.0, 255.0) as u8
-    };
-    Rgb888::new(ch(n.x), ch(n.y), ch(n.z))
-}
-
-/// Generates a built-in shape (the caller has matched `MeshTable::Obj` already; it is
-/// refused here rather than panicking).
-fn build_primitive(
-    shape: &MeshTable,
-) -> Result<PrimitiveMesh, fixel::host::primitives::PrimitiveError> {
-    match shape {
-        MeshTable::Cube(c) => Cube {
+/// The built-in shape a mesh table describes, or the OBJ file it names.
+fn shape_of(table: &MeshTable) -> Result<Shape, &std::path::PathBuf> {
+    Ok(match table {
+        MeshTable::Cube(c) => Shape::Cube(Cube {
             size: c.size.0,
             center: c.center.0,
-        }
-        .build(),
-        MeshTable::Sphere(s) => Sphere {
+        }),
+        MeshTable::Sphere(s) => Shape::Sphere(Sphere {
             radius: s.radius.0,
             stacks: s.stacks,
             slices: s.slices,
             center: s.center.0,
             seam: s.seam,
-        }
-        .build(),
-        MeshTable::Torus(t) => Torus {
+        }),
+        MeshTable::Torus(t) => Shape::Torus(Torus {
             major: t.major.0,
             minor: t.minor.0,
             ring_segments: t.ring,
             tube_segments: t.tube,
             center: t.center.0,
             seam: t.seam,
-        }
-        .build(),
-        MeshTable::Plane(p) => Plane {
+        }),
+        MeshTable::Plane(p) => Shape::Plane(Plane {
             size: p.size.0,
             subdivisions: p.subdivisions.0,
             uv_repeat: p.uv_repeat.0,
             center: p.center.0,
-        }
-        .build(),
-        MeshTable::Quad(q) => Quad {
+        }),
+        MeshTable::Quad(q) => Shape::Quad(Quad {
             size: q.size.0,
             facing: q.facing.0,
             center: q.center.0,
-        }
-        .build(),
-        MeshTable::Obj(_) => Err(fixel::host::primitives::PrimitiveError::BadVector {
-            what: "an OBJ file is not a built-in shape",
         }),
-    }
+        MeshTable::Obj(file) => return Err(file),
+    })
 }
 
 fn texel_format(name: TexelFormatName) -> TexelEncoding {
