@@ -1,4 +1,6 @@
-//! The integer z-buffer: depth formats, depth tests and the depth precision formula.
+//! The integer z-buffer: depth formats, depth tests and the depth precision formula; the
+//! depth test and write of one fragment, and the depth loop of a span, that the rasterizer's
+//! pixel kernels run ([`crate::pipeline::raster`], "Pixel kernels").
 //!
 //! **Input.** Every projected vertex carries its window depth `d = (z/w + 1) / 2` as an
 //! unsigned Q0.32 value `q` in `[0, 2^32]` (computed once per vertex from one reciprocal;
@@ -217,6 +219,52 @@ impl DepthCompare for CmpAlways {
     fn pass<T: Ord>(_: T, _: T) -> bool {
         true
     }
+}
+
+/// The depth test of one fragment whose lane value is `z`: its stored value when it passes
+/// `T` against `stored`, the value in the buffer.
+#[inline(always)]
+pub(crate) fn test<D: DepthFormat, T: DepthCompare>(
+    z: D::Lane,
+    stored: &D::Stored,
+) -> Option<D::Stored> {
+    let zs = D::store(z);
+    T::pass(zs, *stored).then_some(zs)
+}
+
+/// The depth write of a fragment that passed [`test`], when writes are on (`WRITE`, a
+/// compile-time choice).
+#[inline(always)]
+pub(crate) fn write<const WRITE: bool, S>(slot: &mut S, zs: S) {
+    if WRITE {
+        *slot = zs;
+    }
+}
+
+/// The depth loop of a span, for shaders that never discard: tests (and writes, if `WRITE`)
+/// the depths `ds`, whose lane starts at `z` and steps by `zx` per pixel, up to the first
+/// that fails; returns how many passed. The rasterizer then shades that run in one loop of
+/// its own ([`crate::pipeline::raster`], "Pixel kernels").
+#[inline(never)]
+pub(crate) fn depth_run<D, T, const WRITE: bool>(
+    ds: &mut [D::Stored],
+    mut z: D::Lane,
+    zx: D::Lane,
+) -> usize
+where
+    D: DepthFormat,
+    T: DepthCompare,
+{
+    let mut run = 0;
+    for d in ds.iter_mut() {
+        let Some(zs) = test::<D, T>(z, d) else {
+            break;
+        };
+        write::<WRITE, _>(d, zs);
+        z = D::add(z, zx);
+        run += 1;
+    }
+    run
 }
 
 #[cfg(test)]

@@ -1,0 +1,147 @@
+//! Edge functions: the integer widths they are computed in, their values at a pixel centre,
+//! and the covered span of a row (module docs of [`crate::pipeline::raster`]).
+
+use crate::math::div_capped;
+
+/// An edge-function integer: `i32` for small triangles, `i64` for the rest.
+pub(crate) trait EdgeInt: Copy {
+    /// `a · b`, exact for the products the module docs bound.
+    fn mul(a: i32, b: i32) -> Self;
+    /// `self + d` (wrapping: only values past the last visited row may wrap, never used).
+    fn step(self, d: Self) -> Self;
+    /// `self - 1` when `bias`.
+    fn bias(self, bias: bool) -> Self;
+    /// `self < 0`.
+    fn is_neg(self) -> bool;
+    /// `self > 0`.
+    fn is_pos(self) -> bool;
+    /// `min(ceil(-e / d), n)` for `e < 0 < d`: pixels from the row start to the first one
+    /// inside the edge.
+    fn rise(e: Self, d: Self, n: i32) -> i32;
+    /// `min(floor(e / -d) + 1, n)` for `e >= 0 > d`: pixels from the row start that are
+    /// inside the edge.
+    fn fall(e: Self, d: Self, n: i32) -> i32;
+}
+
+impl EdgeInt for i32 {
+    #[inline(always)]
+    fn mul(a: i32, b: i32) -> Self {
+        a.wrapping_mul(b)
+    }
+    #[inline(always)]
+    fn step(self, d: Self) -> Self {
+        self.wrapping_add(d)
+    }
+    #[inline(always)]
+    fn bias(self, bias: bool) -> Self {
+        self.wrapping_sub(bias as i32)
+    }
+    #[inline(always)]
+    fn is_neg(self) -> bool {
+        self < 0
+    }
+    #[inline(always)]
+    fn is_pos(self) -> bool {
+        self > 0
+    }
+    #[inline(always)]
+    fn rise(e: Self, d: Self, n: i32) -> i32 {
+        // -e <= 2^31 and d < 2^24: the numerator is below 2^32 as u32.
+        let a = (e.wrapping_neg() as u32).wrapping_add(d as u32 - 1);
+        div_capped(a, d as u32, n as u32) as i32
+    }
+    #[inline(always)]
+    fn fall(e: Self, d: Self, n: i32) -> i32 {
+        // min(q + 1, n) = min(q, n - 1) + 1, n >= 1.
+        div_capped(e as u32, d.wrapping_neg() as u32, n as u32 - 1) as i32 + 1
+    }
+}
+
+impl EdgeInt for i64 {
+    #[inline(always)]
+    fn mul(a: i32, b: i32) -> Self {
+        a as i64 * b as i64
+    }
+    #[inline(always)]
+    fn step(self, d: Self) -> Self {
+        self.wrapping_add(d)
+    }
+    #[inline(always)]
+    fn bias(self, bias: bool) -> Self {
+        self - bias as i64
+    }
+    #[inline(always)]
+    fn is_neg(self) -> bool {
+        self < 0
+    }
+    #[inline(always)]
+    fn is_pos(self) -> bool {
+        self > 0
+    }
+    #[inline(always)]
+    fn rise(e: Self, d: Self, n: i32) -> i32 {
+        // ceil(-e / d) = floor((-e - 1) / d) + 1; |e| < 2^49 and d < 2^34.
+        div_below((e.wrapping_neg() - 1) as u64, d as u64, n as u32) as i32 + 1
+    }
+    #[inline(always)]
+    fn fall(e: Self, d: Self, n: i32) -> i32 {
+        div_below(e as u64, d.wrapping_neg() as u64, n as u32) as i32 + 1
+    }
+}
+
+/// `min(floor(a / d), n - 1)` for `d > 0`, `1 <= n <= 4096` and `a < 2^50`: a quotient of at
+/// most 12 bits, by restoring division (`d·2^12 < 2^46`), so that the rare `i64` rows of large
+/// triangles need no 64-bit division routine (and none of its stack on the Cortex-M0).
+#[inline(always)]
+fn div_below(a: u64, d: u64, n: u32) -> u32 {
+    if a >= d * (n as u64 - 1) {
+        return n - 1;
+    }
+    // Now the quotient is below n - 1 < 2^12.
+    let (mut r, mut q) = (a, 0u32);
+    let mut k = 12;
+    while k > 0 {
+        k -= 1;
+        if r >= d << k {
+            r -= d << k;
+            q |= 1 << k;
+        }
+    }
+    q
+}
+
+/// One edge's constraint on the covered pixels of a row: `[lo, hi)` are offsets from the row's
+/// first pixel `xs`, `e` the edge value at the centre of `xs`, `ex` its step, `n` the row
+/// length. Returns `false` when the edge excludes the whole row.
+///
+/// The edge is affine in `x`, so its inside set on the row is a half-line: failing at `xs`
+/// with `ex <= 0`, it fails on the whole row; failing with `ex > 0`, it starts passing
+/// `ceil(-e / ex)` pixels later; passing with `ex < 0`, it keeps passing for
+/// `floor(e / -ex) + 1` pixels (a horizontal edge, `ex = 0`, passes or fails a whole row).
+/// The covered span is the intersection of the three: exact integer arithmetic, the same
+/// pixels a test of every centre finds, at a cost per row instead of per pixel.
+#[inline(always)]
+pub(super) fn clip_span<E: EdgeInt>(e: E, ex: E, n: i32, lo: &mut i32, hi: &mut i32) -> bool {
+    if e.is_neg() {
+        if !ex.is_pos() {
+            return false;
+        }
+        *lo = (*lo).max(E::rise(e, ex, n));
+    } else if ex.is_neg() {
+        *hi = (*hi).min(E::fall(e, ex, n));
+    }
+    true
+}
+
+/// The edge `a -> b` of a set-up triangle at the centre `(ox, oy)`, with its steps per pixel:
+/// `E = (b.x - a.x)(oy - a.y) - (b.y - a.y)(ox - a.x)`, minus 1 unless the edge is top-left
+/// (module docs), and `E(x + 1) - E(x)`, `E(y + 1) - E(y)`.
+#[inline(always)]
+pub(super) fn edge<E: EdgeInt>(a: (i32, i32), b: (i32, i32), ox: i32, oy: i32, sh: u32) -> [E; 3] {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let top_left = dy < 0 || (dy == 0 && dx > 0);
+    let e = E::mul(dx, oy - a.1)
+        .step(E::mul(-dy, ox - a.0))
+        .bias(!top_left);
+    [e, E::mul(-dy, 1 << sh), E::mul(dx, 1 << sh)]
+}
