@@ -95,7 +95,7 @@ use crate::pipeline::viewport::Outcode;
 use crate::pipeline::ClipVertex;
 use crate::pipeline::CullMode;
 use crate::pipeline::Viewport;
-use crate::pipeline::{DrawError, PostVertex, VertexSource};
+use crate::pipeline::{DrawError, TriangleOrder, VertexSource};
 use core::ops::Range;
 
 /// Which number orders a triangle (larger = farther); see the module docs for where each is
@@ -347,30 +347,19 @@ fn clip_depth(p: [i32; 4]) -> u32 {
     }
 }
 
-impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for SortedMesh<'_, '_, Src> {
+/// The inner source's vertices; its triangles in sorted order.
+impl<const N: usize, Src: VertexSource<N>> TriangleOrder<N> for SortedMesh<'_, '_, Src> {
+    type Inner = Src;
+    #[inline(always)]
+    fn inner(&self) -> &Src {
+        self.src
+    }
     fn triangle_count(&self) -> usize {
         self.entries.len()
     }
     #[inline(always)]
     fn triangle(&self, t: usize) -> Option<[u32; 3]> {
         self.src.triangle(self.entries.get(t)?.triangle() as usize)
-    }
-    #[inline(always)]
-    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
-        self.src.vertex(vp, i)
-    }
-    #[inline(always)]
-    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
-        self.src.clip_vertex(i)
-    }
-    #[inline(always)]
-    fn with_vertices<R>(
-        &self,
-        vp: &Viewport,
-        idx: [u32; 3],
-        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
-    ) -> R {
-        self.src.with_vertices(vp, idx, f)
     }
     #[inline(always)]
     fn triangle_range(&self, _: i32, _: i32, _: CullMode) -> Range<usize> {

@@ -2,8 +2,7 @@
 //! so that each tile visits only the triangles that can draw in it ([`BinnedMesh`]).
 
 use crate::pipeline::raster::{coarse, CullMode};
-use crate::pipeline::shader::ClipVertex;
-use crate::pipeline::vertex::{PostVertex, VertexSource};
+use crate::pipeline::vertex::{TriangleOrder, VertexSource};
 use crate::pipeline::viewport::{Outcode, Viewport};
 use crate::pipeline::DrawError;
 use core::ops::Range;
@@ -166,30 +165,12 @@ impl<'s, 'b, Src> BinnedMesh<'s, 'b, Src> {
     }
 }
 
-impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for BinnedMesh<'_, '_, Src> {
-    fn triangle_count(&self) -> usize {
-        self.src.triangle_count()
-    }
+/// The inner source's vertices and triangles; the bins narrow the range and skip triangles.
+impl<const N: usize, Src: VertexSource<N>> TriangleOrder<N> for BinnedMesh<'_, '_, Src> {
+    type Inner = Src;
     #[inline(always)]
-    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
-        self.src.triangle(t)
-    }
-    #[inline(always)]
-    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
-        self.src.vertex(vp, i)
-    }
-    #[inline(always)]
-    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
-        self.src.clip_vertex(i)
-    }
-    #[inline(always)]
-    fn with_vertices<R>(
-        &self,
-        vp: &Viewport,
-        idx: [u32; 3],
-        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
-    ) -> R {
-        self.src.with_vertices(vp, idx, f)
+    fn inner(&self) -> &Src {
+        self.src
     }
     fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
         if y0 >= y1 || y0 < 0 {

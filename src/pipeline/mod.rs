@@ -8,7 +8,7 @@
 //! |---|---|---|---|
 //! | [`shader`] | the programmable stages' interface | | [`VertexShader`], [`FragmentShader`], [`ClipVertex`] |
 //! | [`vertex`] | vertex fetch and shading | mesh vertex | [`PostVertex`]: outcode and snapped screen vertex ([`OnTheFly`], or cached per frame by [`ShadedMesh`]) |
-//! | [`bin`] | triangle bins | post-transform vertices | the rows and facing of each triangle ([`BinnedMesh`]) |
+//! | [`bin`] | triangle bins | post-transform vertices | the rows and facing of each triangle ([`BinnedMesh`], a [`TriangleOrder`] over any source) |
 //! | [`viewport`] | post-transform | clip vertex | outcode; snapped screen vertex when no clip is needed |
 //! | [`clip`] | clipping | triangle + planes violated | convex polygon inside near, far, `w > 0`, guard band |
 //! | [`raster`] | culling, setup, rasterization | three screen vertices | covered pixel centres (top-left rule), lanes at each |
@@ -38,5 +38,5 @@ pub use raster::CullMode;
 pub use shader::{ClipVertex, FragmentShader, VertexShader};
 pub use stats::Stats;
 pub use tile::{ConfigError, RenderError, Renderer, Tile};
-pub use vertex::{OnTheFly, PostVertex, ShadedMesh, VertexSource};
+pub use vertex::{OnTheFly, PostVertex, ShadedMesh, TriangleOrder, VertexSource};
 pub use viewport::{SubPixelBits, Viewport};

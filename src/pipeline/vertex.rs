@@ -6,6 +6,24 @@
 //! triangle and tile) or from a per-frame cache ([`ShadedMesh`]: `size_of::<PostVertex<N>>()`
 //! bytes per vertex, shared by every tile). [`VertexSource`] is the interface primitive assembly
 //! reads them through.
+//!
+//! # Sources and adapters
+//!
+//! A [`VertexSource`] answers two questions: *which triangles a tile visits, in which order*
+//! ([`VertexSource::triangle_count`], [`VertexSource::triangle`],
+//! [`VertexSource::triangle_range`], [`VertexSource::skips`]) and *what their vertices are*
+//! ([`VertexSource::vertex`], [`VertexSource::clip_vertex`], [`VertexSource::with_vertices`]).
+//!
+//! | kind | implements | examples |
+//! |---|---|---|
+//! | a source: owns its vertices | [`VertexSource`], all of it | [`OnTheFly`], [`ShadedMesh`] |
+//! | an adapter: another source's vertices, its own visit order | [`TriangleOrder`]: the inner source and only the order methods it changes | [`crate::pipeline::BinnedMesh`] (`triangle_range`, `skips`), [`crate::order::SortedMesh`] (all four) |
+//!
+//! Every `TriangleOrder` is a `VertexSource` (a blanket implementation): the vertex methods
+//! come from [`TriangleOrder::inner`] unchanged, the order methods from the adapter, whose
+//! defaults forward to the inner source too. Adapters stack (a `SortedMesh` over a
+//! `BinnedMesh` over a `ShadedMesh`), and the forwarding is `#[inline(always)]`, so an adapter
+//! costs nothing per vertex.
 
 use crate::mesh::Mesh;
 use crate::pipeline::raster::CullMode;
@@ -51,7 +69,8 @@ impl<const N: usize> PostVertex<N> {
     }
 }
 
-/// Where primitive assembly gets its vertices from.
+/// Where primitive assembly gets its triangles and their vertices from (module docs: a source
+/// implements it, an adapter implements [`TriangleOrder`] instead).
 pub trait VertexSource<const N: usize> {
     /// Number of triangles.
     fn triangle_count(&self) -> usize;
@@ -100,6 +119,115 @@ pub trait VertexSource<const N: usize> {
     fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
         let _ = (t, y0, y1, cull);
         false
+    }
+}
+
+/// A vertex source that draws the vertices of another one, [`TriangleOrder::inner`], and
+/// changes only which of its triangles a tile visits or their order (module docs, "Sources
+/// and adapters").
+///
+/// An implementation names its inner source and overrides the methods it changes; every
+/// default forwards to the inner source. The blanket implementation of [`VertexSource`] takes
+/// the vertices from the inner source and the rest from here. An adapter that reorders the
+/// triangles (triangle `t` of the adapter is not triangle `t` of the inner source) overrides
+/// all four methods: the inner source's [`VertexSource::triangle_range`] and
+/// [`VertexSource::skips`] speak of its own indices.
+///
+/// ```
+/// use core::ops::Range;
+/// use fixel::prelude::*;
+/// use fixel::pipeline::TriangleOrder;
+///
+/// /// Visits the first `n` triangles of a source.
+/// struct FirstN<'s, S> {
+///     src: &'s S,
+///     n: usize,
+/// }
+///
+/// impl<const N: usize, S: VertexSource<N>> TriangleOrder<N> for FirstN<'_, S> {
+///     type Inner = S;
+///     fn inner(&self) -> &S {
+///         self.src
+///     }
+///     fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+///         let r = self.src.triangle_range(y0, y1, cull);
+///         r.start.min(self.n)..r.end.min(self.n)
+///     }
+/// }
+///
+/// let mesh = fixel::scenes::sphere_mesh().unwrap();
+/// let vs = TransformVs { mvp: fixel::scenes::s1_mvp(0, 64, 64).unwrap() };
+/// let src = OnTheFly { mesh: &mesh, shader: &vs };
+/// let first = FirstN { src: &src, n: 100 };
+/// // A vertex source: the inner source's vertices, its own visit order.
+/// assert_eq!(VertexSource::<0>::triangle_count(&first), 1984);
+/// assert_eq!(VertexSource::<0>::triangle_range(&first, 0, 64, CullMode::Back), 0..100);
+/// ```
+pub trait TriangleOrder<const N: usize> {
+    /// The source whose vertices (and, by default, triangles) this one draws.
+    type Inner: VertexSource<N>;
+
+    /// The inner source.
+    fn inner(&self) -> &Self::Inner;
+
+    /// [`VertexSource::triangle_count`] (the inner source's by default).
+    #[inline(always)]
+    fn triangle_count(&self) -> usize {
+        self.inner().triangle_count()
+    }
+
+    /// [`VertexSource::triangle`] (the inner source's by default).
+    #[inline(always)]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.inner().triangle(t)
+    }
+
+    /// [`VertexSource::triangle_range`] (the inner source's by default).
+    #[inline(always)]
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        self.inner().triangle_range(y0, y1, cull)
+    }
+
+    /// [`VertexSource::skips`] (the inner source's by default).
+    #[inline(always)]
+    fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
+        self.inner().skips(t, y0, y1, cull)
+    }
+}
+
+impl<const N: usize, A: TriangleOrder<N>> VertexSource<N> for A {
+    #[inline(always)]
+    fn triangle_count(&self) -> usize {
+        TriangleOrder::triangle_count(self)
+    }
+    #[inline(always)]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        TriangleOrder::triangle(self, t)
+    }
+    #[inline(always)]
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        self.inner().vertex(vp, i)
+    }
+    #[inline(always)]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.inner().clip_vertex(i)
+    }
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R {
+        self.inner().with_vertices(vp, idx, f)
+    }
+    #[inline(always)]
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        TriangleOrder::triangle_range(self, y0, y1, cull)
+    }
+    #[inline(always)]
+    fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
+        TriangleOrder::skips(self, t, y0, y1, cull)
     }
 }
 
