@@ -136,7 +136,7 @@ pub trait VertexSource<const N: usize> {
 /// ```
 /// use core::ops::Range;
 /// use fixel::prelude::*;
-/// use fixel::pipeline::TriangleOrder;
+/// use fixel::pipeline::{OnTheFly, TriangleOrder, VertexSource};
 ///
 /// /// Visits the first `n` triangles of a source.
 /// struct FirstN<'s, S> {
