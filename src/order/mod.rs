@@ -6,7 +6,7 @@
 //! [`SortedMesh`], itself a `VertexSource`, whose triangle `t` is the `t`-th farthest triangle
 //! of the source that can draw anything. Drawing it visits far triangles first, so nearer ones
 //! overwrite them (the painter's algorithm, with [`crate::pipeline::NoDepth`]: zero bytes of depth RAM)
-//! or blend over them ([`AlphaBlend`], transparency).
+//! or blend over them ([`AlphaBlend`](crate::shade::blend::AlphaBlend), transparency).
 //!
 //! # The sort pass
 //!
@@ -76,7 +76,7 @@
 //!   (order preserving).
 //! - Entries: the triangle index must fit in 32 bits; a source with `2^32` triangles or more
 //!   is rejected ([`DrawError::CacheTooSmall`]).
-//! - Blending ([`blend_channel`]): `x = src·a + dst·(255 - a) <= 255·255 = 65025`, then
+//! - Blending ([`blend_channel`](crate::shade::blend::blend_channel)): `x = src·a + dst·(255 - a) <= 255·255 = 65025`, then
 //!   `t = x + 128 <= 65153` and `t + (t >> 8) < 2^17`: all in `u32`. The result equals
 //!   `round(x / 255) = (x + 127) / 255` for every `src`, `dst`, `a` in `0..=255` (tested
 //!   exhaustively; 255 is odd, so `x / 255` never has a half to round).

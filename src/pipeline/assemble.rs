@@ -1,7 +1,7 @@
 //! Primitive assembly: from index buffer and vertices to set-up triangles in one tile.
 //!
 //! **Input:** a [`VertexSource`] (a mesh with its vertex shader, shaded on the fly, or a
-//! [`ShadedMesh`] whose vertices were shaded once per frame), the tile, the render state.
+//! [`ShadedMesh`](crate::pipeline::ShadedMesh) whose vertices were shaded once per frame), the tile, the render state.
 //! **Output:** calls into [`crate::pipeline::raster`] for each triangle piece that touches the tile.
 //!
 //! Per triangle, in order: fetch the three post-transform vertices (a vertex the shader could
@@ -13,7 +13,7 @@
 //! not branch on either.
 //!
 //! A source can narrow the triangles a tile visits before any vertex is fetched
-//! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`] does so from
+//! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`](crate::pipeline::BinnedMesh) does so from
 //! per-frame triangle bins, still in mesh order.
 
 use crate::pipeline::clip::clip_triangle;
@@ -37,7 +37,7 @@ pub struct RenderState {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DrawError {
     /// Caller storage is too small: the vertex cache holds `capacity` entries but the mesh has
-    /// `needed` vertices, or the bins of a [`BinnedMesh`] `capacity` entries for `needed`
+    /// `needed` vertices, or the bins of a [`BinnedMesh`](crate::pipeline::BinnedMesh) `capacity` entries for `needed`
     /// triangles.
     CacheTooSmall {
         /// Vertices (or triangles) in the mesh.

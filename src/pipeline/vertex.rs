@@ -104,7 +104,7 @@ pub trait VertexSource<const N: usize> {
     }
 
     /// The triangles that can draw in pixel rows `y0..y1` with face culling `cull` are among
-    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`] narrows it
+    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`](crate::pipeline::BinnedMesh) narrows it
     /// per frame).
     #[inline(always)]
     fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
@@ -114,7 +114,7 @@ pub trait VertexSource<const N: usize> {
 
     /// `true` when triangle `t` certainly draws nothing in pixel rows `y0..y1` with face culling
     /// `cull`, decided before any of its vertices is fetched (never by default; see
-    /// [`BinnedMesh`]).
+    /// [`BinnedMesh`](crate::pipeline::BinnedMesh)).
     #[inline(always)]
     fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
         let _ = (t, y0, y1, cull);
