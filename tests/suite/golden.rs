@@ -1,15 +1,13 @@
 //! Golden images: S1 frame 0 (320x240, Rgb888, Depth16, full frame) flat and Gouraud, pinned by
 //! an FNV-1a 64 hash of the packed RGB bytes *and* by PNGs committed in `tests/golden/`;
 //! S2 frame 0 (240x240 Rgb565, 240x16 bands) flat and Gouraud, pinned by hashes of the
-//! little-endian Rgb565 bytes in flush order (the convention of `tests/firmware_qemu.rs`).
+//! little-endian Rgb565 bytes in flush order (the convention of `firmware::qemu`).
 //!
 //! A change that moves one pixel fails these tests. If the change is intended, regenerate with
-//! `FIXEL_BLESS=1 cargo test --features std --test golden`, look at the new PNGs, and update
+//! `FIXEL_BLESS=1 cargo test --test suite golden`, look at the new PNGs, and update
 //! the hash constants (the failure message prints the new values).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565, Rgb888, RgbColor};
 use fixel::host::{fnv1a64, read_png, FrameBuffer};
 use fixel::scenes::{render_s2_frame, SphereShading};
@@ -19,7 +17,7 @@ const S1_FLAT_HASH: u64 = 0xcdb1_002e_9116_6909;
 const S1_GOURAUD_HASH: u64 = 0xb7ba_1147_f523_cece;
 const S2_FLAT_HASH: u64 = 0xcb13_93f3_004a_56c5;
 const S2_GOURAUD_HASH: u64 = 0xdef6_365d_a993_3531;
-/// Non-black pixels of S1 frame 0 (SCENES.md: "covers about 35,150 pixels").
+/// Non-black pixels of S1 frame 0 (`docs/scenes.md`: "covers about 35,150 pixels").
 const S1_COVERED: usize = 35_156;
 
 fn golden_path(name: &str) -> PathBuf {
@@ -42,7 +40,7 @@ fn check_png(fb: &FrameBuffer<Rgb888>, name: &str) {
     }
     let (w, h, rgb) = read_png(&path).unwrap_or_else(|e| {
         panic!(
-            "{}: {e}; generate it with FIXEL_BLESS=1 cargo test --features std --test golden",
+            "{}: {e}; generate it with FIXEL_BLESS=1 cargo test --test suite golden",
             path.display()
         )
     });

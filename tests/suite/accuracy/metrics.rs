@@ -1,16 +1,9 @@
 //! The error logic of `examples/accuracy.rs`: the Pareto front of the chart, metrics combined
 //! over frames, medians, and the chart's marks.
 
-#[allow(dead_code)]
-#[path = "../examples/accuracy/chart.rs"]
-mod chart;
-#[allow(dead_code)]
-#[path = "../examples/accuracy/measure.rs"]
-mod measure;
-
-use chart::{pareto_front, svg, Panel, Point};
+use super::chart::{pareto_front, svg, Panel, Point};
+use super::measure::{combine, median, mse_of};
 use fixel::host::metrics::{psnr, Metrics};
-use measure::{combine, median, mse_of};
 
 #[test]
 fn pareto_front_of_a_known_set() {

@@ -2,23 +2,11 @@
 //! settings against the example's `f64` reference (the same modules the accuracy example runs,
 //! included by path), on S3 and on S1 frames through the scene path and the core path.
 
-#![allow(dead_code)]
-
-#[path = "../examples/accuracy/fixel_run.rs"]
-mod fixel_run;
-#[path = "../examples/accuracy/measure.rs"]
-mod measure;
-#[path = "../examples/accuracy/reference.rs"]
-mod reference;
-#[path = "../examples/accuracy/s1.rs"]
-mod s1;
-#[path = "../examples/accuracy/shading.rs"]
-mod shading;
-
+use super::fixel_run::{self, Owned};
+use super::reference::{self, SceneTruth, ShadowTruth};
+use super::s1;
 use fixel::host::metrics::Metrics;
 use fixel::scene::ShadowFilter;
-use fixel_run::Owned;
-use reference::{SceneTruth, ShadowTruth};
 
 fn truth_of(o: &Owned) -> SceneTruth {
     reference::render(&o.scene(), ShadowTruth::Map(o.settings.shadow_filter)).unwrap()

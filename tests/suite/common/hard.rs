@@ -1,5 +1,4 @@
-//! Helpers for the hard-case suite and the property tests (included with
-//! `#[path = "common/hard.rs"] mod hard;` next to `mod common;`).
+//! Helpers for the hard-case suite and the property tests (`crate::common::hard`).
 //!
 //! - [`Probe`]: a "colour" that records whether a pixel was written and the varyings the
 //!   fragment shader received there, so interpolation can be checked pixel by pixel.

@@ -23,6 +23,8 @@
 //! projects onto exactly the same lines.
 #![allow(dead_code)]
 
+pub mod hard;
+
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;

@@ -1,4 +1,4 @@
-//! The firmware images render exactly what the host renders (issue 3).
+//! The firmware images render exactly what the host renders.
 //!
 //! For each image (`firmware/m4`: Cortex-M4F on QEMU `mps2-an386`; `firmware/m0`: Cortex-M0 on
 //! QEMU `microbit`) this test builds the image in release (`cargo build --release -p fixel-fw-…
@@ -49,7 +49,7 @@ const M4: Image = Image {
     ],
 };
 
-/// The issue asks for S2 flat on the Cortex-M0: the image renders only that variant (see
+/// The Cortex-M0 image renders S2 flat only (see
 /// `firmware/m0/src/main.rs`).
 const M0: Image = Image {
     name: "m0",

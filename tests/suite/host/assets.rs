@@ -14,10 +14,10 @@ use std::path::{Path, PathBuf};
 
 /// The committed example output: it must compile, and it must equal what baking produces now.
 mod baked_checker {
-    include!("../firmware/common/src/baked/checker.rs");
+    include!("../../../firmware/common/src/baked/checker.rs");
 }
 mod baked_quad {
-    include!("../firmware/common/src/baked/quad.rs");
+    include!("../../../firmware/common/src/baked/quad.rs");
 }
 
 fn data(name: &str) -> PathBuf {
@@ -923,7 +923,7 @@ fn committed_baked_pair_is_current_and_round_trips() {
         .unwrap();
     assert_eq!(
         bake_texture("CHECKER", &texture).unwrap(),
-        include_str!("../firmware/common/src/baked/checker.rs"),
+        include_str!("../../../firmware/common/src/baked/checker.rs"),
         "regenerate with `cargo run --example bake_assets -- tests/data/checker.png tests/data/quad.obj firmware/common/src/baked`"
     );
     let Texels::Rgb565(texels) = texture.texels() else {
@@ -944,7 +944,7 @@ fn committed_baked_pair_is_current_and_round_trips() {
     let quad = MeshData::load_obj(data("quad.obj")).unwrap();
     assert_eq!(
         bake_mesh("QUAD", &quad).unwrap(),
-        include_str!("../firmware/common/src/baked/quad.rs")
+        include_str!("../../../firmware/common/src/baked/quad.rs")
     );
     assert_eq!(&baked_quad::QUAD_POSITIONS[..], quad.positions());
     assert_eq!(Some(&baked_quad::QUAD_NORMALS[..]), quad.normals());

@@ -2,11 +2,9 @@
 //! (both fixed in `src/clip.rs`; each test's doc gives the diagnosis). The other suites now hold
 //! the clipper to the exact invariants too: no slack outside requested planes, no folds.
 
-mod common;
-#[path = "common/hard.rs"]
-mod hard;
+use crate::common::hard;
 
-use common::*;
+use crate::common::*;
 use fixel::pipeline::clip::clip_triangle;
 use fixel::pipeline::viewport::Outcode;
 use fixel::prelude::*;

@@ -10,9 +10,7 @@
 //! addition project every vertex without rounding (checked by `common::guard_premise`), so the
 //! guard-clipped polygon has exactly the edges of the unclipped triangle.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use fixel::prelude::CullMode;
 
 const U: i64 = 1 << 12; // 1/16 clip unit

@@ -1,8 +1,6 @@
 //! Renderer configuration: buffer sizes (the RAM figures) and the typed configuration errors.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::{FrameBuffer, StrictError, StrictTarget};

@@ -3,9 +3,7 @@
 //! Front faces are counter-clockwise in NDC (y up); on the screen (y down) that is a negative
 //! snapped signed area, the same integer the rasterizer's edge functions are built from.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
@@ -203,7 +201,7 @@ fn s1_front_and_back_faces_split_the_sphere() {
         assert_eq!(st.triangles_in, 1984);
         assert_eq!(st.triangles_clipped + st.triangles_rejected, 0);
     }
-    // S1 frame 0 (SCENES.md: "covers about 35,150 pixels"): 432 visible front faces.
+    // S1 frame 0 (`docs/scenes.md`: "covers about 35,150 pixels"): 432 visible front faces.
     assert_eq!(back.triangles_rasterized, 432);
     assert_eq!(back.fragments_passed, 35_156);
     // Back faces alone cover the same silhouette (the far side of a closed sphere).

@@ -1,9 +1,7 @@
 //! Degenerate and invalid input: no panic (overflow checks are on in the test profile), and
 //! either nothing drawn (the stats say why) or a typed error.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;

@@ -4,9 +4,7 @@
 //! the hits are added up per pixel. Every triangle's coverage is also compared with the
 //! brute-force reference of `common`.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use fixel::prelude::CullMode;
 
 /// Checks that every pixel in `expect` (0 or 1 per pixel) is hit exactly once by the

@@ -1,5 +1,6 @@
-//! The named hard-case suite, part 1: coverage and clipping (part 2, precision and the public
-//! boundary, is `tests/hard_cases_numeric.rs`).
+//! The named hard-case suite, part 1: coverage and clipping (part 2, watertight meshes, is
+//! `pipeline::hard_cases_watertight`; part 3, precision and the public boundary,
+//! `pipeline::hard_cases_numeric`).
 //!
 //! Every case compares with a brute-force reference: per-pixel hit counts from i128 edge
 //! functions at every pixel centre of the screen on the snapped vertices ([`raster_ref`]), for
@@ -11,11 +12,9 @@
 //! Textures do not exist yet: their hard cases (coordinates at ±1000.75 with repeat and mirror
 //! wrap) are not here.
 
-mod common;
-#[path = "common/hard.rs"]
-mod hard;
+use crate::common::hard;
 
-use common::*;
+use crate::common::*;
 use fixel::math::Vec3;
 use fixel::pipeline::clip::clip_triangle;
 use fixel::pipeline::viewport::Outcode;

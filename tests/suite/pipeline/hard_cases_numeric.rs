@@ -9,11 +9,9 @@
 //! screen space in this library (README, Conventions), so that is what is tested; depth is
 //! affine in screen space for any projection.
 
-mod common;
-#[path = "common/hard.rs"]
-mod hard;
+use crate::common::hard;
 
-use common::*;
+use crate::common::*;
 use fixel::math::{sin_cos, to_scalar, FloatError, Mat4, MatrixError, Vec3, Vec4};
 use fixel::mesh::VertexAttributes;
 use fixel::pipeline::clip::clip_triangle;

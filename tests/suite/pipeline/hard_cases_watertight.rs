@@ -3,11 +3,9 @@
 //! covered pixel names its triangle), and compared with the i128 reference and with what a
 //! partition must give: every pixel of the covered area exactly once.
 
-mod common;
-#[path = "common/hard.rs"]
-mod hard;
+use crate::common::hard;
 
-use common::*;
+use crate::common::*;
 use fixel::prelude::*;
 use fixel::scenes::{s1_mvp, SPHERE_INDICES, SPHERE_POSITIONS};
 use hard::*;

@@ -8,11 +8,9 @@
 //! the pieces the pipeline must produce (`hard::pipeline_pieces`: the library's clipper and
 //! projection, each checked against exact arithmetic on the way).
 
-mod common;
-#[path = "common/hard.rs"]
-mod hard;
+use crate::common::hard;
 
-use common::*;
+use crate::common::*;
 use fixel::pipeline::Depth32;
 use fixel::prelude::*;
 use hard::*;

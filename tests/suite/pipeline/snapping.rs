@@ -1,9 +1,7 @@
 //! Viewport transform and snapping: `X = round_half_up((x/w + 1)/2 · W · 2^s)`, exactly, for
 //! every `w` (stored in half sub-pixel units, so the result is `2X`).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use fixel::math::Vec4;
 use fixel::pipeline::ClipVertex;
 use fixel::pipeline::{SubPixelBits, Viewport};

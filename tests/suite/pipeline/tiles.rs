@@ -1,9 +1,7 @@
 //! Tile invariance: S1 frame 0 gives the same bytes for every tile shape, and every tile is
 //! flushed exactly once, inside the screen, with one bulk call, in row-major tile order.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
 use embedded_graphics_core::primitives::Rectangle;

@@ -1,0 +1,90 @@
+//! fixel's integration tests, one test crate organised by the library's layers (`src/lib.rs`,
+//! "Layers"): the crate and its scene layer are linked and monomorphised once for all of them.
+//!
+//! Run one part with a name filter, e.g. `cargo test --test suite pipeline::clipping` or
+//! `cargo test --test suite firmware`.
+//!
+//! - [`common`]: the shared helpers (a clip-space vertex source, render helpers through
+//!   `StrictTarget`, the brute-force i128 reference rasterizer, a deterministic RNG) and
+//!   [`common::hard`], the probes and exact references of the hard cases and property tests.
+//! - `pipeline`: viewport and snapping, clipping, culling, the fill rule, tiles, configuration
+//!   errors, degenerate input, the hard cases and the property tests.
+//! - `shade`: lighting, shadow mapping, textures, cube maps, perspective-correct interpolation.
+//! - `order`: the sorted mesh and the painter's algorithm.
+//! - `scene`: the scene layer on S3 (render plan, effects, shadows, the pane).
+//! - `host`: assets, the `f64` reference renderer, the error metrics.
+//! - `accuracy`: the error logic of `examples/accuracy.rs` and the targets of
+//!   `results/accuracy.md` (the example's modules, included by path).
+//! - `golden`: golden hashes and images of S1, S2 and every S3 effect set.
+//! - `firmware`: both firmware images under QEMU against the host, byte for byte.
+//! - `layers`: imports point down the layers.
+
+mod common;
+mod golden;
+mod layers;
+
+mod pipeline {
+    mod clip_regressions;
+    mod clipping;
+    mod config;
+    mod culling;
+    mod degenerate;
+    mod fill_rule;
+    mod hard_cases;
+    mod hard_cases_numeric;
+    mod hard_cases_watertight;
+    mod properties;
+    mod snapping;
+    mod tiles;
+}
+
+mod shade {
+    mod cubemap;
+    mod lighting;
+    mod perspective;
+    mod shadow;
+    mod texture;
+}
+
+mod order {
+    mod painter;
+    mod sort;
+}
+
+mod scene {
+    mod s3;
+}
+
+mod host {
+    mod assets;
+    mod metrics;
+    mod reference;
+}
+
+mod accuracy {
+    #[allow(dead_code)]
+    #[path = "../../../examples/accuracy/chart.rs"]
+    mod chart;
+    #[allow(dead_code)]
+    #[path = "../../../examples/accuracy/fixel_run.rs"]
+    mod fixel_run;
+    #[allow(dead_code)]
+    #[path = "../../../examples/accuracy/measure.rs"]
+    mod measure;
+    #[allow(dead_code)]
+    #[path = "../../../examples/accuracy/reference.rs"]
+    mod reference;
+    #[allow(dead_code)]
+    #[path = "../../../examples/accuracy/s1.rs"]
+    mod s1;
+    #[allow(dead_code)]
+    #[path = "../../../examples/accuracy/shading.rs"]
+    mod shading;
+
+    mod metrics;
+    mod targets;
+}
+
+mod firmware {
+    mod qemu;
+}
