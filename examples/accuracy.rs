@@ -291,7 +291,7 @@ fn cortex_m4_section(rows: &[Row]) -> String {
          flush; the pixel loop is the per-pixel cost of the raster inner loop alone (a \
          full-screen quad minus its half). Error: the same shader on S1 on the host, over the 20 \
          frames (the table above). Bit-identity with the host is asserted by \
-         `tests/firmware_qemu.rs`.\n\n\
+         `tests/suite/firmware/qemu.rs`.\n\n\
          | variant | frame 0 instructions | raster instructions per shaded pixel | pixel loop per pixel | host error (S1) |\n\
          |---|---:|---:|---:|---|"
     );
@@ -847,7 +847,7 @@ fn main() -> Result<(), String> {
          settings (8 sub-pixel bits, exact perspective), against the reference that follows \
          fixel's rasterization rules (the vertex stage's Q16.16 clip positions, snapped to \
          1/256 px, top-left rule): S1 frame 0 {} (flat), {} (gouraud); over the 20 frames {} \
-         in each variant (the same geometry): {}; S3: {}. `tests/reference.rs` checks the same \
+         in each variant (the same geometry): {}; S3: {}. `tests/suite/host/reference.rs` checks the same \
          on all 200 S1 frames. Against the *ideal* geometry (unrounded clip positions, no \
          snapping) fixel's core path has {} mismatches over the 20 S1 frames and S3 {}, every \
          one within a few thousandths of a pixel of an edge: that is what the 1/256 grid and \

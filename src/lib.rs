@@ -7,7 +7,7 @@
 //! ## Layers
 //!
 //! The crate is built in layers; each module uses only the layers above it in this table
-//! (`tests/layers.rs` fails on an import that points the other way):
+//! (`tests/suite/layers.rs` fails on an import that points the other way):
 //!
 //! | layer | module | what it holds |
 //! |---|---|---|

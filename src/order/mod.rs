@@ -53,7 +53,7 @@
 //!
 //! Whatever the key, no order is right for **cyclic overlaps** (A over B over C over A) or
 //! **intersecting triangles** (each is in front on one side of the intersection line; the one
-//! drawn last wins everywhere). `tests/painter.rs` shows both with exact counts of wrong
+//! drawn last wins everywhere). `tests/suite/order/painter.rs` shows both with exact counts of wrong
 //! pixels against the z-buffer image, and the key failures: a long triangle painted before a
 //! small one it covers (42 pixels with `Centroid` and `Farthest`), and S1 with culling off
 //! (2 silhouette pixels with `Centroid`, 1 with `Farthest`, where a back face meets a front

@@ -44,7 +44,7 @@
 //! **Error.** The lanes `a q` and `q` are interpolated with an error of a few raw units, up to
 //! `(i + j)/2 + 2` for a pixel `i + j` steps from the box origin ([`crate::pipeline::raster`]); dividing
 //! by `q_p / 2^30 = w_min / w_p` scales that error by `w_p / w_min`, and the headroom divides
-//! it by `2^h`. On the grazing quad of `tests/perspective.rs` (`w` from about 1.2 to 30) the
+//! it by `2^h`. On the grazing quad of `tests/suite/shade/perspective.rs` (`w` from about 1.2 to 30) the
 //! exact mode stays within 0.023 texel of a 64-texel texture at every pixel (the test asserts
 //! 0.05). Without headroom (`h = 0`), an earlier, unrotated version of that quad measured 0.6
 //! texel.

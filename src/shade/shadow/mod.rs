@@ -85,11 +85,11 @@
 //! (`2^-9`). The `constant` (`ShadowBias::constant`, in `1/256` depth unit) covers the rest:
 //! the truncation of a caster vertex's depth to Q16.16 (a quarter unit), the rasterizer's
 //! plane error (below `0.07` unit on a 4096 map) and the camera-side interpolation of the
-//! lanes: `tests/shadow.rs` measures the depth lane against the depth its own `u, v` lanes
+//! lanes: `tests/suite/shade/shadow.rs` measures the depth lane against the depth its own `u, v` lanes
 //! give on the receiver plane at every pixel, at most 0.24 unit (a view across the floor, `w`
 //! from 0.5 to 6 over one triangle). Defaults: `constant` 4 units, `slope` 1.0
 //! ([`ShadowBias::DEFAULT`]). The slope term is tight: with 7/8 of it the dense floor grid of
-//! `tests/shadow.rs` shows acne (3x3 filter, light 20° from vertical). A fragment with `c <= 0` faces away from the light and gets
+//! `tests/suite/shade/shadow.rs` shows acne (3x3 filter, light 20° from vertical). A fragment with `c <= 0` faces away from the light and gets
 //! visibility 0. Grazing receivers (`c < 0.125`) get the `tan = 8` bias: more peter-panning,
 //! on surfaces that Lambert shading leaves nearly dark anyway.
 //!
