@@ -360,7 +360,7 @@ fn debug_views_show_depth_overdraw_and_tiles() {
         "depth,overdraw,tiles",
         "-q",
     ]);
-    let covered = 35_156; // S1 frame 0 (tests/golden.rs)
+    let covered = 35_156; // S1 frame 0 (tests/suite/golden.rs)
     let (_, _, depth) = rgb(&d.join("s1.depth.png"));
     let grey: Vec<u8> = depth.chunks(3).map(|c| c[0]).collect();
     assert_eq!(grey.iter().filter(|g| **g > 0).count(), covered);

@@ -3,9 +3,7 @@
 //! Front faces are counter-clockwise in NDC (y up); on the screen (y down) that is a negative
 //! snapped signed area, the same integer the rasterizer's edge functions are built from.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
