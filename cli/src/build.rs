@@ -305,7 +305,7 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             src.path.display(),
             matrix_problem(m, "the camera")
         ),
-        SceneError::Light(l) => format!("{}: lights: {l:?}", src.path.display()),
+        SceneError::Light(l) => format!("{}: lights: {l}", src.path.display()),
         SceneError::Shadow(e) => format!(
             "{}: the shadow map cannot cover this scene: {e:?} (scene too large for the \
              light's Q16.16 matrix, or the shadow map size is out of range)",

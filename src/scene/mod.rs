@@ -473,7 +473,7 @@ impl core::fmt::Display for SceneError {
                 write!(f, "the {what} is {value}, it must be 1..={max}")
             }
             SceneError::Camera(e) => write!(f, "the camera or a model matrix is unusable: {e}"),
-            SceneError::Light(e) => write!(f, "a light is unusable: {e:?}"),
+            SceneError::Light(e) => write!(f, "a light is unusable: {e}"),
             SceneError::Float(e) => write!(f, "a scene value is unusable: {e}"),
             SceneError::MissingNormals(i) => {
                 write!(f, "object {i} is lit but its mesh has no normals")
@@ -485,7 +485,7 @@ impl core::fmt::Display for SceneError {
             SceneError::MissingColors(i) => {
                 write!(f, "object {i} uses vertex colours but its mesh has none")
             }
-            SceneError::Shadow(e) => write!(f, "the shadow map cannot be set up: {e:?}"),
+            SceneError::Shadow(e) => write!(f, "the shadow map cannot be set up: {e}"),
         }
     }
 }
@@ -495,6 +495,8 @@ impl core::error::Error for SceneError {
         match self {
             SceneError::Camera(e) => Some(e),
             SceneError::Float(e) => Some(e),
+            SceneError::Light(e) => Some(e),
+            SceneError::Shadow(e) => Some(e),
             _ => None,
         }
     }

@@ -363,6 +363,40 @@ mod tests {
     use crate::shade::light::{Light, MAX_LIGHTS};
 
     #[test]
+    fn errors_say_what_is_wrong() {
+        extern crate std;
+        use crate::shade::light::{LightError, NormalsError};
+        use std::string::ToString;
+        assert_eq!(
+            LightError::Exponent.to_string(),
+            "the specular exponent is 0, it must be 1..=255"
+        );
+        let nan = LightError::Float(crate::math::FloatError::NotANumber);
+        assert_eq!(
+            nan.to_string(),
+            "a light or material parameter is unusable (intensities and weights 0..=4, \
+             positions within ±16384): the value is NaN"
+        );
+        assert!(core::error::Error::source(&nan).is_some());
+        let e = NormalsError::LengthMismatch {
+            positions: 4,
+            normals: 3,
+        };
+        assert_eq!(
+            e.to_string(),
+            "3 normals for 4 positions: one per position is needed"
+        );
+        let e = crate::shade::shadow::ShadowError::StorageTooSmall {
+            needed: 4096,
+            given: 16,
+        };
+        assert_eq!(
+            e.to_string(),
+            "16 shadow texels given, the map (or band) needs 4096"
+        );
+    }
+
+    #[test]
     fn worst_case_sums_do_not_overflow() {
         // 16 lights at full intensity, full weights, white base, every light along the normal:
         // overflow checks are on in the test profile.

@@ -51,6 +51,33 @@ impl From<FloatError> for LightError {
     }
 }
 
+impl core::fmt::Display for LightError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LightError::Float(e) => write!(
+                f,
+                "a light or material parameter is unusable (intensities and weights 0..=4, \
+                 positions within ±16384): {e}"
+            ),
+            LightError::ZeroDirection => f.write_str("a directional light has a zero direction"),
+            LightError::Exponent => f.write_str("the specular exponent is 0, it must be 1..=255"),
+            LightError::Full => f.write_str("more lights than the light set holds"),
+            LightError::PositionOutOfRange => {
+                f.write_str("a position (eye or point light) is beyond ±16384")
+            }
+        }
+    }
+}
+
+impl core::error::Error for LightError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            LightError::Float(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
 /// A light intensity or material weight in `[0, 4]`, Q16.16 in a `u32` (raw `<= 2^18`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Hash)]
 pub struct Intensity(u32);

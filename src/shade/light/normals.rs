@@ -34,6 +34,28 @@ pub enum NormalsError {
     },
 }
 
+impl core::fmt::Display for NormalsError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            NormalsError::LengthMismatch { positions, normals } => write!(
+                f,
+                "{normals} normals for {positions} positions: one per position is needed"
+            ),
+            NormalsError::IndexOutOfRange { triangle, index } => {
+                write!(
+                    f,
+                    "triangle {triangle} names vertex {index}, past the positions"
+                )
+            }
+            NormalsError::TooManyTriangles { vertex } => {
+                write!(f, "vertex {vertex} is used by 2^24 triangles or more")
+            }
+        }
+    }
+}
+
+impl core::error::Error for NormalsError {}
+
 /// Triangle `t`'s indices (the caller checks `t` against the length).
 const fn tri(indices: &Indices<'_>, t: usize) -> [u32; 3] {
     match indices {

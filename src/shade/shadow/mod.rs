@@ -97,3 +97,39 @@ impl From<MatrixError> for ShadowError {
         ShadowError::Matrix(e)
     }
 }
+
+impl core::fmt::Display for ShadowError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ShadowError::Float(e) => write!(f, "a shadow light parameter is unusable: {e}"),
+            ShadowError::Matrix(e) => write!(
+                f,
+                "the light matrix does not fit Q16.16 (bounds too small for their distance \
+                 from the origin): {e}"
+            ),
+            ShadowError::ZeroDirection => f.write_str("the shadow light's direction is zero"),
+            ShadowError::Bounds => write!(
+                f,
+                "the shadow bounds are empty or their half extent exceeds {MAX_HALF_EXTENT}"
+            ),
+            ShadowError::MapSize => f.write_str("the shadow map size must be 1..=4096"),
+            ShadowError::Band => f.write_str(
+                "the shadow band has zero rows, more rows than the map, or starts outside it",
+            ),
+            ShadowError::StorageTooSmall { needed, given } => write!(
+                f,
+                "{given} shadow texels given, the map (or band) needs {needed}"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for ShadowError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            ShadowError::Float(e) => Some(e),
+            ShadowError::Matrix(e) => Some(e),
+            _ => None,
+        }
+    }
+}
