@@ -96,10 +96,13 @@ struct ReadmeDoctests;
 /// The traits of fixel, for `use fixel::prelude::*;` (types are imported by name).
 ///
 /// Like embedded-graphics' prelude, this brings into scope the traits whose methods and
-/// associated items programs call or implement: shaders, vertex sources, depth formats,
-/// blending, texture formats, wrap modes and filters, shadow filters and perspective modes.
+/// associated items programs call or implement: shaders, vertex sources and triangle orders,
+/// depth formats, blending, texture formats, wrap modes and filters, shadow filters and
+/// perspective modes.
 pub mod prelude {
-    pub use crate::pipeline::{DepthFormat, FragmentShader, VertexShader, VertexSource};
+    pub use crate::pipeline::{
+        DepthFormat, FragmentShader, TriangleOrder, VertexShader, VertexSource,
+    };
     pub use crate::shade::blend::Blend;
     pub use crate::shade::perspective::PerspectiveMode;
     pub use crate::shade::shadow::ShadowFilter;

@@ -44,6 +44,14 @@ use std::format;
 use std::path::Path;
 use std::string::{String, ToString};
 
+// The flash per vertex attribute and per triangle quoted in the module docs.
+const _: () = {
+    use crate::math::Scalar;
+    use core::mem::size_of;
+    assert!(size_of::<Vec3>() == 12 && size_of::<[Scalar; 2]>() == 8);
+    assert!(size_of::<[u16; 3]>() == 6 && size_of::<[u32; 3]>() == 12);
+};
+
 /// Why a bake was refused: the name is not a `SCREAMING_SNAKE_CASE` Rust identifier
 /// (`[A-Z_][A-Z0-9_]*`, not `_` alone).
 ///

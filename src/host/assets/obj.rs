@@ -42,13 +42,6 @@ use std::path::{Path, PathBuf};
 use std::string::{String, ToString};
 use std::vec::Vec;
 
-// The flash per vertex attribute and per triangle quoted in the module docs.
-const _: () = {
-    use core::mem::size_of;
-    assert!(size_of::<Vec3>() == 12 && size_of::<[Scalar; 2]>() == 8);
-    assert!(size_of::<[u16; 3]>() == 6 && size_of::<[u32; 3]>() == 12);
-};
-
 /// Which kind of OBJ element an error is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObjAttribute {

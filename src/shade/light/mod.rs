@@ -11,7 +11,7 @@
 //!
 //! | file | what | formats |
 //! |---|---|---|
-//! | [`unit`] | [`Unit3`], [`rsqrt`], [`normalize`], [`face_normal`], [`spec_pow`] | Q2.30 unit vectors |
+//! | [`unit`](mod@unit) | [`Unit3`], [`rsqrt`], [`normalize`], [`face_normal`], [`spec_pow`] | Q2.30 unit vectors |
 //! | [`model`] | [`Intensity`], [`Light`], [`LightSource`], [`Lights`], [`Material`] | Q16.16 intensities in `[0, 4]` |
 //! | [`lighting`] | [`Lighting`]: the formula, its bit budget and accuracy | Q8.24, Q16.16 colour units, `u64` sums |
 //! | [`transforms`] | [`Transforms`]: model, model-view-projection and normal matrices | Q16.16 |

@@ -143,7 +143,7 @@ impl<const K: usize, C, F: FragmentShader<3, C>> FragmentShader<3, C> for FlatLi
 /// `GouraudRgb565Fs`.
 ///
 /// A vertex without a normal, or beyond the position limit in world space, is rejected
-/// (`None`): give the mesh normals ([`vertex_normals`] computes them).
+/// (`None`): give the mesh normals ([`vertex_normals`](super::vertex_normals) computes them).
 #[derive(Debug, Clone, Copy)]
 pub struct GouraudLitVs<const K: usize> {
     /// Model, model-view-projection and normal matrices.

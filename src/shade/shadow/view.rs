@@ -14,7 +14,7 @@
 //!
 //! - **Texel position** in `1/256` texel: `x8 = (u · size) >> 16`; `|u| <= 2^30` after the
 //!   lookup's clamp and `size <= 2^12`, so the product is below `2^42`.
-//! - **Fragment depth**, as the pipeline's [`Depth16`] lane would hold it:
+//! - **Fragment depth**, as the pipeline's [`Depth16`](crate::pipeline::Depth16) lane would hold it:
 //!   `F = 2^16 + (d · (2^32 - 3·2^16)) >> 24` (`|d| <= 2^30`: product below `2^62`).
 //! - **Compare.** A texel `t` stores `floor(Z / 2^16)` of the nearest caster's depth lane `Z`
 //!   at its centre, so `Z < (t + 1)·2^16`. The tap is lit when `t == 65535` (nothing drawn)
@@ -27,9 +27,10 @@ use super::CLEAR;
 use crate::math::Scalar;
 use core::ops::Range;
 
-/// What the lookup needs of a [`ShadowMap`]: its texels (shared), the band and the bias.
+/// What the lookup needs of a [`ShadowMap`](super::ShadowMap): its texels (shared), the band and the bias.
 /// `Copy` (32 bytes on a 32-bit target), so a fragment shader can hold one by value; from
-/// [`ShadowMap::view`] or, after the pass, [`ShadowMap::into_view`].
+/// [`ShadowMap::view`](super::ShadowMap::view) or, after the pass,
+/// [`ShadowMap::into_view`](super::ShadowMap::into_view).
 #[derive(Debug, Clone, Copy)]
 pub struct ShadowView<'a> {
     /// The band's texels, `rows` rows of `size`.
@@ -85,10 +86,10 @@ impl ShadowView<'_> {
 
     /// Visibility of the light at a fragment, `0` (shadowed) to `255` (lit), with filter `F`.
     ///
-    /// `lanes` are the fragment's [`LightSpace::lanes`], interpolated (perspective-correct);
+    /// `lanes` are the fragment's [`LightSpace::lanes`](super::LightSpace::lanes), interpolated (perspective-correct);
     /// `n_dot_l` is the cosine between the surface's geometric normal and
-    /// [`LightSpace::toward_light`] (it scales the bias; pass `Scalar::ONE` when unknown and
-    /// raise [`ShadowBias::constant`] instead). `n_dot_l <= 0` returns 0: the surface faces
+    /// [`LightSpace::toward_light`](super::LightSpace::toward_light) (it scales the bias; pass `Scalar::ONE` when unknown and
+    /// raise [`ShadowBias::constant`](super::ShadowBias::constant) instead). `n_dot_l <= 0` returns 0: the surface faces
     /// away from the light. Points outside the map, outside the band, or over texels where
     /// nothing was drawn are lit. Never panics, for any input.
     #[inline]
