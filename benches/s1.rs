@@ -1,4 +1,4 @@
-//! S1 (`shared/SCENES.md`): fixel flat and Gouraud at 320x240, full frame and 320x16 bands,
+//! S1 (`docs/scenes.md`): fixel flat and Gouraud at 320x240, full frame and 320x16 bands,
 //! and euc 0.5 on the same scene in the same run. One iteration = one frame (clear, draw,
 //! flush to a host frame buffer), cycling through the 200 animation frames.
 
@@ -6,10 +6,14 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::FrameBuffer;
-use fixel::prelude::*;
+use fixel::math::Mat4;
+use fixel::pipeline::{
+    Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
+};
 use fixel::scenes::{
     s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, SPHERE_COLORS, SPHERE_INDICES, SPHERE_POSITIONS,
 };
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use std::hint::black_box;
 
 const W: u32 = 320;

@@ -1,4 +1,4 @@
-//! What accuracy costs in time (issue 7): every accuracy knob of `fixel::scene::Settings`
+//! What accuracy costs in time: every accuracy knob of `fixel::scene::Settings`
 //! measured on S1 and S3 against an exact `f64` reference, and the peers (euc 0.5,
 //! embedded-3dgfx 0.7) on S1 in the same run.
 //!
@@ -39,7 +39,7 @@ mod shading;
 
 use fixel::host::metrics::Metrics;
 use fixel::scene::{
-    AttributePrecision, DepthMode, FilterMode, PerspectiveChoice, Shading, ShadowFilter,
+    AttributePrecision, DepthMode, FilterMode, PerspectiveChoice, Shading, ShadowFilterMode,
 };
 use fixel_run::{Knob, Owned};
 use measure::{combine, rmse, time_interleaved, Job, Row, Timing};
@@ -80,9 +80,9 @@ fn knob_settings() -> Vec<Vec<Knob>> {
             .map(Knob::Filter)
             .to_vec(),
         [
-            ShadowFilter::None,
-            ShadowFilter::Pcf2x2,
-            ShadowFilter::Pcf3x3,
+            ShadowFilterMode::None,
+            ShadowFilterMode::Pcf2x2,
+            ShadowFilterMode::Pcf3x3,
         ]
         .map(Knob::Shadow)
         .to_vec(),
@@ -108,7 +108,7 @@ const FASTEST: [Option<Knob>; 7] = [
     None,
     Some(Knob::Shading(Shading::Flat)),
     Some(Knob::Filter(FilterMode::Nearest)),
-    Some(Knob::Shadow(ShadowFilter::None)),
+    Some(Knob::Shadow(ShadowFilterMode::None)),
 ];
 
 /// A scene to sweep: its frames (built from the default), its truths, what it responds to.
@@ -291,7 +291,7 @@ fn cortex_m4_section(rows: &[Row]) -> String {
          flush; the pixel loop is the per-pixel cost of the raster inner loop alone (a \
          full-screen quad minus its half). Error: the same shader on S1 on the host, over the 20 \
          frames (the table above). Bit-identity with the host is asserted by \
-         `tests/firmware_qemu.rs`.\n\n\
+         `tests/suite/firmware/qemu.rs`.\n\n\
          | variant | frame 0 instructions | raster instructions per shaded pixel | pixel loop per pixel | host error (S1) |\n\
          |---|---:|---:|---:|---|"
     );
@@ -812,7 +812,7 @@ fn main() -> Result<(), String> {
     std::fs::write("results/accuracy.svg", svg).map_err(|e| e.to_string())?;
 
     let mut md = String::new();
-    let _ = writeln!(md, "# Accuracy and its cost (issue 7)\n");
+    let _ = writeln!(md, "# Accuracy and its cost\n");
     let _ = writeln!(
         md,
         "Written by `cargo run --release --example accuracy` (this run: {:.0} s). Chart: \
@@ -847,7 +847,7 @@ fn main() -> Result<(), String> {
          settings (8 sub-pixel bits, exact perspective), against the reference that follows \
          fixel's rasterization rules (the vertex stage's Q16.16 clip positions, snapped to \
          1/256 px, top-left rule): S1 frame 0 {} (flat), {} (gouraud); over the 20 frames {} \
-         in each variant (the same geometry): {}; S3: {}. `tests/reference.rs` checks the same \
+         in each variant (the same geometry): {}; S3: {}. `tests/suite/host/reference.rs` checks the same \
          on all 200 S1 frames. Against the *ideal* geometry (unrounded clip positions, no \
          snapping) fixel's core path has {} mismatches over the 20 S1 frames and S3 {}, every \
          one within a few thousandths of a pixel of an edge: that is what the 1/256 grid and \

@@ -14,9 +14,9 @@ use fixel::mesh::Mesh;
 use fixel::pipeline::CullMode;
 use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
-    Camera, DepthMode, Effects, FilterMode, Light, LightSource, Material, Object, Opacity,
-    PerspectiveChoice, Reflection, Scene, SceneError, SceneTexture, Settings, Shading,
-    ShadowFilter, TextureBinding, WrapMode,
+    Camera, DepthMode, Effects, FilterMode, Object, Opacity, PerspectiveChoice, Reflection, Scene,
+    SceneError, SceneLight, SceneLightSource, SceneMaterial, SceneTexture, Settings, Shading,
+    ShadowFilterMode, TextureBinding, WrapMode,
 };
 use fixel::shade::cubemap::CubeMap;
 use fixel::shade::texture::{format, Texture};
@@ -200,9 +200,9 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
     };
     s.shadow_map_size = shadow_map;
     s.shadow_filter = match o.shadow_filter.or(r.shadow_filter).unwrap_or_default() {
-        ShadowFilterName::None => ShadowFilter::None,
-        ShadowFilterName::Pcf2x2 => ShadowFilter::Pcf2x2,
-        ShadowFilterName::Pcf3x3 => ShadowFilter::Pcf3x3,
+        ShadowFilterName::None => ShadowFilterMode::None,
+        ShadowFilterName::Pcf2x2 => ShadowFilterMode::Pcf2x2,
+        ShadowFilterName::Pcf3x3 => ShadowFilterMode::Pcf3x3,
     };
     s.environment_size = environment;
     s.effects = Effects {
@@ -236,24 +236,21 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             Origin::Default => format!("{}: the default {value}: {problem}", src.path.display()),
         }
     };
-    let max = fixel::scene::MAX_SIZE;
     let message = match e {
-        SceneError::BadSize { what, value } => {
-            let (o, limit) = match what {
-                "width" => (&r.width, format!("1..={max}")),
-                "height" => (&r.height, format!("1..={max}")),
-                "tile width" | "tile height" => (&r.tile, format!("1..={max}")),
-                "tile width (larger than the screen)" => {
-                    (&r.tile, format!("at most the screen width {}", s.width))
-                }
-                "tile height (larger than the screen)" => {
-                    (&r.tile, format!("at most the screen height {}", s.height))
-                }
-                "shadow map size" => (&r.shadow_map, format!("1..={max}")),
-                "environment size" => (&r.environment, format!("1..={max}")),
-                _ => (&Origin::Default, format!("1..={max}")),
+        SceneError::BadSize { what, value, max } => {
+            let o = match what {
+                "width" => &r.width,
+                "height" => &r.height,
+                "tile width" | "tile height" => &r.tile,
+                "shadow map size" => &r.shadow_map,
+                "environment size" => &r.environment,
+                _ => &Origin::Default,
             };
-            let what = what.split(" (").next().unwrap_or(what);
+            let limit = match what {
+                "tile width" if value > max => format!("at most the screen width {max}"),
+                "tile height" if value > max => format!("at most the screen height {max}"),
+                _ => format!("1..={max}"),
+            };
             let value_text = match what {
                 "tile width" | "tile height" => format!("{}x{}", s.tile_width, s.tile_height),
                 _ => value.to_string(),
@@ -308,14 +305,14 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             src.path.display(),
             matrix_problem(m, "the camera")
         ),
-        SceneError::Light(l) => format!("{}: lights: {l:?}", src.path.display()),
+        SceneError::Light(l) => format!("{}: lights: {l}", src.path.display()),
         SceneError::Shadow(e) => format!(
             "{}: the shadow map cannot cover this scene: {e:?} (scene too large for the \
              light's Q16.16 matrix, or the shadow map size is out of range)",
             src.path.display()
         ),
         SceneError::Float(f) => format!(
-            "{}: a value is not a usable number ({f:?})",
+            "{}: a value is not a usable number ({f})",
             src.path.display()
         ),
     };
@@ -352,7 +349,7 @@ pub fn matrix_problem(e: MatrixError, what: &str) -> String {
             "{what} is degenerate (eye equal to target, up parallel to the view direction, \
              near not below far, or a zero field of view)"
         ),
-        MatrixError::Float(f) => format!("{what} has a value out of range ({f:?})"),
+        MatrixError::Float(f) => format!("{what} has a value out of range ({f})"),
     }
 }
 
@@ -377,14 +374,14 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
         v.meshes.push(o.mesh.mesh().map_err(|e| {
             CliError::new(
                 Exit::Asset,
-                format!("{}: the mesh was rejected: {e:?}", o.label),
+                format!("{}: the mesh was rejected: {e}", o.label),
             )
         })?);
         v.textures.push(match &o.texture {
             Some(t) => Some(texture(t).map_err(|e| {
                 CliError::new(
                     Exit::Asset,
-                    format!("{}: the texture was rejected: {e:?}", o.label),
+                    format!("{}: the texture was rejected: {e}", o.label),
                 )
             })?),
             None => None,
@@ -392,7 +389,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
         v.cubes.push(match &o.cube {
             Some(CubeFaces::Sky(faces)) => Some(
                 CubeMap::rgb565(faces, fixel::scenes::sky::SKY_SIZE)
-                    .map_err(|e| CliError::new(Exit::Render, format!("sky: {e:?}")))?,
+                    .map_err(|e| CliError::new(Exit::Render, format!("sky: {e}")))?,
             ),
             Some(CubeFaces::Files(side, faces)) => {
                 let face = |k: usize| Texture::rgb565(*side, *side, &faces[k]);
@@ -400,7 +397,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
                 let mut textures = Vec::with_capacity(6);
                 for t in all {
                     textures.push(t.map_err(|e| {
-                        CliError::new(Exit::Asset, format!("{}: cube face: {e:?}", o.label))
+                        CliError::new(Exit::Asset, format!("{}: cube face: {e}", o.label))
                     })?);
                 }
                 let arr: [Texture<'_, format::Rgb565>; 6] = [
@@ -412,7 +409,7 @@ pub fn views(loaded: &Loaded) -> Result<Views<'_>, CliError> {
                     textures[5],
                 ];
                 Some(CubeMap::new(arr).map_err(|e| {
-                    CliError::new(Exit::Asset, format!("{}: cube map: {e:?}", o.label))
+                    CliError::new(Exit::Asset, format!("{}: cube map: {e}", o.label))
                 })?)
             }
             None => None,
@@ -526,7 +523,7 @@ pub fn objects<'a>(
         out.push(Object {
             mesh: views.meshes[i],
             model: model(loaded, i, frame)?,
-            material: Material {
+            material: SceneMaterial {
                 shading: match m.shading {
                     ShadingName::Unlit => Shading::Unlit,
                     ShadingName::Flat => Shading::Flat,
@@ -584,7 +581,7 @@ pub fn check_transforms(loaded: &Loaded, scene: &Scene<'_>, frame: u32) -> Resul
 }
 
 /// The lights.
-pub fn lights(loaded: &Loaded) -> Vec<Light> {
+pub fn lights(loaded: &Loaded) -> Vec<SceneLight> {
     loaded
         .file
         .lights
@@ -593,10 +590,12 @@ pub fn lights(loaded: &Loaded) -> Vec<Light> {
         .map(|l| {
             let l = l.get_ref();
             let [r, g, b] = l.color.0;
-            Light {
+            SceneLight {
                 source: match l.kind {
-                    LightKind::Directional(direction) => LightSource::Directional { direction },
-                    LightKind::Point(position) => LightSource::Point { position },
+                    LightKind::Directional(direction) => {
+                        SceneLightSource::Directional { direction }
+                    }
+                    LightKind::Point(position) => SceneLightSource::Point { position },
                 },
                 color: Rgb888::new(r, g, b),
                 casts_shadow: l.shadows,
@@ -609,7 +608,7 @@ pub fn lights(loaded: &Loaded) -> Vec<Light> {
 pub fn scene<'a>(
     loaded: &Loaded,
     objects: &'a [Object<'a>],
-    lights: &'a [Light],
+    lights: &'a [SceneLight],
     settings: Settings,
 ) -> Scene<'a> {
     let c = &loaded.file.camera;

@@ -6,9 +6,10 @@ use crate::schema::{
     MaterialTable, MeshTable, ObjectTable, ReflectionName, SceneFile, TexelFormatName, TextureTable,
 };
 use embedded_graphics_core::pixelcolor::Rgb888;
-use fixel::host::assets::{AssetError, Image, MeshData, TexelFormat, Texels, TextureData};
-use fixel::host::primitives::{Cube, Plane, PrimitiveMesh, Quad, Sphere, Torus};
-use fixel::math::Vec3;
+use fixel::host::assets::{Image, MeshData, TexelEncoding, Texels, TextureData};
+use fixel::host::primitives::PrimitiveMesh;
+use fixel::mesh::generate::{normal_color, Cube, Plane, Quad, Shape, ShapeError, Sphere, Torus};
+
 use fixel::mesh::{Mesh, MeshError};
 use std::path::Path;
 
@@ -140,8 +141,16 @@ pub fn parse(source: &Source) -> Result<SceneFile, CliError> {
     })
 }
 
-fn asset(e: AssetError) -> CliError {
-    CliError::new(Exit::Asset, e.to_string())
+/// An asset error with its causes, each after a `": "` (`floor.png: cannot read: No such file
+/// or directory (os error 2)`).
+fn asset(e: &dyn std::error::Error) -> CliError {
+    let mut message = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        message = format!("{message}: {c}");
+        cause = c.source();
+    }
+    CliError::new(Exit::Asset, message)
 }
 
 /// Names where in the scene file an asset was named: `(scene.toml:12:7, objects[0].mesh)`.
@@ -163,11 +172,11 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
             source.error_at(&mesh_span, what, &format!("{label}: {message}")),
         )
     };
-    let mesh = match o.mesh.get_ref() {
-        MeshTable::Obj(file) => {
+    let mesh = match shape_of(o.mesh.get_ref()) {
+        Err(file) => {
             let path = relative_to(&source.path, file);
             let data = MeshData::load_obj(&path).map_err(|e| {
-                let mut err = asset(e);
+                let mut err = asset(&e);
                 err.message = format!(
                     "{}\n  {}",
                     err.message,
@@ -191,8 +200,8 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
             };
             OwnedMesh::Obj(data, colors)
         }
-        shape => {
-            let built = build_primitive(shape).map_err(|e| {
+        Ok(shape) => {
+            let built = PrimitiveMesh::generate(shape).map_err(|e: ShapeError| {
                 CliError::new(
                     Exit::Scene,
                     source.error_at(&mesh_span, &mesh_key, &e.to_string()),
@@ -218,77 +227,58 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
     })
 }
 
-/// `normal·0.5 + 0.5` per channel, `round(255·c)` (S1's Gouraud colours).
-fn normal_color(n: Vec3) -> Rgb888 {
-    let ch = |c: fixel::math::Scalar| {
-        let v = c.to_bits() as f64 / 65536.0;
-        ((v * 0.5 + 0.5) * 255.0 + 0.5).clamp(0.0, 255.0) as u8
-    };
-    Rgb888::new(ch(n.x), ch(n.y), ch(n.z))
-}
-
-/// Generates a built-in shape (the caller has matched `MeshTable::Obj` already; it is
-/// refused here rather than panicking).
-fn build_primitive(
-    shape: &MeshTable,
-) -> Result<PrimitiveMesh, fixel::host::primitives::PrimitiveError> {
-    match shape {
-        MeshTable::Cube(c) => Cube {
+/// The built-in shape a mesh table describes, or the OBJ file it names.
+fn shape_of(table: &MeshTable) -> Result<Shape, &std::path::PathBuf> {
+    Ok(match table {
+        MeshTable::Cube(c) => Shape::Cube(Cube {
             size: c.size.0,
             center: c.center.0,
-        }
-        .build(),
-        MeshTable::Sphere(s) => Sphere {
+        }),
+        MeshTable::Sphere(s) => Shape::Sphere(Sphere {
             radius: s.radius.0,
             stacks: s.stacks,
             slices: s.slices,
             center: s.center.0,
             seam: s.seam,
-        }
-        .build(),
-        MeshTable::Torus(t) => Torus {
+        }),
+        MeshTable::Torus(t) => Shape::Torus(Torus {
             major: t.major.0,
             minor: t.minor.0,
             ring_segments: t.ring,
             tube_segments: t.tube,
             center: t.center.0,
             seam: t.seam,
-        }
-        .build(),
-        MeshTable::Plane(p) => Plane {
+        }),
+        MeshTable::Plane(p) => Shape::Plane(Plane {
             size: p.size.0,
             subdivisions: p.subdivisions.0,
             uv_repeat: p.uv_repeat.0,
             center: p.center.0,
-        }
-        .build(),
-        MeshTable::Quad(q) => Quad {
+        }),
+        MeshTable::Quad(q) => Shape::Quad(Quad {
             size: q.size.0,
             facing: q.facing.0,
             center: q.center.0,
-        }
-        .build(),
-        MeshTable::Obj(_) => Err(fixel::host::primitives::PrimitiveError::BadVector {
-            what: "an OBJ file is not a built-in shape",
         }),
-    }
+        MeshTable::Obj(file) => return Err(file),
+    })
 }
 
-fn texel_format(name: TexelFormatName) -> TexelFormat {
+fn texel_format(name: TexelFormatName) -> TexelEncoding {
     match name {
-        TexelFormatName::Rgb565 => TexelFormat::Rgb565,
-        TexelFormatName::Rgb888 => TexelFormat::Rgb888,
-        TexelFormatName::Gray8 => TexelFormat::Gray8,
-        TexelFormatName::Rgba8888 => TexelFormat::Rgba8888,
-        TexelFormatName::Argb4444 => TexelFormat::Argb4444,
-        TexelFormatName::Palette8 => TexelFormat::Palette8,
+        TexelFormatName::Rgb565 => TexelEncoding::Rgb565,
+        TexelFormatName::Rgb888 => TexelEncoding::Rgb888,
+        TexelFormatName::Gray8 => TexelEncoding::Gray8,
+        TexelFormatName::Rgba8888 => TexelEncoding::Rgba8888,
+        TexelFormatName::Argb4444 => TexelEncoding::Argb4444,
+        TexelFormatName::Palette8 => TexelEncoding::Palette8,
     }
 }
 
 fn load_texture(source: &Source, i: usize, t: &TextureTable) -> Result<TextureData, CliError> {
     let path = relative_to(&source.path, t.file.get_ref());
     let key = format!("objects[{i}].material.texture.file");
-    let with_origin = |e: AssetError| {
+    let with_origin = |e: &dyn std::error::Error| {
         let mut err = asset(e);
         err.message = format!(
             "{}\n  {}",
@@ -297,13 +287,13 @@ fn load_texture(source: &Source, i: usize, t: &TextureTable) -> Result<TextureDa
         );
         err
     };
-    let image = Image::load_png(&path).map_err(with_origin)?;
+    let image = Image::load_png(&path).map_err(|e| with_origin(&e))?;
     let format = match t.format {
         Some(f) => texel_format(f),
-        None if image.pixels().iter().any(|p| p[3] != 255) => TexelFormat::Rgba8888,
-        None => TexelFormat::Rgb565,
+        None if image.pixels().iter().any(|p| p[3] != 255) => TexelEncoding::Rgba8888,
+        None => TexelEncoding::Rgb565,
     };
-    image.to_texture(format).map_err(with_origin)
+    image.to_texture(format).map_err(|e| with_origin(&e))
 }
 
 fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<CubeFaces>, CliError> {
@@ -336,7 +326,7 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
             for (k, file) in list.iter().enumerate() {
                 let path = relative_to(&source.path, file.get_ref());
                 let image = Image::load_png(&path).map_err(|e| {
-                    let mut err = asset(e);
+                    let mut err = asset(&e);
                     err.message = format!("{}\n  {}", err.message, named_at(source, &file.span(), &key));
                     err
                 })?;
@@ -353,7 +343,7 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
                     ));
                 }
                 side = Some(w);
-                let tex = image.to_texture(TexelFormat::Rgb565).map_err(asset)?;
+                let tex = image.to_texture(TexelEncoding::Rgb565).map_err(|e| asset(&e))?;
                 if let Texels::Rgb565(t) = tex.texels() {
                     faces[k] = t.clone();
                 }
@@ -364,7 +354,7 @@ fn load_cube(source: &Source, i: usize, m: &MaterialTable) -> Result<Option<Cube
             let mut faces: Box<fixel::scenes::sky::SkyFaces> =
                 Box::new([[0; (fixel::scenes::sky::SKY_SIZE * fixel::scenes::sky::SKY_SIZE) as usize]; 6]);
             fixel::scenes::sky::fill_sky(&mut faces, fixel::scenes::sky::SKY_SIZE).map_err(|e| {
-                CliError::new(Exit::Render, format!("the built-in sky failed: {e:?}"))
+                CliError::new(Exit::Render, format!("the built-in sky failed: {e}"))
             })?;
             Ok(Some(CubeFaces::Sky(faces)))
         }

@@ -10,9 +10,10 @@
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::{fnv1a64, read_png, FrameBuffer};
-use fixel::prelude::*;
+use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
 use fixel::scene::{Effects, Plan, SceneBuffers};
 use fixel::scenes::{s1_mvp, sphere_mesh, S1_FLAT_COLOR};
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -359,7 +360,7 @@ fn debug_views_show_depth_overdraw_and_tiles() {
         "depth,overdraw,tiles",
         "-q",
     ]);
-    let covered = 35_156; // S1 frame 0 (tests/golden.rs)
+    let covered = 35_156; // S1 frame 0 (tests/suite/golden.rs)
     let (_, _, depth) = rgb(&d.join("s1.depth.png"));
     let grey: Vec<u8> = depth.chunks(3).map(|c| c[0]).collect();
     assert_eq!(grey.iter().filter(|g| **g > 0).count(), covered);

@@ -9,12 +9,19 @@ use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::metrics::{compare, Measured, Metrics, Truth};
 use fixel::host::FrameBuffer;
 use fixel::math::{Mat4F, Scalar};
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, PostVertex, RenderState, Renderer, ShadedMesh,
+    SubPixelBits, Viewport,
+};
 use fixel::prelude::*;
-use fixel::scene::{Camera, Light, LightSource, Material, Object, Settings, Shading};
+use fixel::scene::{
+    Camera, Object, SceneLight, SceneLightSource, SceneMaterial, Settings, Shading,
+};
 use fixel::scenes::{
     s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, S1_FRAMES, SPHERE_COLORS, SPHERE_INDICES,
     SPHERE_POSITIONS,
 };
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 
 pub const W: u32 = 320;
 pub const H: u32 = 240;
@@ -24,7 +31,7 @@ pub const H: u32 = 240;
 pub enum Variant {
     /// Unlit, the constant colour (255, 128, 0).
     Flat,
-    /// Unlit, the per-vertex colours (SCENES.md's `gouraud`).
+    /// Unlit, the per-vertex colours (`docs/scenes.md`: S1 `gouraud`).
     Gouraud,
     /// Lit: the sphere's normals, colour (255, 128, 0), specular 128, exponent 32, S3's light
     /// (travelling along (-1, -2, -1), white) and ambient 0.15; Phong by default.
@@ -54,29 +61,29 @@ pub fn scene(v: Variant, frame: u32) -> Owned {
     let (mesh, material) = match v {
         Variant::Flat => (
             mesh,
-            Material {
+            SceneMaterial {
                 shading: Shading::Unlit,
                 color: S1_FLAT_COLOR,
-                ..Material::default()
+                ..SceneMaterial::default()
             },
         ),
         Variant::Gouraud => (
             mesh,
-            Material {
+            SceneMaterial {
                 shading: Shading::Unlit,
                 vertex_colors: true,
-                ..Material::default()
+                ..SceneMaterial::default()
             },
         ),
         Variant::Lit => (
             mesh.with_normals(&SPHERE_POSITIONS)
                 .expect("unit sphere normals"),
-            Material {
+            SceneMaterial {
                 shading: Shading::Phong,
                 color: S1_FLAT_COLOR,
                 specular: 128,
                 shininess: 32,
-                ..Material::default()
+                ..SceneMaterial::default()
             },
         ),
     };
@@ -89,8 +96,8 @@ pub fn scene(v: Variant, frame: u32) -> Owned {
             casts_shadow: false,
             receives_shadow: false,
         }],
-        lights: vec![Light {
-            source: LightSource::Directional {
+        lights: vec![SceneLight {
+            source: SceneLightSource::Directional {
                 direction: fixel::scenes::s3::LIGHT_DIRECTION,
             },
             color: Rgb888::WHITE,

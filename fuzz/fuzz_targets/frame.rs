@@ -13,9 +13,15 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb888;
 use fixel::host::StrictTarget;
 use fixel::math::{Mat4, MatrixError};
+use fixel::math::{Mat4F, Vec3};
 use fixel::mesh::MeshError;
-use fixel::prelude::*;
+use fixel::mesh::{Indices, Mesh};
+use fixel::pipeline::{
+    CullMode, Depth16, DepthState, DepthTest, PostVertex, RenderState, Renderer, ShadedMesh,
+    SubPixelBits, Viewport,
+};
 use fixel::pipeline::{Depth32, DepthFormat, Stats};
+use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Debug, Arbitrary)]
@@ -111,22 +117,21 @@ fn render<D: DepthFormat>(
         for d in draws {
             let st = state(d);
             match (d.gouraud, cached) {
-                (true, false) => t.draw(mesh, &gouraud, &GouraudFs, &st)?,
-                (true, true) => t.draw_source(&s3, &GouraudFs, &st)?,
+                (true, false) => t.draw(mesh, &gouraud, &GouraudFs, &st),
+                (true, true) => t.draw_source(&s3, &GouraudFs, &st),
                 (false, false) => t.draw(
                     mesh,
                     &flat,
                     &ConstantColor(Rgb888::new(d.color[0], d.color[1], d.color[2])),
                     &st,
-                )?,
+                ),
                 (false, true) => t.draw_source(
                     &s0,
                     &ConstantColor(Rgb888::new(d.color[0], d.color[1], d.color[2])),
                     &st,
-                )?,
+                ),
             }
         }
-        Ok(())
     })
     .expect("flush contract");
     assert!(target.complete(), "a pixel was never flushed");

@@ -6,7 +6,7 @@
 //! [`SortedMesh`], itself a `VertexSource`, whose triangle `t` is the `t`-th farthest triangle
 //! of the source that can draw anything. Drawing it visits far triangles first, so nearer ones
 //! overwrite them (the painter's algorithm, with [`crate::pipeline::NoDepth`]: zero bytes of depth RAM)
-//! or blend over them ([`AlphaBlend`], transparency).
+//! or blend over them ([`AlphaBlend`](crate::shade::blend::AlphaBlend), transparency).
 //!
 //! # The sort pass
 //!
@@ -53,7 +53,7 @@
 //!
 //! Whatever the key, no order is right for **cyclic overlaps** (A over B over C over A) or
 //! **intersecting triangles** (each is in front on one side of the intersection line; the one
-//! drawn last wins everywhere). `tests/painter.rs` shows both with exact counts of wrong
+//! drawn last wins everywhere). `tests/suite/order/painter.rs` shows both with exact counts of wrong
 //! pixels against the z-buffer image, and the key failures: a long triangle painted before a
 //! small one it covers (42 pixels with `Centroid` and `Farthest`), and S1 with culling off
 //! (2 silhouette pixels with `Centroid`, 1 with `Farthest`, where a back face meets a front
@@ -76,7 +76,7 @@
 //!   (order preserving).
 //! - Entries: the triangle index must fit in 32 bits; a source with `2^32` triangles or more
 //!   is rejected ([`DrawError::CacheTooSmall`]).
-//! - Blending ([`blend_channel`]): `x = src·a + dst·(255 - a) <= 255·255 = 65025`, then
+//! - Blending ([`blend_channel`](crate::shade::blend::blend_channel)): `x = src·a + dst·(255 - a) <= 255·255 = 65025`, then
 //!   `t = x + 128 <= 65153` and `t + (t >> 8) < 2^17`: all in `u32`. The result equals
 //!   `round(x / 255) = (x + 127) / 255` for every `src`, `dst`, `a` in `0..=255` (tested
 //!   exhaustively; 255 is odd, so `x / 255` never has a half to round).
@@ -95,7 +95,7 @@ use crate::pipeline::viewport::Outcode;
 use crate::pipeline::ClipVertex;
 use crate::pipeline::CullMode;
 use crate::pipeline::Viewport;
-use crate::pipeline::{DrawError, PostVertex, VertexSource};
+use crate::pipeline::{DrawError, TriangleOrder, VertexSource};
 use core::ops::Range;
 
 /// Which number orders a triangle (larger = farther); see the module docs for where each is
@@ -117,6 +117,8 @@ pub enum DepthKey {
 /// Ordered (`Ord`) farthest first, then by triangle index: the order [`SortedMesh`] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct SortEntry(u64);
+
+const _: () = assert!(core::mem::size_of::<SortEntry>() == 8);
 
 impl SortEntry {
     /// A placeholder for caller-provided arrays (overwritten by [`SortedMesh::sort`]).
@@ -162,7 +164,8 @@ pub struct SortStats {
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{CullMode, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport};
+/// use fixel::shade::{ConstantColor, TransformVs};
 /// use fixel::order::{DepthKey, SortEntry, SortedMesh};
 /// use fixel::pipeline::NoDepth;
 ///
@@ -191,6 +194,15 @@ pub struct SortedMesh<'s, 'e, Src> {
     src: &'s Src,
     entries: &'e [SortEntry],
     stats: SortStats,
+}
+
+impl<Src> core::fmt::Debug for SortedMesh<'_, '_, Src> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SortedMesh")
+            .field("entries", &self.entries.len())
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<'s, 'e, Src> SortedMesh<'s, 'e, Src> {
@@ -347,30 +359,19 @@ fn clip_depth(p: [i32; 4]) -> u32 {
     }
 }
 
-impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for SortedMesh<'_, '_, Src> {
+/// The inner source's vertices; its triangles in sorted order.
+impl<const N: usize, Src: VertexSource<N>> TriangleOrder<N> for SortedMesh<'_, '_, Src> {
+    type Inner = Src;
+    #[inline(always)]
+    fn inner(&self) -> &Src {
+        self.src
+    }
     fn triangle_count(&self) -> usize {
         self.entries.len()
     }
     #[inline(always)]
     fn triangle(&self, t: usize) -> Option<[u32; 3]> {
         self.src.triangle(self.entries.get(t)?.triangle() as usize)
-    }
-    #[inline(always)]
-    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
-        self.src.vertex(vp, i)
-    }
-    #[inline(always)]
-    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
-        self.src.clip_vertex(i)
-    }
-    #[inline(always)]
-    fn with_vertices<R>(
-        &self,
-        vp: &Viewport,
-        idx: [u32; 3],
-        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
-    ) -> R {
-        self.src.with_vertices(vp, idx, f)
     }
     #[inline(always)]
     fn triangle_range(&self, _: i32, _: i32, _: CullMode) -> Range<usize> {

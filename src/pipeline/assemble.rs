@@ -1,7 +1,7 @@
 //! Primitive assembly: from index buffer and vertices to set-up triangles in one tile.
 //!
 //! **Input:** a [`VertexSource`] (a mesh with its vertex shader, shaded on the fly, or a
-//! [`ShadedMesh`] whose vertices were shaded once per frame), the tile, the render state.
+//! [`ShadedMesh`](crate::pipeline::ShadedMesh) whose vertices were shaded once per frame), the tile, the render state.
 //! **Output:** calls into [`crate::pipeline::raster`] for each triangle piece that touches the tile.
 //!
 //! Per triangle, in order: fetch the three post-transform vertices (a vertex the shader could
@@ -13,7 +13,7 @@
 //! not branch on either.
 //!
 //! A source can narrow the triangles a tile visits before any vertex is fetched
-//! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`] does so from
+//! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`](crate::pipeline::BinnedMesh) does so from
 //! per-frame triangle bins, still in mesh order.
 
 use crate::pipeline::clip::clip_triangle;
@@ -33,11 +33,17 @@ pub struct RenderState {
     pub depth: DepthState,
 }
 
-/// Why a draw could not run.
+/// Why caller storage for a draw's per-frame data was refused.
+///
+/// ```
+/// use fixel::pipeline::DrawError;
+/// let e = DrawError::CacheTooSmall { needed: 994, capacity: 10 };
+/// assert_eq!(e.to_string(), "caller storage holds 10 entries, 994 needed");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DrawError {
     /// Caller storage is too small: the vertex cache holds `capacity` entries but the mesh has
-    /// `needed` vertices, or the bins of a [`BinnedMesh`] `capacity` entries for `needed`
+    /// `needed` vertices, or the bins of a [`BinnedMesh`](crate::pipeline::BinnedMesh) `capacity` entries for `needed`
     /// triangles.
     CacheTooSmall {
         /// Vertices (or triangles) in the mesh.
@@ -46,6 +52,19 @@ pub enum DrawError {
         capacity: usize,
     },
 }
+
+impl core::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DrawError::CacheTooSmall { needed, capacity } => write!(
+                f,
+                "caller storage holds {capacity} entries, {needed} needed"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for DrawError {}
 
 /// Draws every triangle of `src` that touches `tile`.
 pub(crate) fn draw<const N: usize, D, Src, F, C>(

@@ -1,4 +1,6 @@
-//! The integer z-buffer: depth formats, depth tests and the depth precision formula.
+//! The integer z-buffer: depth formats, depth tests and the depth precision formula; the
+//! depth test and write of one fragment, and the depth loop of a span, that the rasterizer's
+//! pixel kernels run ([`crate::pipeline::raster`], "Pixel kernels").
 //!
 //! **Input.** Every projected vertex carries its window depth `d = (z/w + 1) / 2` as an
 //! unsigned Q0.32 value `q` in `[0, 2^32]` (computed once per vertex from one reciprocal;
@@ -31,7 +33,11 @@
 //! 32 bits: `2.3e-5` at `z_e = 100`.
 
 /// A depth-buffer format: stored value, interpolation lane and their conversion.
-pub trait DepthFormat: Copy + 'static {
+///
+/// Sealed: the formats are [`Depth16`], [`Depth32`] and [`NoDepth`], the three whose lane
+/// ranges and margins the module docs and [`crate::pipeline::raster`] prove; a format outside
+/// those proofs could wrap a stored depth.
+pub trait DepthFormat: sealed::Sealed + Copy + 'static {
     /// The value kept per pixel.
     type Stored: Copy + Ord + 'static;
     /// The interpolation lane (stepped with wrapping adds).
@@ -55,6 +61,14 @@ pub trait DepthFormat: Copy + 'static {
     fn store(v: Self::Lane) -> Self::Stored;
 }
 
+mod sealed {
+    /// Implemented by the depth formats of this module only.
+    pub trait Sealed {}
+    impl Sealed for super::Depth16 {}
+    impl Sealed for super::Depth32 {}
+    impl Sealed for super::NoDepth {}
+}
+
 /// 16-bit depth buffer (2 bytes per pixel).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Depth16;
@@ -62,6 +76,13 @@ pub struct Depth16;
 /// 32-bit depth buffer (4 bytes per pixel).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Depth32;
+
+// The bytes per pixel quoted above and in [`NoDepth`], as stored and as counted.
+const _: () = {
+    assert!(core::mem::size_of::<u16>() == 2 && Depth16::BYTES == 2);
+    assert!(core::mem::size_of::<u32>() == 4 && Depth32::BYTES == 4);
+    assert!(core::mem::size_of::<()>() == 0 && NoDepth::BYTES == 0);
+};
 
 impl DepthFormat for Depth16 {
     type Stored = u16;
@@ -129,7 +150,7 @@ impl DepthFormat for Depth32 {
 ///
 /// ```
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::pipeline::{Renderer, SubPixelBits, Viewport};
 /// use fixel::pipeline::NoDepth;
 /// let vp = Viewport::new(32, 32, SubPixelBits::DEFAULT).unwrap();
 /// let mut color = [Rgb888::BLACK; 32 * 8];
@@ -137,7 +158,7 @@ impl DepthFormat for Depth32 {
 /// assert_eq!(core::mem::size_of_val(&depth), 0);
 /// let mut r = Renderer::<Rgb888, NoDepth>::new(vp, Size::new(32, 8), &mut color, &mut depth).unwrap();
 /// let mut fb = fixel::host::FrameBuffer::<Rgb888>::new(32, 32);
-/// r.render(&mut fb, |_| Ok(())).unwrap();
+/// r.render(&mut fb, |_| {}).unwrap();
 /// assert_eq!(r.stats().buffer_bytes, 32 * 8 * core::mem::size_of::<Rgb888>()); // colour only
 /// ```
 #[derive(Debug, Clone, Copy, Default)]
@@ -217,6 +238,52 @@ impl DepthCompare for CmpAlways {
     fn pass<T: Ord>(_: T, _: T) -> bool {
         true
     }
+}
+
+/// The depth test of one fragment whose lane value is `z`: its stored value when it passes
+/// `T` against `stored`, the value in the buffer.
+#[inline(always)]
+pub(crate) fn test<D: DepthFormat, T: DepthCompare>(
+    z: D::Lane,
+    stored: &D::Stored,
+) -> Option<D::Stored> {
+    let zs = D::store(z);
+    T::pass(zs, *stored).then_some(zs)
+}
+
+/// The depth write of a fragment that passed [`test`], when writes are on (`WRITE`, a
+/// compile-time choice).
+#[inline(always)]
+pub(crate) fn write<const WRITE: bool, S>(slot: &mut S, zs: S) {
+    if WRITE {
+        *slot = zs;
+    }
+}
+
+/// The depth loop of a span, for shaders that never discard: tests (and writes, if `WRITE`)
+/// the depths `ds`, whose lane starts at `z` and steps by `zx` per pixel, up to the first
+/// that fails; returns how many passed. The rasterizer then shades that run in one loop of
+/// its own ([`crate::pipeline::raster`], "Pixel kernels").
+#[inline(never)]
+pub(crate) fn depth_run<D, T, const WRITE: bool>(
+    ds: &mut [D::Stored],
+    mut z: D::Lane,
+    zx: D::Lane,
+) -> usize
+where
+    D: DepthFormat,
+    T: DepthCompare,
+{
+    let mut run = 0;
+    for d in ds.iter_mut() {
+        let Some(zs) = test::<D, T>(z, d) else {
+            break;
+        };
+        write::<WRITE, _>(d, zs);
+        z = D::add(z, zx);
+        run += 1;
+    }
+    run
 }
 
 #[cfg(test)]

@@ -20,17 +20,43 @@ use crate::pipeline::DepthFormat;
 use crate::pipeline::FragmentShader;
 use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
-use crate::pipeline::{DrawError, RenderState, VertexSource};
+use crate::pipeline::{RenderState, VertexSource};
+use core::fmt;
 use embedded_graphics_core::draw_target::DrawTarget;
-use embedded_graphics_core::geometry::{Point, Size};
+use embedded_graphics_core::geometry::{OriginDimensions, Point, Size};
 use embedded_graphics_core::pixelcolor::PixelColor;
 use embedded_graphics_core::primitives::Rectangle;
+use embedded_graphics_core::Pixel;
+
+// The RAM figure above.
+const _: () = assert!(
+    240 * 16
+        * (core::mem::size_of::<embedded_graphics_core::pixelcolor::Rgb565>()
+            + crate::pipeline::Depth16::BYTES)
+        == 15_360
+);
 
 /// Why a renderer could not be configured.
+///
+/// ```
+/// use embedded_graphics_core::geometry::Size;
+/// use fixel::pipeline::ConfigError;
+/// let e = ConfigError::TileSize { tile: Size::new(300, 16), screen: Size::new(240, 240) };
+/// assert_eq!(e.to_string(), "tile 300x16 is larger than the 240x240 screen");
+/// let e = ConfigError::TileSize { tile: Size::new(0, 16), screen: Size::new(240, 240) };
+/// assert_eq!(e.to_string(), "tile 0x16 has a zero side");
+/// let e = ConfigError::BufferTooSmall { needed: 3840, given: 1000 };
+/// assert_eq!(e.to_string(), "a tile buffer holds 1000 entries, the tile needs 3840");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ConfigError {
     /// A tile side is zero or larger than the screen.
-    TileSize,
+    TileSize {
+        /// The tile asked for.
+        tile: Size,
+        /// The screen (the viewport's size).
+        screen: Size,
+    },
     /// A buffer has fewer than `tile_w · tile_h` entries.
     BufferTooSmall {
         /// Entries needed.
@@ -40,24 +66,64 @@ pub enum ConfigError {
     },
 }
 
-/// Why a frame could not be rendered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RenderError<E> {
-    /// The draw target failed; its error, passed through.
-    Target(E),
-    /// A draw call failed.
-    Draw(DrawError),
-    /// The renderer configuration was rejected (by helpers that build one).
-    Config(ConfigError),
-    /// A matrix could not be built (by helpers that build one).
-    Matrix(crate::math::MatrixError),
-    /// A mesh was rejected (by helpers that build one).
-    Mesh(crate::mesh::MeshError),
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::TileSize { tile, .. } if tile.width == 0 || tile.height == 0 => {
+                write!(f, "tile {}x{} has a zero side", tile.width, tile.height)
+            }
+            ConfigError::TileSize { tile, screen } => write!(
+                f,
+                "tile {}x{} is larger than the {}x{} screen",
+                tile.width, tile.height, screen.width, screen.height
+            ),
+            ConfigError::BufferTooSmall { needed, given } => write!(
+                f,
+                "a tile buffer holds {given} entries, the tile needs {needed}"
+            ),
+        }
+    }
 }
 
-impl<E> From<DrawError> for RenderError<E> {
-    fn from(e: DrawError) -> Self {
-        RenderError::Draw(e)
+impl core::error::Error for ConfigError {}
+
+/// Why a frame drawn with [`Renderer::try_render`] stopped: the draw target's error `T` or
+/// the draw closure's error `D`, passed through.
+///
+/// ```
+/// use fixel::pipeline::{DrawError, RenderError};
+/// let e: RenderError<core::convert::Infallible, DrawError> =
+///     RenderError::Draw(DrawError::CacheTooSmall { needed: 1984, capacity: 100 });
+/// assert_eq!(e.to_string(), "a draw failed: caller storage holds 100 entries, 1984 needed");
+/// assert!(core::error::Error::source(&e).is_some());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RenderError<T, D> {
+    /// The draw target failed.
+    Target(T),
+    /// The draw closure failed.
+    Draw(D),
+}
+
+impl<T: fmt::Display, D: fmt::Display> fmt::Display for RenderError<T, D> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RenderError::Target(e) => write!(f, "the draw target failed: {e}"),
+            RenderError::Draw(e) => write!(f, "a draw failed: {e}"),
+        }
+    }
+}
+
+impl<T, D> core::error::Error for RenderError<T, D>
+where
+    T: core::error::Error + 'static,
+    D: core::error::Error + 'static,
+{
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            RenderError::Target(e) => Some(e),
+            RenderError::Draw(e) => Some(e),
+        }
     }
 }
 
@@ -66,7 +132,10 @@ impl<E> From<DrawError> for RenderError<E> {
 /// ```
 /// use embedded_graphics::mock_display::MockDisplay;
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
-/// use fixel::prelude::*;
+/// use fixel::math::{Mat4, Vec3};
+/// use fixel::mesh::{Indices, Mesh};
+/// use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
+/// use fixel::shade::{ConstantColor, TransformVs};
 ///
 /// let mut color = [Rgb565::BLACK; 8 * 4];
 /// let mut depth = [0u16; 8 * 4];
@@ -99,6 +168,16 @@ pub struct Renderer<'b, C, D: DepthFormat> {
     stats: Stats,
 }
 
+impl<C, D: DepthFormat> core::fmt::Debug for Renderer<'_, C, D> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Renderer")
+            .field("viewport", &self.viewport)
+            .field("tile", &self.tile)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
     /// A renderer for `viewport` drawing `tile`-sized tiles into `color` and `depth`.
     ///
@@ -114,7 +193,10 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
             || tile.width > viewport.width()
             || tile.height > viewport.height()
         {
-            return Err(ConfigError::TileSize);
+            return Err(ConfigError::TileSize {
+                tile,
+                screen: Size::new(viewport.width(), viewport.height()),
+            });
         }
         let needed = (tile.width * tile.height) as usize;
         let given = color.len().min(depth.len());
@@ -147,15 +229,51 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
     }
 
     /// Renders one frame: for every tile, clears it, runs `draw_calls` on it, flushes it to
-    /// `target` with one bulk call. Errors from `target` and from draw calls pass through.
-    pub fn render<T, F>(
+    /// `target` with one bulk call. The target's errors pass through (the frame stops at the
+    /// first).
+    pub fn render<T, F>(&mut self, target: &mut T, mut draw_calls: F) -> Result<(), T::Error>
+    where
+        T: DrawTarget<Color = C>,
+        F: FnMut(&mut Tile<'_, C, D>),
+    {
+        self.try_render(target, |tile| {
+            draw_calls(tile);
+            Ok::<(), core::convert::Infallible>(())
+        })
+        .map_err(|e| match e {
+            RenderError::Target(e) => e,
+            RenderError::Draw(never) => match never {},
+        })
+    }
+
+    /// [`Renderer::render`] with draw calls that can fail, e.g. a per-tile
+    /// [`crate::order::SortedMesh::sort`] into bounded storage: the first error of
+    /// `draw_calls` stops the frame before that tile is flushed ([`RenderError::Draw`]), the
+    /// target's errors pass through as [`RenderError::Target`].
+    ///
+    /// ```
+    /// use embedded_graphics::mock_display::MockDisplay;
+    /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
+    /// use fixel::pipeline::RenderError;
+    /// use fixel::prelude::*;
+    ///
+    /// let mut color = [Rgb565::BLACK; 8 * 4];
+    /// let mut depth = [0u16; 8 * 4];
+    /// let vp = Viewport::new(8, 8, SubPixelBits::DEFAULT).unwrap();
+    /// let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(8, 4), &mut color, &mut depth).unwrap();
+    /// let mut display = MockDisplay::<Rgb565>::new();
+    /// let e = r.try_render(&mut display, |tile| if tile.rect().top_left.y > 0 { Err("second band") } else { Ok(()) });
+    /// assert_eq!(e, Err(RenderError::Draw("second band")));
+    /// assert_eq!(r.stats().tiles_flushed, 1);
+    /// ```
+    pub fn try_render<T, F, E>(
         &mut self,
         target: &mut T,
         mut draw_calls: F,
-    ) -> Result<(), RenderError<T::Error>>
+    ) -> Result<(), RenderError<T::Error, E>>
     where
         T: DrawTarget<Color = C>,
-        F: FnMut(&mut Tile<'_, C, D>) -> Result<(), DrawError>,
+        F: FnMut(&mut Tile<'_, C, D>) -> Result<(), E>,
     {
         self.stats = Stats {
             buffer_bytes: (self.tile.width * self.tile.height) as usize
@@ -185,7 +303,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
                     stats: &mut self.stats,
                     written: false,
                 };
-                draw_calls(&mut tile)?;
+                draw_calls(&mut tile).map_err(RenderError::Draw)?;
                 let written = tile.written;
                 let rect = Rectangle::new(Point::new(tx as i32, ty as i32), Size::new(w, h));
                 if written {
@@ -207,12 +325,59 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
     }
 }
 
-/// One tile being drawn: the target of draw calls.
+/// One tile being drawn: the target of draw calls, 3D ([`Tile::draw`]) and 2D.
+///
+/// A tile is also an embedded-graphics [`DrawTarget`] in screen coordinates: its
+/// [`OriginDimensions`] are the whole screen's, and what is drawn on it lands in the tile's
+/// colour buffer where it overlaps the tile (pixels outside the tile are dropped, never an
+/// error; depth is untouched). So 2D primitives and text drawn in the draw closure, after the
+/// meshes, are composited into the same flush, on every tile of any size. Each call clips once:
+/// `fill_solid` fills the clipped rows, `fill_contiguous` skips the colours outside the tile.
+///
+/// ```
+/// use embedded_graphics::mono_font::{ascii::FONT_6X10, MonoTextStyle};
+/// use embedded_graphics::prelude::*;
+/// use embedded_graphics::primitives::{PrimitiveStyle, Rectangle};
+/// use embedded_graphics::text::Text;
+/// use embedded_graphics_core::pixelcolor::Rgb565;
+/// use fixel::host::FrameBuffer;
+/// use fixel::pipeline::{Depth16, DrawError, Renderer, SubPixelBits, Viewport};
+///
+/// let vp = Viewport::new(48, 32, SubPixelBits::DEFAULT).unwrap();
+/// let mut color = [Rgb565::BLACK; 48 * 8];
+/// let mut depth = [0u16; 48 * 8];
+/// let mut r = Renderer::<Rgb565, Depth16>::new(vp, Size::new(48, 8), &mut color, &mut depth).unwrap();
+/// let mut fb = FrameBuffer::<Rgb565>::new(48, 32);
+/// r.render(&mut fb, |tile| {
+///     // 3D draw calls first (`tile.draw(...)`), then 2D on top, in screen coordinates: the
+///     // rectangle spans two tiles, the text three.
+///     let Ok(()) = Rectangle::new(Point::new(2, 4), Size::new(10, 6))
+///         .into_styled(PrimitiveStyle::with_fill(Rgb565::RED))
+///         .draw(tile);
+///     let Ok(_) = Text::new("fixel", Point::new(4, 20), MonoTextStyle::new(&FONT_6X10, Rgb565::WHITE))
+///         .draw(tile);
+///     Ok::<(), DrawError>(())
+/// })
+/// .unwrap();
+/// assert_eq!(fb.get(2, 4), Some(Rgb565::RED));
+/// assert_eq!(fb.get(11, 9), Some(Rgb565::RED));
+/// assert_eq!(fb.get(12, 9), Some(Rgb565::BLACK));
+/// assert!(fb.pixels()[16 * 48..24 * 48].contains(&Rgb565::WHITE));
+/// ```
 pub struct Tile<'t, C, D: DepthFormat> {
     view: TileView<'t, C, D::Stored>,
     viewport: &'t Viewport,
     stats: &'t mut Stats,
     written: bool,
+}
+
+impl<C, D: DepthFormat> core::fmt::Debug for Tile<'_, C, D> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Tile")
+            .field("rect", &self.rect())
+            .field("written", &self.written)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<C, D: DepthFormat> Tile<'_, C, D> {
@@ -234,8 +399,7 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
         vs: &VS,
         fs: &FS,
         state: &RenderState,
-    ) -> Result<(), DrawError>
-    where
+    ) where
         VS: crate::pipeline::VertexShader<N>,
         FS: FragmentShader<N, C>,
     {
@@ -244,12 +408,7 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
     }
 
     /// Draws from any vertex source, e.g. a [`crate::pipeline::ShadedMesh`] shaded once per frame.
-    pub fn draw_source<const N: usize, S, FS>(
-        &mut self,
-        src: &S,
-        fs: &FS,
-        state: &RenderState,
-    ) -> Result<(), DrawError>
+    pub fn draw_source<const N: usize, S, FS>(&mut self, src: &S, fs: &FS, state: &RenderState)
     where
         S: VertexSource<N>,
         FS: FragmentShader<N, C>,
@@ -257,7 +416,130 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
         let passed =
             draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
         self.written |= passed > 0;
+    }
+}
+
+/// A draw area clipped to a tile: `[x0, x1) x [y0, y1)` in screen coordinates, non-empty.
+struct Clipped {
+    x0: i32,
+    y0: i32,
+    x1: i32,
+    y1: i32,
+}
+
+impl<C, D: DepthFormat> Tile<'_, C, D> {
+    /// The tile's width in pixels (the row stride of its colour buffer).
+    fn width(&self) -> usize {
+        (self.view.x1 - self.view.x0) as usize
+    }
+
+    /// `area` cut to the tile, `None` when they do not overlap. In `i64`, so that no area
+    /// (a corner near `i32::MAX`, a size near `u32::MAX`) can overflow.
+    fn clip(&self, area: &Rectangle) -> Option<Clipped> {
+        let (ax, ay) = (area.top_left.x as i64, area.top_left.y as i64);
+        let x0 = ax.max(self.view.x0 as i64);
+        let y0 = ay.max(self.view.y0 as i64);
+        let x1 = (ax + area.size.width as i64).min(self.view.x1 as i64);
+        let y1 = (ay + area.size.height as i64).min(self.view.y1 as i64);
+        // Inside the tile, so each bound is an `i32`.
+        (x0 < x1 && y0 < y1).then_some(Clipped {
+            x0: x0 as i32,
+            y0: y0 as i32,
+            x1: x1 as i32,
+            y1: y1 as i32,
+        })
+    }
+
+    /// The colour buffer's row `y` from column `x0` to `x1` (screen coordinates inside the tile).
+    fn row(&mut self, y: i32, x0: i32, x1: i32) -> &mut [C] {
+        let w = self.width();
+        let start = (y - self.view.y0) as usize * w + (x0 - self.view.x0) as usize;
+        let end = start + (x1 - x0) as usize;
+        self.view.color.get_mut(start..end).unwrap_or(&mut [])
+    }
+}
+
+/// The whole screen: a tile takes screen coordinates.
+impl<C, D: DepthFormat> OriginDimensions for Tile<'_, C, D> {
+    fn size(&self) -> Size {
+        Size::new(self.viewport.width(), self.viewport.height())
+    }
+}
+
+impl<C: PixelColor, D: DepthFormat> DrawTarget for Tile<'_, C, D> {
+    type Color = C;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = Pixel<C>>,
+    {
+        let (x0, y0, x1, y1) = (self.view.x0, self.view.y0, self.view.x1, self.view.y1);
+        let w = self.width();
+        for Pixel(p, c) in pixels {
+            if p.x >= x0 && p.x < x1 && p.y >= y0 && p.y < y1 {
+                let i = (p.y - y0) as usize * w + (p.x - x0) as usize;
+                if let Some(px) = self.view.color.get_mut(i) {
+                    *px = c;
+                    self.written = true;
+                }
+            }
+        }
         Ok(())
+    }
+
+    fn fill_contiguous<I>(&mut self, area: &Rectangle, colors: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = C>,
+    {
+        let Some(r) = self.clip(area) else {
+            return Ok(());
+        };
+        let mut colors = colors.into_iter();
+        // The colours run row by row over the whole area: skip the rows above the tile, then,
+        // on each row inside, the columns left and right of it.
+        let aw = area.size.width as usize;
+        let n = (r.x1 - r.x0) as usize;
+        let left = (r.x0 as i64 - area.top_left.x as i64) as usize;
+        let right = aw - left - n;
+        for _ in area.top_left.y as i64..r.y0 as i64 {
+            skip(&mut colors, aw);
+        }
+        for y in r.y0..r.y1 {
+            skip(&mut colors, left);
+            let row = self.row(y, r.x0, r.x1);
+            let mut filled = 0;
+            for (px, c) in row.iter_mut().zip(&mut colors) {
+                *px = c;
+                filled += 1;
+            }
+            self.written |= filled > 0;
+            if filled < n {
+                break;
+            }
+            if y + 1 < r.y1 {
+                skip(&mut colors, right);
+            }
+        }
+        Ok(())
+    }
+
+    fn fill_solid(&mut self, area: &Rectangle, color: C) -> Result<(), Self::Error> {
+        let Some(r) = self.clip(area) else {
+            return Ok(());
+        };
+        for y in r.y0..r.y1 {
+            fill(self.row(y, r.x0, r.x1), color);
+        }
+        self.written = true;
+        Ok(())
+    }
+}
+
+/// Drops the next `n` items of `it`.
+fn skip<I: Iterator>(it: &mut I, n: usize) {
+    if let Some(last) = n.checked_sub(1) {
+        it.nth(last);
     }
 }
 
@@ -269,13 +551,19 @@ fn clear<C: Copy, S: Copy>(color: &mut [C], c: C, depth: &mut [S], d: S) {
     fill(depth, d);
 }
 
+// The colour sizes quoted below.
+const _: () = {
+    use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
+    assert!(core::mem::size_of::<Rgb565>() == 2 && core::mem::size_of::<Rgb888>() == 4);
+};
+
 /// Fills `buf` with `v`. Two-byte values (Rgb565, 16-bit depth) are stored four per loop step
 /// (a constant becomes a `memset`); on the Cortex-M4 that is 1.5 instructions per pixel,
 /// against 3 for `slice::fill` with a runtime colour and 2.2 for doubling copies through the
 /// runtime's `memcpy`. Other sizes use doubling copies: after the first element, each step
 /// copies the filled prefix behind itself (`copy_from_slice` between the two halves of a
-/// split); for 3-byte colours like `Rgb888`, a plain `fill` stores one element at a time and
-/// is several times slower.
+/// split); for `Rgb888` (4 bytes: 24 bits of colour in a `u32`), a plain `fill` stores one
+/// element at a time and is several times slower.
 fn fill<T: Copy>(buf: &mut [T], v: T) {
     if core::mem::size_of::<T>() == 2 {
         let mut chunks = buf.chunks_exact_mut(4);

@@ -6,6 +6,24 @@
 //! triangle and tile) or from a per-frame cache ([`ShadedMesh`]: `size_of::<PostVertex<N>>()`
 //! bytes per vertex, shared by every tile). [`VertexSource`] is the interface primitive assembly
 //! reads them through.
+//!
+//! # Sources and adapters
+//!
+//! A [`VertexSource`] answers two questions: *which triangles a tile visits, in which order*
+//! ([`VertexSource::triangle_count`], [`VertexSource::triangle`],
+//! [`VertexSource::triangle_range`], [`VertexSource::skips`]) and *what their vertices are*
+//! ([`VertexSource::vertex`], [`VertexSource::clip_vertex`], [`VertexSource::with_vertices`]).
+//!
+//! | kind | implements | examples |
+//! |---|---|---|
+//! | a source: owns its vertices | [`VertexSource`], all of it | [`OnTheFly`], [`ShadedMesh`] |
+//! | an adapter: another source's vertices, its own visit order | [`TriangleOrder`]: the inner source and only the order methods it changes | [`crate::pipeline::BinnedMesh`] (`triangle_range`, `skips`), [`crate::order::SortedMesh`] (all four) |
+//!
+//! Every `TriangleOrder` is a `VertexSource` (a blanket implementation): the vertex methods
+//! come from [`TriangleOrder::inner`] unchanged, the order methods from the adapter, whose
+//! defaults forward to the inner source too. Adapters stack (a `SortedMesh` over a
+//! `BinnedMesh` over a `ShadedMesh`), and the forwarding is `#[inline(always)]`, so an adapter
+//! costs nothing per vertex.
 
 use crate::mesh::Mesh;
 use crate::pipeline::raster::CullMode;
@@ -24,6 +42,11 @@ pub struct PostVertex<const N: usize> {
     pub(in crate::pipeline) screen: ScreenVertex<N>,
     pub(in crate::pipeline) outcode: Outcode,
 }
+
+// The sizes quoted above.
+const _: () = assert!(
+    core::mem::size_of::<PostVertex<3>>() == 28 && core::mem::size_of::<PostVertex<0>>() == 16
+);
 
 impl<const N: usize> PostVertex<N> {
     /// A placeholder value for caller-provided cache arrays (overwritten by
@@ -51,7 +74,8 @@ impl<const N: usize> PostVertex<N> {
     }
 }
 
-/// Where primitive assembly gets its vertices from.
+/// Where primitive assembly gets its triangles and their vertices from (module docs: a source
+/// implements it, an adapter implements [`TriangleOrder`] instead).
 pub trait VertexSource<const N: usize> {
     /// Number of triangles.
     fn triangle_count(&self) -> usize;
@@ -85,7 +109,7 @@ pub trait VertexSource<const N: usize> {
     }
 
     /// The triangles that can draw in pixel rows `y0..y1` with face culling `cull` are among
-    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`] narrows it
+    /// `triangle_range(y0, y1, cull)` (every triangle by default; [`BinnedMesh`](crate::pipeline::BinnedMesh) narrows it
     /// per frame).
     #[inline(always)]
     fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
@@ -95,11 +119,120 @@ pub trait VertexSource<const N: usize> {
 
     /// `true` when triangle `t` certainly draws nothing in pixel rows `y0..y1` with face culling
     /// `cull`, decided before any of its vertices is fetched (never by default; see
-    /// [`BinnedMesh`]).
+    /// [`BinnedMesh`](crate::pipeline::BinnedMesh)).
     #[inline(always)]
     fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
         let _ = (t, y0, y1, cull);
         false
+    }
+}
+
+/// A vertex source that draws the vertices of another one, [`TriangleOrder::inner`], and
+/// changes only which of its triangles a tile visits or their order (module docs, "Sources
+/// and adapters").
+///
+/// An implementation names its inner source and overrides the methods it changes; every
+/// default forwards to the inner source. The blanket implementation of [`VertexSource`] takes
+/// the vertices from the inner source and the rest from here. An adapter that reorders the
+/// triangles (triangle `t` of the adapter is not triangle `t` of the inner source) overrides
+/// all four methods: the inner source's [`VertexSource::triangle_range`] and
+/// [`VertexSource::skips`] speak of its own indices.
+///
+/// ```
+/// use core::ops::Range;
+/// use fixel::prelude::*;
+/// use fixel::pipeline::{OnTheFly, TriangleOrder, VertexSource};
+///
+/// /// Visits the first `n` triangles of a source.
+/// struct FirstN<'s, S> {
+///     src: &'s S,
+///     n: usize,
+/// }
+///
+/// impl<const N: usize, S: VertexSource<N>> TriangleOrder<N> for FirstN<'_, S> {
+///     type Inner = S;
+///     fn inner(&self) -> &S {
+///         self.src
+///     }
+///     fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+///         let r = self.src.triangle_range(y0, y1, cull);
+///         r.start.min(self.n)..r.end.min(self.n)
+///     }
+/// }
+///
+/// let mesh = fixel::scenes::sphere_mesh().unwrap();
+/// let vs = TransformVs { mvp: fixel::scenes::s1_mvp(0, 64, 64).unwrap() };
+/// let src = OnTheFly { mesh: &mesh, shader: &vs };
+/// let first = FirstN { src: &src, n: 100 };
+/// // A vertex source: the inner source's vertices, its own visit order.
+/// assert_eq!(VertexSource::<0>::triangle_count(&first), 1984);
+/// assert_eq!(VertexSource::<0>::triangle_range(&first, 0, 64, CullMode::Back), 0..100);
+/// ```
+pub trait TriangleOrder<const N: usize> {
+    /// The source whose vertices (and, by default, triangles) this one draws.
+    type Inner: VertexSource<N>;
+
+    /// The inner source.
+    fn inner(&self) -> &Self::Inner;
+
+    /// [`VertexSource::triangle_count`] (the inner source's by default).
+    #[inline(always)]
+    fn triangle_count(&self) -> usize {
+        self.inner().triangle_count()
+    }
+
+    /// [`VertexSource::triangle`] (the inner source's by default).
+    #[inline(always)]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.inner().triangle(t)
+    }
+
+    /// [`VertexSource::triangle_range`] (the inner source's by default).
+    #[inline(always)]
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        self.inner().triangle_range(y0, y1, cull)
+    }
+
+    /// [`VertexSource::skips`] (the inner source's by default).
+    #[inline(always)]
+    fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
+        self.inner().skips(t, y0, y1, cull)
+    }
+}
+
+impl<const N: usize, A: TriangleOrder<N>> VertexSource<N> for A {
+    #[inline(always)]
+    fn triangle_count(&self) -> usize {
+        TriangleOrder::triangle_count(self)
+    }
+    #[inline(always)]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        TriangleOrder::triangle(self, t)
+    }
+    #[inline(always)]
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        self.inner().vertex(vp, i)
+    }
+    #[inline(always)]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.inner().clip_vertex(i)
+    }
+    #[inline(always)]
+    fn with_vertices<R>(
+        &self,
+        vp: &Viewport,
+        idx: [u32; 3],
+        f: impl FnOnce([&PostVertex<N>; 3]) -> R,
+    ) -> R {
+        self.inner().with_vertices(vp, idx, f)
+    }
+    #[inline(always)]
+    fn triangle_range(&self, y0: i32, y1: i32, cull: CullMode) -> Range<usize> {
+        TriangleOrder::triangle_range(self, y0, y1, cull)
+    }
+    #[inline(always)]
+    fn skips(&self, t: usize, y0: i32, y1: i32, cull: CullMode) -> bool {
+        TriangleOrder::skips(self, t, y0, y1, cull)
     }
 }
 
@@ -110,6 +243,14 @@ pub struct OnTheFly<'m, 'a, S> {
     pub mesh: &'m Mesh<'a>,
     /// The vertex shader.
     pub shader: &'m S,
+}
+
+impl<S> core::fmt::Debug for OnTheFly<'_, '_, S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("OnTheFly")
+            .field("mesh", self.mesh)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<const N: usize, S: VertexShader<N>> VertexSource<N> for OnTheFly<'_, '_, S> {
@@ -143,11 +284,21 @@ pub struct ShadedMesh<'c, 'm, 'a, S, const N: usize> {
     src: OnTheFly<'m, 'a, S>,
 }
 
+impl<S, const N: usize> core::fmt::Debug for ShadedMesh<'_, '_, '_, S, N> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ShadedMesh")
+            .field("cache", &self.cache.len())
+            .field("mesh", self.src.mesh)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N> {
     /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
     ///
     /// ```
-    /// use fixel::prelude::*;
+    /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
+    /// use fixel::shade::TransformVs;
     /// use fixel::pipeline::DrawError;
     /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
     /// let mesh = fixel::scenes::sphere_mesh().unwrap();

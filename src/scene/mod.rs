@@ -29,6 +29,19 @@
 //! their colour with the material's shading), no transparency (blended materials are drawn
 //! opaque, their alpha test still cuts), no textures (the material colour instead of the texture), no
 //! Phong (Phong materials are shaded Gouraud). With every switch off S3 is a plain Gouraud scene.
+//!
+//! # Scene types and the shading library's
+//!
+//! A scene describes its lights and materials as a scene file does: `f32` positions and
+//! directions, 8-bit colours, and a material that also carries a texture, a reflection and an
+//! opacity ([`SceneLight`], [`SceneLightSource`], [`SceneMaterial`], [`ShadowFilterMode`]).
+//! The shading library's types are the validated fixed-point values its formulas read
+//! ([`crate::shade::light::Light`] and [`crate::shade::light::Material`]: Q16.16 intensities,
+//! a unit vector toward the light; the filter types of [`crate::shade::shadow::ShadowFilter`],
+//! chosen at compile time). The render pass converts the first into the second once per frame,
+//! which is where an invalid value is reported ([`SceneError::Light`]). They are different
+//! types for different stages, so they have different names: code that uses both needs no
+//! aliases.
 
 mod plan;
 mod render;
@@ -141,9 +154,9 @@ pub struct TextureBinding<'a> {
     pub wrap_v: WrapMode,
 }
 
-/// What a surface looks like.
+/// What a surface looks like: shading model, colour, texture, opacity and reflection.
 #[derive(Debug, Clone, Copy)]
-pub struct Material<'a> {
+pub struct SceneMaterial<'a> {
     /// Lighting model.
     pub shading: Shading,
     /// Base colour (multiplied by the texture when there is one).
@@ -165,9 +178,9 @@ pub struct Material<'a> {
     pub vertex_colors: bool,
 }
 
-impl Default for Material<'_> {
+impl Default for SceneMaterial<'_> {
     fn default() -> Self {
-        Material {
+        SceneMaterial {
             shading: Shading::Gouraud,
             color: Rgb888::new(255, 255, 255),
             alpha: 255,
@@ -190,7 +203,7 @@ pub struct Object<'a> {
     /// Model matrix (rotation, uniform scale and translation).
     pub model: Mat4F,
     /// Material.
-    pub material: Material<'a>,
+    pub material: SceneMaterial<'a>,
     /// Which faces are drawn.
     pub cull: CullMode,
     /// Whether the object is drawn into shadow maps.
@@ -199,9 +212,9 @@ pub struct Object<'a> {
     pub receives_shadow: bool,
 }
 
-/// A light source.
+/// Where a scene light is (`f32`, world space).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LightSource {
+pub enum SceneLightSource {
     /// A directional light travelling along `direction` (not necessarily normalised).
     Directional {
         /// The direction light travels.
@@ -214,11 +227,11 @@ pub enum LightSource {
     },
 }
 
-/// A light.
+/// A scene light: where it is, its 8-bit colour and whether it casts shadows.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Light {
+pub struct SceneLight {
     /// Directional or point.
-    pub source: LightSource,
+    pub source: SceneLightSource,
     /// Its colour.
     pub color: Rgb888,
     /// Whether it casts shadows (directional lights only: an orthographic shadow map).
@@ -279,9 +292,11 @@ pub enum AttributePrecision {
     Q21,
 }
 
-/// Shadow-map filtering.
+/// Shadow-map filtering, chosen at run time: each mode is one of the lookup's filter types
+/// ([`crate::shade::shadow::SingleTap`], [`crate::shade::shadow::Pcf2x2`],
+/// [`crate::shade::shadow::Pcf3x3`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ShadowFilter {
+pub enum ShadowFilterMode {
     /// One comparison.
     None,
     /// Percentage-closer filtering over 2x2 texels.
@@ -356,7 +371,7 @@ pub struct Settings {
     /// Shadow-map size (square, texels).
     pub shadow_map_size: u32,
     /// Shadow filter.
-    pub shadow_filter: ShadowFilter,
+    pub shadow_filter: ShadowFilterMode,
     /// Environment-map face size (square, texels).
     pub environment_size: u32,
     /// Effect switches.
@@ -377,7 +392,7 @@ impl Settings {
             precision: AttributePrecision::Q21,
             filter: FilterMode::Bilinear,
             shadow_map_size: 256,
-            shadow_filter: ShadowFilter::Pcf2x2,
+            shadow_filter: ShadowFilterMode::Pcf2x2,
             environment_size: 64,
             effects: Effects::ALL,
         }
@@ -390,7 +405,7 @@ pub struct Scene<'a> {
     /// The objects, drawn in this order within a pass.
     pub objects: &'a [Object<'a>],
     /// The lights.
-    pub lights: &'a [Light],
+    pub lights: &'a [SceneLight],
     /// Ambient light intensity, `0..=4` (S3: 0.15).
     pub ambient: f32,
     /// The camera.
@@ -418,15 +433,18 @@ pub enum SceneError {
         /// The limit.
         limit: usize,
     },
-    /// Width, height, tile or map sizes out of range (zero, tile larger than the screen,
-    /// screen or map larger than 4096).
+    /// Width, height, tile or map size outside `1..=max` (a screen or map side is at most
+    /// [`MAX_SIZE`], a tile side at most the screen's).
     BadSize {
         /// Which size.
         what: &'static str,
         /// Its value.
         value: u32,
+        /// The largest admitted.
+        max: u32,
     },
-    /// A camera value is NaN, infinite or degenerate.
+    /// The camera's or an object's matrix could not be built (a value NaN, infinite, out of
+    /// range or degenerate).
     Camera(crate::math::MatrixError),
     /// A light is invalid (zero or non-finite direction).
     Light(LightError),
@@ -440,6 +458,48 @@ pub enum SceneError {
     MissingColors(usize),
     /// The shadow map could not be set up.
     Shadow(crate::shade::shadow::ShadowError),
+}
+
+impl core::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SceneError::TooManyObjects { count, limit } => {
+                write!(f, "{count} objects, a scene has at most {limit}")
+            }
+            SceneError::TooManyLights { count, limit } => {
+                write!(f, "{count} lights, a scene has at most {limit}")
+            }
+            SceneError::BadSize { what, value, max } => {
+                write!(f, "the {what} is {value}, it must be 1..={max}")
+            }
+            SceneError::Camera(e) => write!(f, "the camera or a model matrix is unusable: {e}"),
+            SceneError::Light(e) => write!(f, "a light is unusable: {e}"),
+            SceneError::Float(e) => write!(f, "a scene value is unusable: {e}"),
+            SceneError::MissingNormals(i) => {
+                write!(f, "object {i} is lit but its mesh has no normals")
+            }
+            SceneError::MissingUvs(i) => write!(
+                f,
+                "object {i} is textured but its mesh has no texture coordinates"
+            ),
+            SceneError::MissingColors(i) => {
+                write!(f, "object {i} uses vertex colours but its mesh has none")
+            }
+            SceneError::Shadow(e) => write!(f, "the shadow map cannot be set up: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for SceneError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            SceneError::Camera(e) => Some(e),
+            SceneError::Float(e) => Some(e),
+            SceneError::Light(e) => Some(e),
+            SceneError::Shadow(e) => Some(e),
+            _ => None,
+        }
+    }
 }
 
 impl From<crate::math::MatrixError> for SceneError {
@@ -585,5 +645,74 @@ fn sample_any_q8<F: crate::shade::texture::TexelFormat>(
             [c.r, c.g, c.b, c.a].map(|x| (x as u16) << 8)
         }
         FilterMode::Bilinear => with_wraps!(wrap_u, wrap_v, |WU, WV| t.bilinear_q8::<WU, WV>(u, v)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SceneError;
+    use crate::math::{FloatError, MatrixError};
+    use core::fmt::Write;
+
+    fn text(e: &dyn core::error::Error) -> heapless::String<256> {
+        let mut s = heapless::String::new();
+        write!(s, "{e}").unwrap();
+        s
+    }
+
+    #[test]
+    fn error_messages() {
+        let cases: [(SceneError, &str); 9] = [
+            (
+                SceneError::TooManyObjects {
+                    count: 17,
+                    limit: 16,
+                },
+                "17 objects, a scene has at most 16",
+            ),
+            (
+                SceneError::TooManyLights { count: 9, limit: 8 },
+                "9 lights, a scene has at most 8",
+            ),
+            (
+                SceneError::BadSize {
+                    what: "tile width",
+                    value: 300,
+                    max: 240,
+                },
+                "the tile width is 300, it must be 1..=240",
+            ),
+            (
+                SceneError::Camera(MatrixError::Degenerate),
+                "the camera or a model matrix is unusable: the matrix parameters describe no \
+                 transform (an empty field of view, aspect or box, near <= 0, far <= near, eye \
+                 at the target, or up along the view)",
+            ),
+            (
+                SceneError::Float(FloatError::NotANumber),
+                "a scene value is unusable: the value is NaN",
+            ),
+            (
+                SceneError::MissingNormals(1),
+                "object 1 is lit but its mesh has no normals",
+            ),
+            (
+                SceneError::MissingUvs(2),
+                "object 2 is textured but its mesh has no texture coordinates",
+            ),
+            (
+                SceneError::MissingColors(3),
+                "object 3 uses vertex colours but its mesh has none",
+            ),
+            (
+                SceneError::Light(crate::shade::light::LightError::ZeroDirection),
+                "a light is unusable: ZeroDirection",
+            ),
+        ];
+        for (e, want) in cases {
+            assert_eq!(text(&e), want);
+        }
+        let e = SceneError::Float(FloatError::Infinite);
+        assert!(core::error::Error::source(&e).is_some());
     }
 }

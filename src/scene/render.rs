@@ -72,17 +72,18 @@ use crate::pipeline::Viewport;
 use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
 use crate::pipeline::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
 use crate::pipeline::{DrawError, OnTheFly, RenderState};
-use crate::pipeline::{Renderer, Tile};
+use crate::pipeline::{RenderError, Renderer, Tile};
 use crate::shade::blend::Blend;
 use crate::shade::cubemap::{CubeMap, Face};
 use crate::shade::light::{
-    normalize, FlatLitFs, FlatLitVs, GouraudLitVs, Intensity, Light as LitLight, Lighting, Lights,
-    Material as LitMaterial, Transforms,
+    normalize, FlatLitFs, FlatLitVs, GouraudLitVs, Intensity, Light, Lighting, Lights, Material,
+    Transforms,
 };
 use crate::shade::perspective::{Affine, Exact, PerspectiveFs, PerspectiveMode, Subdivided};
 use crate::shade::shadow::{LightSpace, ShadowMap};
 use crate::shade::texture::{format, Bilinear, Nearest, Rgba8, Texture};
 use crate::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
+use core::fmt;
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::raw::{RawData, RawU16};
@@ -119,6 +120,22 @@ pub struct SceneBuffers<'b, C> {
     pub sort: &'b mut [SortEntry],
 }
 
+/// The buffers' lengths.
+impl<C> core::fmt::Debug for SceneBuffers<'_, C> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SceneBuffers")
+            .field("color", &self.color.len())
+            .field("depth16", &self.depth16.len())
+            .field("depth32", &self.depth32.len())
+            .field("shadow", &self.shadow.len())
+            .field("environment", &self.environment.len())
+            .field("environment_band", &self.environment_band.len())
+            .field("environment_depth", &self.environment_depth.len())
+            .field("sort", &self.sort.len())
+            .finish()
+    }
+}
+
 /// What a frame did, per effect: a disabled effect shows zero work here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SceneStats {
@@ -135,6 +152,22 @@ pub struct SceneStats {
 }
 
 /// Why a frame could not be rendered.
+///
+/// Apart from [`SceneRenderError::Target`], these come from a plan that does not fit the scene
+/// or the buffers ([`Plan::new`] of the same scene and buffers of the sizes it gives never
+/// fail that way).
+///
+/// ```
+/// use fixel::scene::{SceneError, SceneRenderError};
+/// let e = SceneRenderError::<core::convert::Infallible>::BufferTooSmall {
+///     what: "sort entries",
+///     needed: 1984,
+///     given: 100,
+/// };
+/// assert_eq!(e.to_string(), "the sort entries buffer holds 100 elements, the plan needs 1984");
+/// let e = SceneRenderError::<core::convert::Infallible>::Scene(SceneError::MissingNormals(2));
+/// assert_eq!(e.to_string(), "the scene was refused: object 2 is lit but its mesh has no normals");
+/// ```
 #[derive(Debug)]
 pub enum SceneRenderError<E> {
     /// The scene is invalid (as [`Plan::new`] would say).
@@ -148,28 +181,45 @@ pub enum SceneRenderError<E> {
         /// Elements given.
         given: usize,
     },
-    /// A draw failed.
+    /// A sorted draw needs more entries than [`SceneBuffers::sort`] holds
+    /// ([`crate::order::SortedMesh::sort`]).
     Draw(DrawError),
     /// The renderer refused the tile configuration.
     Config(crate::pipeline::ConfigError),
-    /// A mesh was invalid.
-    Mesh(crate::mesh::MeshError),
     /// The display failed.
     Target(E),
 }
 
-/// The tile renderer's errors as a scene's, with `target` for the display's own.
-fn render_error<E, F>(
-    e: crate::pipeline::RenderError<F>,
-    target: impl FnOnce(F) -> SceneRenderError<E>,
-) -> SceneRenderError<E> {
-    use crate::pipeline::RenderError as R;
-    match e {
-        R::Config(c) => SceneRenderError::Config(c),
-        R::Matrix(m) => SceneRenderError::Scene(SceneError::Camera(m)),
-        R::Mesh(m) => SceneRenderError::Mesh(m),
-        R::Draw(d) => SceneRenderError::Draw(d),
-        R::Target(t) => target(t),
+impl<E: fmt::Display> fmt::Display for SceneRenderError<E> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneRenderError::Scene(e) => write!(f, "the scene was refused: {e}"),
+            SceneRenderError::BufferTooSmall {
+                what,
+                needed,
+                given,
+            } => write!(
+                f,
+                "the {what} buffer holds {given} elements, the plan needs {needed}"
+            ),
+            SceneRenderError::Draw(e) => write!(f, "a sorted draw failed: {e}"),
+            SceneRenderError::Config(e) => {
+                write!(f, "the tile renderer refused the settings: {e}")
+            }
+            SceneRenderError::Target(e) => write!(f, "the display failed: {e}"),
+        }
+    }
+}
+
+impl<E: core::error::Error + 'static> core::error::Error for SceneRenderError<E> {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            SceneRenderError::Scene(e) => Some(e),
+            SceneRenderError::BufferTooSmall { .. } => None,
+            SceneRenderError::Draw(e) => Some(e),
+            SceneRenderError::Config(e) => Some(e),
+            SceneRenderError::Target(e) => Some(e),
+        }
     }
 }
 
@@ -207,8 +257,8 @@ fn scene_lights(scene: &Scene<'_>) -> Result<Lights<K>, SceneError> {
     for l in scene.lights {
         let c = [l.color.r(), l.color.g(), l.color.b()].map(|c| c as f32 / 255.0);
         let light = match l.source {
-            super::LightSource::Directional { direction } => LitLight::directional(direction, c)?,
-            super::LightSource::Point { position } => LitLight::point(position, c)?,
+            super::SceneLightSource::Directional { direction } => Light::directional(direction, c)?,
+            super::SceneLightSource::Point { position } => Light::point(position, c)?,
         };
         lights.push(light)?;
     }
@@ -235,7 +285,7 @@ pub(crate) struct Surface<'s> {
     lighting: Lighting<K>,
     /// `A_c` raw Q16.16 intensity (the same for the three channels).
     ambient: u32,
-    shadow: Option<ShadowView<'s>>,
+    shadow: Option<ShadowLookup<'s>>,
     env: Option<EnvMap<'s>>,
     eye: [i32; 3],
     transforms: Transforms,
@@ -245,13 +295,13 @@ pub(crate) struct Surface<'s> {
 
 /// The shadow map as the shaders see it: the map, the light and the filter.
 #[derive(Clone, Copy)]
-pub(crate) struct ShadowView<'s> {
+pub(crate) struct ShadowLookup<'s> {
     map: crate::shade::shadow::ShadowView<'s>,
     light: LightSpace,
-    filter: super::ShadowFilter,
+    filter: super::ShadowFilterMode,
 }
 
-impl ShadowView<'_> {
+impl ShadowLookup<'_> {
     /// The light-space lanes of a model-space position (the world point the pass saw).
     #[inline]
     fn light_space(&self, model: &Mat4, p: Vec3) -> Option<[i32; 3]> {
@@ -262,12 +312,12 @@ impl ShadowView<'_> {
     /// Visibility `0..=255` at light-space lanes `ls` for a surface with `n·l` (Q16.16).
     #[inline]
     fn visibility(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
-        use crate::shade::shadow::{Nearest as One, Pcf2x2, Pcf3x3};
+        use crate::shade::shadow::{Pcf2x2, Pcf3x3, SingleTap};
         let ls = ls.map(Scalar::from_bits);
         (match self.filter {
-            super::ShadowFilter::None => self.map.visibility::<One>(&ls, n_dot_l),
-            super::ShadowFilter::Pcf2x2 => self.map.visibility::<Pcf2x2>(&ls, n_dot_l),
-            super::ShadowFilter::Pcf3x3 => self.map.visibility::<Pcf3x3>(&ls, n_dot_l),
+            super::ShadowFilterMode::None => self.map.visibility::<SingleTap>(&ls, n_dot_l),
+            super::ShadowFilterMode::Pcf2x2 => self.map.visibility::<Pcf2x2>(&ls, n_dot_l),
+            super::ShadowFilterMode::Pcf3x3 => self.map.visibility::<Pcf3x3>(&ls, n_dot_l),
         }) as u32
     }
 
@@ -604,7 +654,7 @@ struct View {
 }
 
 /// A draw ready to go: its plan and shaders' state for one view.
-struct Prepared<'s> {
+struct PreparedDraw<'s> {
     plan: DrawPlan,
     object: &'s Object<'s>,
     surface: Surface<'s>,
@@ -644,14 +694,14 @@ fn prepare<'s>(
     plan: &DrawPlan,
     view: &View,
     lights: &Lights<K>,
-    shadow: Option<ShadowView<'s>>,
+    shadow: Option<ShadowLookup<'s>>,
     env: Option<EnvMap<'s>>,
-) -> Result<Prepared<'s>, SceneError> {
+) -> Result<PreparedDraw<'s>, SceneError> {
     let o = &scene.objects[plan.object];
     let m = &o.material;
     let transforms = Transforms::new(&o.model, &view.vp)?;
     let eye = Vec3::from_f32(view.eye[0], view.eye[1], view.eye[2])?;
-    let lit = LitMaterial::new(
+    let lit = Material::new(
         m.color,
         1.0,
         m.specular as f32 / 255.0,
@@ -704,7 +754,7 @@ fn prepare<'s>(
     let dist = (c[0] - e[0]) * (c[0] - e[0])
         + (c[1] - e[1]) * (c[1] - e[1])
         + (c[2] - e[2]) * (c[2] - e[2]);
-    Ok(Prepared {
+    Ok(PreparedDraw {
         plan: *plan,
         object: o,
         surface,
@@ -732,12 +782,12 @@ where
     let src = OnTheFly { mesh, shader: vs };
     match sort {
         None => {
-            tile.draw_source(&src, fs, state)?;
+            tile.draw_source(&src, fs, state);
             Ok(0)
         }
         Some(entries) => {
             let sorted = SortedMesh::sort(vp, &src, state.cull, DepthKey::Centroid, entries)?;
-            tile.draw_source(&sorted, fs, state)?;
+            tile.draw_source(&sorted, fs, state);
             Ok(sorted.stats().sorted)
         }
     }
@@ -747,7 +797,7 @@ where
 fn general<const N: usize, M, const H: u32, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    d: &Prepared<'_>,
+    d: &PreparedDraw<'_>,
     sort: Option<&mut [SortEntry]>,
 ) -> Result<u32, DrawError>
 where
@@ -769,7 +819,7 @@ where
 fn general_n<const N: usize, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    d: &Prepared<'_>,
+    d: &PreparedDraw<'_>,
     persp: (PerspectiveChoice, AttributePrecision),
     sort: Option<&mut [SortEntry]>,
 ) -> Result<u32, DrawError>
@@ -792,7 +842,7 @@ where
 fn draw_object<C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    d: &Prepared<'_>,
+    d: &PreparedDraw<'_>,
     persp: (PerspectiveChoice, AttributePrecision),
     sort: Option<&mut [SortEntry]>,
 ) -> Result<u32, DrawError>
@@ -846,7 +896,7 @@ where
 
 /// The draws of one view, ready: opaque ones first, then transparent ones back to front.
 struct Draws<'s> {
-    list: heapless::Vec<Prepared<'s>, { super::MAX_OBJECTS }>,
+    list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }>,
 }
 
 fn prepare_all<'s>(
@@ -854,11 +904,11 @@ fn prepare_all<'s>(
     plan: &Plan,
     view: &View,
     lights: &Lights<K>,
-    shadow: Option<ShadowView<'s>>,
+    shadow: Option<ShadowLookup<'s>>,
     envs: &[(usize, EnvMap<'s>)],
     skip: Option<usize>,
 ) -> Result<Draws<'s>, SceneError> {
-    let mut list: heapless::Vec<Prepared<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
+    let mut list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
     for d in &plan.draws {
         if Some(d.object) == skip {
             continue;
@@ -1063,13 +1113,13 @@ where
     };
 
     // 1. Shadow pass: an orthographic map fitted to the casters and receivers.
-    let mut shadow_view: Option<ShadowView<'_>> = None;
+    let mut shadow_view: Option<ShadowLookup<'_>> = None;
     if let Some(&Pass::Shadow { light, size, .. }) = plan
         .passes
         .iter()
         .find(|p| matches!(p, Pass::Shadow { .. }))
     {
-        if let super::LightSource::Directional { direction } = scene.lights[light].source {
+        if let super::SceneLightSource::Directional { direction } = scene.lights[light].source {
             let ls = shadow_light_space(scene, direction)?;
             let n = (size * size) as usize;
             let mut map =
@@ -1081,7 +1131,7 @@ where
             }
             stats.shadow_texels_written = map.stats().texels_written;
             stats.passes += 1;
-            shadow_view = Some(ShadowView {
+            shadow_view = Some(ShadowLookup {
                 map: map.into_view(),
                 light: ls,
                 filter: s.shadow_filter,
@@ -1101,6 +1151,7 @@ where
             let fvp = Viewport::new(size, size, s.subpixel).ok_or(SceneError::BadSize {
                 what: "environment size",
                 value: size,
+                max: super::MAX_SIZE,
             })?;
             let band = plan.environment_band_texels / size as usize;
             for (f, face) in faces.chunks_mut(face_len).enumerate() {
@@ -1118,7 +1169,7 @@ where
                 let mut target = FaceTarget { face, size };
                 let mut sorted = 0u32;
                 let persp = (s.perspective, s.precision);
-                r.render(&mut target, |tile| {
+                r.try_render(&mut target, |tile| {
                     draw_all(
                         tile,
                         &fvp,
@@ -1129,7 +1180,10 @@ where
                         &mut sorted,
                     )
                 })
-                .map_err(|e| render_error(e, |i| match i {}))?;
+                .map_err(|e| match e {
+                    RenderError::Draw(d) => SceneRenderError::Draw(d),
+                    RenderError::Target(never) => match never {},
+                })?;
                 stats.sort_entries += sorted;
                 stats.cube_faces_rendered += 1;
             }
@@ -1155,9 +1209,16 @@ where
 
     // 3. Colour passes, tile by tile.
     let draws = prepare_all(scene, plan, &camera, &lights, shadow_view, &envs, None)?;
-    let vp = Viewport::new(s.width, s.height, s.subpixel).ok_or(SceneError::BadSize {
-        what: "width or height",
-        value: s.width.max(s.height),
+    let vp = Viewport::new(s.width, s.height, s.subpixel).ok_or_else(|| {
+        let (what, value) = match s.width {
+            1..=super::MAX_SIZE => ("height", s.height),
+            _ => ("width", s.width),
+        };
+        SceneError::BadSize {
+            what,
+            value,
+            max: super::MAX_SIZE,
+        }
     })?;
     let tile = Size::new(s.tile_width, s.tile_height);
     let painter = s.depth == DepthMode::Painter;
@@ -1241,10 +1302,13 @@ where
 {
     let mut r = Renderer::<C, D>::new(vp, tile, color, depth).map_err(SceneRenderError::Config)?;
     r.set_clear_color(C::from(scene.clear));
-    r.render(target, |t| {
+    r.try_render(target, |t| {
         draw_all(t, &vp, draws, persp, painter, &mut *sort, &mut *sorted)
     })
-    .map_err(|e| render_error(e, SceneRenderError::Target))?;
+    .map_err(|e| match e {
+        RenderError::Draw(d) => SceneRenderError::Draw(d),
+        RenderError::Target(t) => SceneRenderError::Target(t),
+    })?;
     Ok(*r.stats())
 }
 

@@ -14,6 +14,8 @@ pub const SKY_SIZE: u32 = 64;
 /// Storage for the benchmark sky: six 64x64 Rgb565 faces (49,152 bytes).
 pub type SkyFaces = [[u16; (SKY_SIZE * SKY_SIZE) as usize]; 6];
 
+const _: () = assert!(core::mem::size_of::<SkyFaces>() == 49_152);
+
 /// The sky colour straight down, `(40, 60, 120)`.
 pub const SKY_BOTTOM: Rgb888 = Rgb888::new(BOTTOM[0], BOTTOM[1], BOTTOM[2]);
 
@@ -87,7 +89,7 @@ const fn sky_texel(face: usize, i: i64, j: i64, s: i64) -> (u8, u8, u8) {
     (blend(0, h), blend(1, h), blend(2, h))
 }
 
-/// Fills six Rgb565 faces of `size x size` texels (`T = size²` each, [`Face`] order) with the
+/// Fills six Rgb565 faces of `size x size` texels (`T = size²` each, [`Face`](crate::shade::cubemap::Face) order) with the
 /// benchmark sky of scene S3. `const`, so the sky can also be built at compile time.
 ///
 /// For face `f` and texel `(i, j)` (column, row), with `S = size`, `a = 2i + 1 - S`,

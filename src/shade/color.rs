@@ -73,7 +73,8 @@ impl VertexShader<3> for GouraudVs {
 /// ```
 /// use fixel::math::Mat4;
 /// use fixel::mesh::VertexAttributes;
-/// use fixel::shade::color::{GouraudPerspectiveVs, VertexShader};
+/// use fixel::prelude::*; // VertexShader::shade
+/// use fixel::shade::color::GouraudPerspectiveVs;
 /// let vs = GouraudPerspectiveVs { mvp: Mat4::IDENTITY };
 /// let at = VertexAttributes { position: fixel::math::Vec3::from_bits(0, 0, 0), color: None, normal: None, uv: None };
 /// let v = vs.shade(&at).unwrap(); // no colour: white; w = 1
@@ -182,6 +183,9 @@ static TO_565: [u8; 512] = {
     }
     t
 };
+
+// The flash quoted in [`GouraudRgb565Fs`]'s docs.
+const _: () = assert!(core::mem::size_of_val(&TO_565) == 512);
 
 impl FragmentShader<3, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRgb565Fs {
     const MAY_DISCARD: bool = false;

@@ -245,6 +245,31 @@ pub enum TextureError {
     },
 }
 
+impl core::fmt::Display for TextureError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TextureError::Size { width, height } => write!(
+                f,
+                "texture size {width}x{height} is outside 1..={MAX_SIZE} per side"
+            ),
+            TextureError::Length { expected, actual } => write!(
+                f,
+                "texture data has {actual} elements, its size needs exactly {expected}"
+            ),
+            TextureError::PaletteLength { len } => write!(
+                f,
+                "the palette has {len} entries, it must have 1..={MAX_PALETTE}"
+            ),
+            TextureError::IndexOutOfPalette { texel, index } => write!(
+                f,
+                "texel {texel} holds index {index}, which names no palette entry"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for TextureError {}
+
 mod sealed {
     pub trait Sealed {}
 }
@@ -300,6 +325,18 @@ pub mod format {
     impl sealed::Sealed for Palette8 {}
     impl sealed::Sealed for Rgba8888 {}
     impl sealed::Sealed for Argb4444 {}
+
+    /// Bytes per texel of format `F` (the palette aside).
+    const fn texel_bytes<F: TexelFormat>() -> usize {
+        F::ELEMENTS * core::mem::size_of::<F::Storage>()
+    }
+
+    // The bytes per texel quoted above and in the module docs.
+    const _: () = {
+        assert!(texel_bytes::<Rgb565>() == 2 && texel_bytes::<Rgb888>() == 3);
+        assert!(texel_bytes::<Gray8>() == 1 && texel_bytes::<Palette8>() == 1);
+        assert!(texel_bytes::<Rgba8888>() == 4 && texel_bytes::<Argb4444>() == 2);
+    };
 
     impl TexelFormat for Rgb565 {
         type Storage = u16;
@@ -962,6 +999,38 @@ pub fn rebase_lane<W: Wrap, const N: usize>(lanes: &mut [[i32; N]; 3], lane: usi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn error_messages() {
+        use core::fmt::Write;
+        let text = |e: TextureError| {
+            let mut s = heapless::String::<128>::new();
+            write!(s, "{e}").unwrap();
+            s
+        };
+        assert_eq!(
+            text(TextureError::Size {
+                width: 0,
+                height: 8
+            }),
+            "texture size 0x8 is outside 1..=4096 per side"
+        );
+        assert_eq!(
+            text(TextureError::Length {
+                expected: 64,
+                actual: 63
+            }),
+            "texture data has 63 elements, its size needs exactly 64"
+        );
+        assert_eq!(
+            text(TextureError::PaletteLength { len: 257 }),
+            "the palette has 257 entries, it must have 1..=256"
+        );
+        assert_eq!(
+            text(TextureError::IndexOutOfPalette { texel: 5, index: 9 }),
+            "texel 5 holds index 9, which names no palette entry"
+        );
+    }
 
     /// The clamp-first shortcut of `ClampToEdge::taps` against the unclamped `i64` formula.
     #[test]

@@ -1,4 +1,4 @@
-//! Shared firmware harness for fixel under QEMU (issue 3).
+//! Shared firmware harness for fixel under QEMU.
 //!
 //! Each image (`fixel-fw-m4`, `fixel-fw-m0`) is a `#[entry]` that calls [`run`] with its
 //! [`Board`]. [`run`] renders S2 frames 0, 50, 100 and 150 for every variant of the board into a
@@ -11,7 +11,7 @@
 //! - folds the same bytes into an FNV-1a 64 hash,
 //! - times itself (the "flush" stage).
 //!
-//! Output, one line per frame (parsed by `run.sh` and `tests/firmware_qemu.rs`):
+//! Output, one line per frame (parsed by `run.sh` and `tests/suite/firmware/qemu.rs`):
 //! `frame 0 gouraud hash 0x… insns N flush N geometry N|n/a raster N shaded N tiles N raster/px X render/px X`
 //! followed by `stack high-water N bytes …`. The process exits through semihosting with status 0
 //! when every frame rendered and met the contract, 1 otherwise (also on panic or HardFault).
@@ -41,13 +41,19 @@ use cortex_m_semihosting::{debug, hprint, hprintln};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
-use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
+use fixel::math::{Mat4, Vec3};
+use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::{BinnedMesh, OnTheFly, TriangleBin, VertexSource};
+use fixel::pipeline::{
+    CullMode, Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
+};
 use fixel::prelude::*;
 use fixel::scenes::{
     s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_TRIANGLES,
     SPHERE_VERTICES,
 };
+use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
+use fixel::shade::{ConstantColor, GouraudVs, TransformVs};
 use fixel::shade::{GouraudPerspectiveVs, GouraudRgb565Fs};
 
 pub use clock::Clock;
@@ -59,7 +65,7 @@ pub const WIDTH: u32 = S2_WIDTH;
 pub const HEIGHT: u32 = S2_HEIGHT;
 /// Pixels in one 240x16 band: the size of each of the two band buffers.
 pub const BAND_PIXELS: usize = (S2_WIDTH as usize) * (S2_BAND_HEIGHT as usize);
-/// The S2 frames measured on the Cortex-M targets (shared/SCENES.md).
+/// The S2 frames measured on the Cortex-M targets (`docs/scenes.md`).
 pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
 
 /// A shading variant of S2, named as in the frame files and the report.
