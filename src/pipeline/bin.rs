@@ -61,7 +61,8 @@ const BUCKETS: usize = 32;
 /// represent, outside one view-volume plane, of zero area after snapping, covering no pixel
 /// centre, culled, or in other rows. Triangles that need clipping are kept for every tile. So
 /// the geometry counters of [`crate::pipeline::Stats`] count only the triangles a tile visits
-/// (`triangles_in` is no longer "triangles × tiles"); the fragment counters are unchanged.
+/// (`triangles_in` is below "triangles × tiles"); the fragment counters are the same as
+/// without bins.
 ///
 /// ```
 /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
