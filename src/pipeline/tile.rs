@@ -255,7 +255,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
     /// use embedded_graphics::mock_display::MockDisplay;
     /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
     /// use fixel::pipeline::RenderError;
-    /// use fixel::prelude::*;
+    /// use fixel::pipeline::{Depth16, Renderer, SubPixelBits, Viewport};
     ///
     /// let mut color = [Rgb565::BLACK; 8 * 4];
     /// let mut depth = [0u16; 8 * 4];
@@ -341,7 +341,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
 /// use embedded_graphics::text::Text;
 /// use embedded_graphics_core::pixelcolor::Rgb565;
 /// use fixel::host::FrameBuffer;
-/// use fixel::pipeline::{Depth16, DrawError, Renderer, SubPixelBits, Viewport};
+/// use fixel::pipeline::{Depth16, Renderer, SubPixelBits, Viewport};
 ///
 /// let vp = Viewport::new(48, 32, SubPixelBits::DEFAULT).unwrap();
 /// let mut color = [Rgb565::BLACK; 48 * 8];
@@ -356,7 +356,6 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
 ///         .draw(tile);
 ///     let Ok(_) = Text::new("fixel", Point::new(4, 20), MonoTextStyle::new(&FONT_6X10, Rgb565::WHITE))
 ///         .draw(tile);
-///     Ok::<(), DrawError>(())
 /// })
 /// .unwrap();
 /// assert_eq!(fb.get(2, 4), Some(Rgb565::RED));

@@ -140,7 +140,8 @@ pub trait VertexSource<const N: usize> {
 ///
 /// ```
 /// use core::ops::Range;
-/// use fixel::prelude::*;
+/// use fixel::pipeline::CullMode;
+/// use fixel::shade::TransformVs;
 /// use fixel::pipeline::{OnTheFly, TriangleOrder, VertexSource};
 ///
 /// /// Visits the first `n` triangles of a source.
