@@ -79,7 +79,7 @@ impl PrimitiveMesh {
 
     /// Adds per-vertex colours `normal·0.5 + 0.5`, each channel `round(255·c)`
     /// ([`normal_color`], S1's `gouraud` colours: for the unit sphere they equal
-    /// [`crate::scenes::SPHERE_COLORS`]).
+    /// `fixel::scenes::SPHERE_COLORS`, feature `scenes`).
     pub fn with_normal_colors(mut self) -> Self {
         self.colors = Some(self.normals.iter().map(|n| normal_color(*n)).collect());
         self
