@@ -706,7 +706,7 @@ mod tests {
             ),
             (
                 SceneError::Light(crate::shade::light::LightError::ZeroDirection),
-                "a light is unusable: ZeroDirection",
+                "a light is unusable: a directional light has a zero direction",
             ),
         ];
         for (e, want) in cases {

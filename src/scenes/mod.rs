@@ -63,6 +63,15 @@ pub fn sphere_mesh() -> Result<Mesh<'static>, crate::mesh::MeshError> {
     Mesh::new(&SPHERE_POSITIONS, Indices::U16(&SPHERE_INDICES))?.with_colors(&SPHERE_COLORS)
 }
 
+/// [`sphere_mesh`], validated when the crate is compiled.
+static S1_MESH: Mesh<'static> = match Mesh::new(&SPHERE_POSITIONS, Indices::U16(&SPHERE_INDICES)) {
+    Ok(m) => match m.with_colors(&SPHERE_COLORS) {
+        Ok(m) => m,
+        Err(_) => panic!("one S1 colour per vertex"),
+    },
+    Err(_) => panic!("the S1 indices name S1 vertices"),
+};
+
 /// S1 flat colour.
 pub const S1_FLAT_COLOR: Rgb888 = Rgb888::new(255, 128, 0);
 /// Frames in the S1 animation.
@@ -298,7 +307,7 @@ where
     let mut r =
         Renderer::<Rgb565, Depth16>::new(vp, Size::new(S2_WIDTH, S2_BAND_HEIGHT), color, depth)
             .map_err(S2Error::Buffer)?;
-    let mesh = sphere_mesh().map_err(S2Error::Mesh)?;
+    let mesh = S1_MESH;
     let state = RenderState::default();
     let result = match cache {
         Some(cache) => {
@@ -336,9 +345,6 @@ pub enum S2Error<E> {
     /// The S1 matrices were refused: not for any frame number with the shipped constants
     /// (the frame's angle is reduced to one turn first); the matrix constructors' error.
     Matrix(MatrixError),
-    /// The S1 mesh was refused: not with the shipped data (tested); the mesh constructor's
-    /// error.
-    Mesh(crate::mesh::MeshError),
 }
 
 impl<E: core::fmt::Display> core::fmt::Display for S2Error<E> {
@@ -348,7 +354,6 @@ impl<E: core::fmt::Display> core::fmt::Display for S2Error<E> {
             S2Error::Cache(e) => write!(f, "the S2 vertex cache is too small: {e}"),
             S2Error::Target(e) => write!(f, "the display failed: {e}"),
             S2Error::Matrix(e) => write!(f, "the S1 matrices were refused: {e}"),
-            S2Error::Mesh(e) => write!(f, "the S1 mesh was refused: {e}"),
         }
     }
 }
@@ -360,7 +365,6 @@ impl<E: core::error::Error + 'static> core::error::Error for S2Error<E> {
             S2Error::Cache(e) => Some(e),
             S2Error::Target(e) => Some(e),
             S2Error::Matrix(e) => Some(e),
-            S2Error::Mesh(e) => Some(e),
         }
     }
 }
