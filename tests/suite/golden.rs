@@ -1,7 +1,8 @@
 //! Golden images: S1 frame 0 (320x240, Rgb888, Depth16, full frame) flat and Gouraud, pinned by
 //! an FNV-1a 64 hash of the packed RGB bytes *and* by PNGs committed in `tests/golden/`;
 //! S2 frame 0 (240x240 Rgb565, 240x16 bands) flat and Gouraud, pinned by hashes of the
-//! little-endian Rgb565 bytes in flush order (the convention of `firmware::qemu`).
+//! little-endian Rgb565 bytes in flush order (the convention of `firmware::qemu`); S3 (320x240
+//! Rgb888 through `render_scene`) for every effect set, pinned by the hash of its RGB bytes.
 //!
 //! A change that moves one pixel fails these tests. If the change is intended, regenerate with
 //! `FIXEL_BLESS=1 cargo test --test suite golden`, look at the new PNGs, and update
@@ -9,7 +10,9 @@
 
 use crate::common::*;
 use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565, Rgb888, RgbColor};
-use fixel::host::{fnv1a64, read_png, FrameBuffer};
+use fixel::host::{fnv1a64, read_png, render_scene, FrameBuffer};
+use fixel::scene::Effects;
+use fixel::scenes::s3;
 use fixel::scenes::{render_s2_frame, SphereShading};
 use std::path::PathBuf;
 
@@ -122,4 +125,80 @@ fn s2_frame0_hashes() {
     assert_eq!(fs.fragments_passed, gs.fragments_passed);
     assert_eq!(fs.tiles_flushed, 15);
     assert_eq!(fs.buffer_bytes, 15_360);
+}
+
+/// S3 (320x240 Rgb888 through `render_scene`, one tile) per effect set: the name the benchmarks
+/// and `examples/profile_s3.rs` use, the effects, the dynamic reflection, and the FNV-1a 64
+/// hash of the frame's packed RGB bytes.
+const S3_GOLDEN: [(&str, Effects, bool, u64); 8] = [
+    ("all", Effects::ALL, false, 0xd118_7c96_003e_bd21),
+    (
+        "all-dynamic-reflection",
+        Effects::ALL,
+        true,
+        0xb451_cafa_582b_f711,
+    ),
+    (
+        "no-shadow",
+        Effects {
+            shadows: false,
+            ..Effects::ALL
+        },
+        false,
+        0x32cb_cdbc_e193_12ce,
+    ),
+    (
+        "no-reflection",
+        Effects {
+            reflections: false,
+            ..Effects::ALL
+        },
+        false,
+        0xb2ea_45a0_d5b9_ebfa,
+    ),
+    (
+        "no-transparency",
+        Effects {
+            transparency: false,
+            ..Effects::ALL
+        },
+        false,
+        0xb87c_3513_4b13_21b4,
+    ),
+    (
+        "no-texture",
+        Effects {
+            textures: false,
+            ..Effects::ALL
+        },
+        false,
+        0x3d20_6d56_49a8_238f,
+    ),
+    (
+        "no-phong",
+        Effects {
+            phong: false,
+            ..Effects::ALL
+        },
+        false,
+        0x5b50_f895_b2e9_a3a0,
+    ),
+    ("none", Effects::NONE, false, 0x0a5a_b118_4182_60d2),
+];
+
+#[test]
+fn s3_frame_hash_per_effect_set() {
+    let mut got = Vec::new();
+    for (name, effects, dynamic, _) in S3_GOLDEN {
+        let s = s3::scene_with(effects, dynamic).unwrap();
+        let out = render_scene::<Rgb888>(&s.scene()).unwrap();
+        got.push((name, fnv1a64(&out.frame.to_rgb8())));
+    }
+    let want: Vec<(&str, u64)> = S3_GOLDEN.iter().map(|g| (g.0, g.3)).collect();
+    // Every effect set gives its own frame.
+    let mut distinct: Vec<u64> = got.iter().map(|g| g.1).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(distinct.len(), S3_GOLDEN.len(), "{got:x?}");
+    assert!(bless() || got == want, "S3 hashes {got:x?}");
 }

@@ -734,12 +734,11 @@ fn s1_coverage_mismatches_are_all_within_snapping_distance() {
     // (at most 4 per frame, about 1.1 per frame of 35,150 covered), the farthest 0.00208 px
     // from an edge.
     let tris = s1_triangles();
-    let mut total = 0;
+    let mut per_frame = Vec::new();
     for frame in (0..200).step_by(10) {
         let (m, reference, covered) = s1_flat_metrics(frame);
         assert_eq!(reference.double_hits(), 0, "frame {frame}");
-        assert!(m.mismatches() <= 4, "frame {frame}: {m}");
-        total += m.mismatches();
+        per_frame.push(m.mismatches());
         let pos = s1_clip(frame);
         for (i, c) in covered.iter().enumerate() {
             if *c != reference.ids()[i].is_some() {
@@ -749,7 +748,11 @@ fn s1_coverage_mismatches_are_all_within_snapping_distance() {
             }
         }
     }
-    assert!(total <= 16, "{total}");
+    assert_eq!(
+        per_frame,
+        [0, 0, 2, 2, 0, 0, 0, 2, 2, 0, 0, 0, 2, 2, 0, 0, 0, 2, 2, 0],
+        "mismatched pixels in frames 0, 10, .., 190"
+    );
 }
 
 #[test]

@@ -95,7 +95,7 @@ fn triangle_with_a_vertex_behind_the_eye() {
         check(scr, [b, a, c], cull, "w < 0 reversed");
     }
     let n = check(scr, [a, b, c], CullMode::None, "w < 0");
-    assert!(n > 150, "the visible part is large: {n}");
+    assert_eq!(n, 280, "the visible part");
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -175,7 +175,7 @@ fn random_clipped_triangles_match_the_reference() {
             }
         }
     }
-    assert!(drawn > 300, "many cases must draw something: {drawn}");
+    assert_eq!(drawn, 301, "cases that draw something");
 }
 
 /// A vertex `2^m` raw units from `a` along an axis, with a slope of `k / 64` across it.
@@ -238,15 +238,9 @@ fn triangles_far_outside_the_guard_band_match_the_reference() {
             farthest = farthest.max((p[0] / 512 - 32).abs().max((p[1] / 512 - 32).abs()));
         }
     }
-    assert!(
-        guard_clipped >= 100,
-        "cases clipped at the guard band: {guard_clipped}"
-    );
-    assert!(drawn >= 100, "cases that draw something: {drawn}");
-    assert!(
-        farthest >= 100_000,
-        "cases reach 1e5 px from the screen: {farthest}"
-    );
+    // Cases clipped at the guard band, cases that draw something, and the farthest snapped
+    // vertex from the screen in pixels (beyond 1e5).
+    assert_eq!((guard_clipped, drawn, farthest), (150, 105, 524_315));
 }
 
 #[test]

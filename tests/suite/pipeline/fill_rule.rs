@@ -195,7 +195,7 @@ fn fan_of_twelve_with_irregular_ring_is_hit_exactly_once() {
         let src = source(scr, &pts, &tris, ONE);
         let poly: Vec<[i128; 2]> = src.verts[1..].iter().map(|v| snap(scr, v).0).collect();
         let want = convex_polygon_cover(scr, &poly);
-        assert!(want.iter().sum::<u32>() > 800);
+        assert_eq!(want.iter().sum::<u32>(), 940, "s={s}");
         check_partition(scr, &src, &want, &format!("s={s} irregular fan"));
     }
 }

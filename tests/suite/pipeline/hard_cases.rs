@@ -295,7 +295,7 @@ fn vertex_behind_the_eye_is_clipped_at_the_near_plane() {
     ];
     assert!(tri[2][3] < 0);
     let (hits, edge) = clipped_case(scr, tri, "behind the eye");
-    assert!(hits.iter().sum::<u32>() > 200 && edge < 40, "{edge}");
+    assert_eq!((hits.iter().sum::<u32>(), edge), (681, 0));
     // The mirrored triangle shares the edge to the vertex behind the eye: watertight.
     let (v, t) = (
         vec![tri[0], tri[1], tri[2], eye(scr, [-1.5, -0.5, 0.5])],
@@ -330,7 +330,7 @@ fn near_plane_intersections_exactly_on_w_zero() {
         "both near-plane vertices are on w = 0"
     );
     let (hits, edge) = clipped_case(scr, [a, b, c], "w = 0 after near clipping");
-    assert!(hits.iter().sum::<u32>() > 0 && edge < 100, "{edge}");
+    assert_eq!((hits.iter().sum::<u32>(), edge), (1_368, 0));
 }
 
 /// Hard: an input vertex exactly on w = 0 (and on the near plane, z = -w = 0) is a direction,
@@ -344,7 +344,7 @@ fn input_vertex_exactly_on_w_zero() {
         [ONE / 4, -ONE / 2, 0, ONE],
     ];
     let (hits, edge) = clipped_case(scr, tri, "vertex on w = 0");
-    assert!(hits.iter().sum::<u32>() > 0 && edge < 100, "{edge}");
+    assert_eq!((hits.iter().sum::<u32>(), edge), (324, 0));
 }
 
 /// Hard: z = -w exactly is inside (no clip, no new vertex) and has window depth 0, the stored
@@ -372,7 +372,10 @@ fn vertex_exactly_on_the_near_plane_is_not_clipped() {
         },
     );
     assert_eq!(f.stats.triangles_clipped, 0);
-    assert!(f.depth.contains(&1) || f.depth.iter().filter(|&&d| d < 1000).count() > 0);
+    // The pixel centre nearest the vertex on the near plane stores 854 (of 65535), the only
+    // value below 1000.
+    assert_eq!(f.depth.iter().min(), Some(&854));
+    assert_eq!(f.depth.iter().filter(|&&d| d < 1000).count(), 1);
     exact_case(
         scr,
         &mk(0),
@@ -548,7 +551,7 @@ fn subpixel_triangles_hit_zero_or_one_pixel() {
             n => panic!("a sub-pixel triangle hit {n} pixels"),
         }
     }
-    assert!(zero > 50 && one > 10, "{zero} / {one}");
+    assert_eq!((zero, one), (364, 36));
 }
 
 /// Hard: one tiny triangle (3/16 px across) moved in 1/16 px steps around the centre of pixel

@@ -257,7 +257,7 @@ fn transform_products_at_the_limits_match_i128() {
             none += 1
         }
     }
-    assert!(some > 100 && none > 100, "{some} fit, {none} rejected");
+    assert_eq!((some, none), (435, 3_565), "fit, rejected");
 }
 
 /// Hard: projection at the guard band's corners for every screen size class and every

@@ -146,7 +146,7 @@ fn random_fans_over_the_whole_screen_hit_every_pixel_once() {
             "fan {round} (extent {ext}): {bad} pixels not hit exactly once"
         );
     }
-    assert!(triangles > 200);
+    assert_eq!(triangles, 492);
 }
 
 /// Projected bounding box `[x0, x1) x [y0, y1)` in pixels (one pixel of margin) of a triangle.

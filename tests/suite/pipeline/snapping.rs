@@ -58,7 +58,7 @@ fn snap_ties_round_half_up_for_every_w() {
             }
         }
     }
-    assert!(n > 150, "{n} cases");
+    assert_eq!(n, 253, "cases");
     assert!(
         bad.is_empty(),
         "{} of {n} ties did not round half up, (W, H, s, w, k, projected (x, y) in half units; \

@@ -44,7 +44,7 @@ fn expected_tiles(w: u32, h: u32, tw: u32, th: u32) -> Vec<Rectangle> {
 fn s1_frame0_is_identical_for_every_tile_shape() {
     for shading in [Shading::Flat, Shading::Gouraud] {
         let (full, full_stats) = s1_full(shading);
-        assert!(full_stats.fragments_passed > 30_000, "{full_stats:?}");
+        assert_eq!(full_stats.fragments_passed, 35_156, "{full_stats:?}");
         for (tw, th) in SHAPES {
             let mut st = StrictTarget::<Rgb888>::new(320, 240);
             let stats = render_s1::<Rgb888, Depth16, _>(&mut st, (320, 240), (tw, th), shading)

@@ -100,7 +100,7 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     // With shadows the pass writes texels.
     let s = s3::scene(Effects::ALL).unwrap();
     let on = render_scene::<Rgb888>(&s.scene()).unwrap();
-    assert!(on.stats.shadow_texels_written > 2_000, "{:?}", on.stats);
+    assert_eq!(on.stats.shadow_texels_written, 2_914, "{:?}", on.stats);
     assert_eq!(on.stats.cube_faces_rendered, 0);
     assert_eq!(on.stats.sort_entries, 2);
 
@@ -289,8 +289,11 @@ fn shadows_fall_where_the_geometry_says_and_the_floor_has_no_acne() {
     eprintln!(
         "floor pixels: {in_shadow} in shadow, {clear_of_shadow} with a clear view of the light"
     );
-    assert!(in_shadow > 1_000, "{in_shadow} floor pixels in shadow");
-    assert!(clear_of_shadow > 20_000, "{clear_of_shadow}");
+    assert_eq!(
+        (in_shadow, clear_of_shadow),
+        (1_195, 26_422),
+        "floor pixels in shadow, with a clear view of the light"
+    );
     assert_eq!(
         darker_in_shadow, in_shadow,
         "shadowed floor pixels that are not darker"
@@ -336,7 +339,7 @@ fn the_pane_blends_its_texel_over_what_is_behind_it_exactly() {
         .zip(without.pixels())
         .filter(|(a, b)| a != b)
         .count();
-    assert!(changed > 500 && changed < 4_000, "{changed}");
+    assert_eq!(changed, 2_321);
 }
 
 #[test]
@@ -357,7 +360,7 @@ fn painters_mode_equals_the_z_buffer_on_separated_convex_objects() {
     let a = render_scene::<Rgb888>(&z).unwrap();
     let b = render_scene::<Rgb888>(&painter).unwrap();
     assert_eq!(b.plan.memory.depth_tile, 0);
-    assert!(b.stats.sort_entries > 0);
+    assert_eq!(b.stats.sort_entries, 912);
     let differ = a
         .frame
         .pixels()

@@ -513,7 +513,7 @@ fn formula_matches_f64() {
     }
     println!("formula: {cases} cases, worst error {worst:.5} colour units, {saturated_split} above full white");
     // The random lights exceed full white often enough to exercise the difference.
-    assert!(saturated_split > 1000, "{saturated_split}");
+    assert_eq!(saturated_split, 17_401);
 }
 
 /// The error allowance is needed only for an ill-conditioned half vector: with `l` and `v`
@@ -972,7 +972,7 @@ fn flat_lit_triangle_is_uniformly_one_colour() {
         stats.fragments_passed as usize,
         fb.pixels().iter().filter(|c| **c != Rgb888::BLACK).count()
     );
-    assert!(stats.fragments_passed > 500, "{stats:?}");
+    assert_eq!(stats.fragments_passed, 795, "{stats:?}");
     let got = *colours.iter().next().unwrap();
     let p: Vec<[f64; 3]> = POS.iter().map(|v| f(bits(*v))).collect();
     let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
@@ -1048,7 +1048,7 @@ fn clipped_pieces_of_a_flat_lit_triangle_share_the_colour() {
         CullMode::Back,
     );
     assert_eq!(stats.triangles_clipped, 1);
-    assert!(stats.triangles_rasterized >= 2, "{stats:?}");
+    assert_eq!(stats.triangles_rasterized, 2, "{stats:?}");
     let colours: BTreeSet<[u8; 3]> = fb
         .pixels()
         .iter()
@@ -1058,7 +1058,7 @@ fn clipped_pieces_of_a_flat_lit_triangle_share_the_colour() {
     assert_eq!(colours.len(), 1, "{colours:?}");
     let want = lighting.shade([0, 1 << 16, 0], [0; 3]);
     assert_eq!(colours.into_iter().next(), Some(channels(want)));
-    assert!(stats.fragments_passed > 1500, "{stats:?}");
+    assert_eq!(stats.fragments_passed, 3_518, "{stats:?}");
 }
 
 /// The Gouraud lit vertex shader's lanes are the formula at the world normal and position of
@@ -1123,7 +1123,10 @@ fn gouraud_lit_vertices_carry_the_formula() {
         .unwrap();
     let (fb, stats) = render(64, 64, &sphere, &vs, &GouraudFs, CullMode::Back);
     assert_eq!(stats.triangles_rejected, 0);
-    assert!(fb.pixels().iter().filter(|c| **c != Rgb888::BLACK).count() > 1000);
+    assert_eq!(
+        fb.pixels().iter().filter(|c| **c != Rgb888::BLACK).count(),
+        1_221
+    );
 }
 
 fn model_apply(m: &Mat4F, p: [f64; 3], w: f64) -> [f64; 3] {
@@ -1211,7 +1214,7 @@ fn phong_highlight_is_where_n_dot_h_is_largest() {
     );
     // 255·0.9 = 229.5 at n·h = 1: the exact maximum is within a hair of 1.
     assert!(best.0 > 0.9999);
-    assert!((228..=230).contains(&peak), "{peak}");
+    assert_eq!((peak, &brightest[..]), (229, &[(74, 42)][..]));
     for &(i, j) in &brightest {
         assert!(
             (i as i64 - best.1 as i64).abs() <= 1 && (j as i64 - best.2 as i64).abs() <= 1,
@@ -1301,7 +1304,7 @@ fn lit_frames_are_tile_invariant() {
     assert_eq!(c, frame(bands, &sphere, &PhongVs { transforms }, &phong));
     // Three different images of the same sphere, each covering the same pixels.
     let covered = |img: &[Rgb888]| img.iter().filter(|c| **c != Rgb888::BLACK).count();
-    assert!(covered(&a) > 800);
+    assert_eq!(covered(&a), 1_521);
     assert_eq!(covered(&a), covered(&b));
     assert_eq!(covered(&a), covered(&c));
     assert!(a != b && b != c && a != c);

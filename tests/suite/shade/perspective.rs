@@ -203,7 +203,7 @@ fn worst_error(fb: &FrameBuffer<Rgb888>) -> (f64, usize) {
 #[test]
 fn exact_mode_matches_f64_at_every_pixel() {
     let (worst, n) = worst_error(&render::<Exact>());
-    assert!(n > 2000, "{n} pixels compared");
+    assert_eq!(n, 2_210, "pixels compared");
     assert!(worst < 0.05, "exact: worst {worst} texel");
 }
 
@@ -230,8 +230,8 @@ fn depth_is_the_same_in_every_mode() {
         render::<Subdivided<4>>(),
     ] {
         let drawn: Vec<bool> = fb.pixels().iter().map(|c| *c != Rgb888::BLACK).collect();
-        // A covered pixel may encode (0, 0) = black only at the quad's near-left corner.
+        // A covered pixel would read as black only where it encodes (0, 0): none does.
         let differ = drawn.iter().zip(&cov).filter(|(d, c)| d != c).count();
-        assert!(differ <= 1, "{differ}");
+        assert_eq!(differ, 0);
     }
 }

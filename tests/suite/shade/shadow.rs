@@ -429,6 +429,7 @@ const ANGLES: [f64; 6] = [0.0, 0.35, 0.7, 1.05, 1.3, 1.45];
 #[test]
 fn no_acne_on_a_lit_floor_with_the_default_bias() {
     let mut texels = vec![0u16; (SIZE * SIZE) as usize];
+    let mut acne = Vec::new();
     for a in ANGLES {
         let sun = light(a, 0.6);
         let mut map = ShadowMap::new(&mut texels, SIZE, sun).unwrap();
@@ -445,16 +446,25 @@ fn no_acne_on_a_lit_floor_with_the_default_bias() {
             // The test can fail: without bias, or without its slope term, the floor shadows
             // itself.
             map.set_bias(ShadowBias::NONE);
-            let acne = floor_errors::<SingleTap>(&map, &sun, t, false).0;
-            assert!(acne > 1000, "no bias {a}: {acne}");
+            let none = floor_errors::<SingleTap>(&map, &sun, t, false).0;
             map.set_bias(ShadowBias {
                 slope: 0,
                 ..ShadowBias::DEFAULT
             });
-            let acne = floor_errors::<Pcf2x2>(&map, &sun, t, false).0;
-            assert!(acne > 1000, "no slope bias {a}: {acne}");
+            let no_slope = floor_errors::<Pcf2x2>(&map, &sun, t, false).0;
+            acne.push((a, none, no_slope));
         }
     }
+    // Lit floor points drawn in shadow with no bias (nearest) and with no slope term (2x2).
+    assert_eq!(
+        acne,
+        [
+            (0.7, 28_698, 56_722),
+            (1.05, 28_765, 56_997),
+            (1.3, 28_700, 56_597),
+            (1.45, 28_202, 54_663)
+        ]
+    );
 }
 
 #[test]
@@ -524,8 +534,7 @@ fn front_culling_needs_no_bias_on_closed_casters() {
             }
         }
     }
-    assert_eq!(acne[0], 0);
-    assert!(acne[1] > 1000, "{}", acne[1]);
+    assert_eq!(acne, [0, 5_478]);
 }
 
 #[test]
@@ -722,7 +731,7 @@ fn camera_view_interpolates_the_light_depth_within_a_fraction_of_a_unit() {
                 worst = worst.max(err);
             }
         }
-        assert!(pixels > 8000, "{pixels}");
+        assert_eq!(pixels, [11_243, 9_443][view], "view {view} angle {a}");
         eprintln!("view {view} angle {a}: {pixels} px, worst {worst} depth units");
         assert!(worst < 0.5, "view {view} angle {a}: {worst} depth units");
     }
@@ -772,6 +781,7 @@ fn camera_errors<F: ShadowFilter>(
 fn camera_view_of_the_shadowed_floor_matches_the_analytic_shadow() {
     let mut texels = vec![0u16; (SIZE * SIZE) as usize];
     let mut shadowed = [0u32; 3];
+    let mut lit_px = Vec::new();
     for (view, a) in [0, 1]
         .into_iter()
         .flat_map(|v| [0.0, 0.35, 0.7, 1.05, 1.3].map(|a| (v, a)))
@@ -782,6 +792,7 @@ fn camera_view_of_the_shadowed_floor_matches_the_analytic_shadow() {
         map.draw(&floor(), &caster, CullMode::None);
         map.draw(&box_mesh(BOX_MIN, BOX_MAX), &caster, CullMode::None);
         let t = direction(a, 0.6).map(|c| -c);
+        let mut lits = [0u32; 3];
         for (k, (name, (bl, bs, lit, sh))) in [
             ("nearest", camera_errors::<SingleTap>(view, &sun, &map, t)),
             ("2x2", camera_errors::<Pcf2x2>(view, &sun, &map, t)),
@@ -791,12 +802,29 @@ fn camera_view_of_the_shadowed_floor_matches_the_analytic_shadow() {
         .enumerate()
         {
             assert_eq!((bl, bs), (0, 0), "{name} view {view} {a}");
-            assert!(lit > 5000, "{name} view {view} {a}: {lit}");
+            lits[k] = lit;
             shadowed[k] += sh;
         }
+        lit_px.push(lits);
     }
-    // Not vacuous: over a thousand clearly shadowed pixels per filter.
-    assert!(shadowed.iter().all(|s| *s > 1000), "{shadowed:?}");
+    // Clearly lit pixels per view and angle (nearest, 2x2, 3x3), and clearly shadowed pixels
+    // per filter over all of them.
+    assert_eq!(
+        lit_px,
+        [
+            [10_473, 10_391, 10_301],
+            [10_142, 9_993, 9_832],
+            [9_504, 9_230, 8_932],
+            [8_496, 8_237, 7_977],
+            [10_597, 10_317, 9_999],
+            [9_067, 8_996, 8_924],
+            [8_740, 8_593, 8_464],
+            [8_089, 7_857, 7_628],
+            [8_306, 8_062, 7_788],
+            [9_429, 9_429, 9_429],
+        ]
+    );
+    assert_eq!(shadowed, [2_566, 1_763, 1_140]);
 }
 
 #[test]
