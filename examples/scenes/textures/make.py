@@ -2,7 +2,7 @@
 """Writes the S3 textures as PNG (standard library only): the floor checker and the pane.
 
 They are the texels of fixel::scenes::s3 (CHECKER_TEXELS before Rgb565 conversion, and
-PANE_TEXELS); tests/cli.rs checks that the scene files reading them render S3 exactly.
+PANE_TEXELS); cli/tests/cli.rs checks that the scene files reading them render S3 exactly.
 Run from this directory: python3 make.py
 """
 import struct
