@@ -4,7 +4,6 @@
 //! Variants: `all`, `dynamic`, `no-shadow`, `no-reflection`, `no-transparency`, `no-texture`,
 //! `no-phong`, `none`; each with the suffix `-affine` for `PerspectiveChoice::Affine`.
 
-use embedded_graphics_core::pixelcolor::Rgb888;
 use fixel::scene::Effects;
 
 fn main() {
@@ -67,7 +66,7 @@ fn main() {
     }
     let mut fragments = 0u64;
     for _ in 0..frames {
-        let out = fixel::host::render_scene::<Rgb888>(&s3.scene()).expect("render");
+        let out = fixel::host::render_scene(&s3.scene()).expect("render");
         fragments += out.stats.frame.fragments_passed as u64;
     }
     println!("{variant}: {frames} frames, {fragments} fragments");

@@ -146,7 +146,7 @@ fn main() {
 
 /// Renders a scene on the host with the buffers its plan asks for.
 fn scene_frame(scene: &Scene<'_>) -> FrameBuffer<Rgb888> {
-    fixel::host::render_scene::<Rgb888>(scene)
+    fixel::host::render_scene(scene)
         .expect("render scene")
         .frame
 }
@@ -298,7 +298,7 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     ];
     for (name, fx, dynamic) in variants {
         let s = s3::scene_with(fx, dynamic).expect("s3");
-        let out = fixel::host::render_scene::<Rgb888>(&s.scene()).expect("render");
+        let out = fixel::host::render_scene(&s.scene()).expect("render");
         println!(
             "{name}: {} bytes of buffers, {} shadow texels, {} cube faces, {} sort entries",
             out.plan.memory.total(),

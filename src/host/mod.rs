@@ -329,16 +329,42 @@ pub struct RenderedScene<C> {
     pub stats: crate::scene::SceneStats,
 }
 
-/// Plans `scene`, allocates exactly the buffers the plan asks for and renders one frame.
+/// Plans `scene`, allocates exactly the buffers the plan asks for and renders one Rgb888 frame.
 ///
 /// ```
-/// use embedded_graphics_core::pixelcolor::Rgb888;
 /// let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
-/// let out = fixel::host::render_scene::<Rgb888>(&s3.scene()).unwrap();
+/// let out = fixel::host::render_scene(&s3.scene()).unwrap();
 /// assert_eq!(out.stats.cube_faces_rendered, 0); // the static sky: no environment pass
 /// assert!(out.stats.frame.fragments_passed > 10_000);
 /// ```
-pub fn render_scene<C>(
+///
+/// This and [`render_scene_rgb565`] are plain functions: the scene renderer's pixel loops for
+/// the two host colours are compiled once, in this crate. Crates built at opt-level 0 or 1
+/// (tests, examples, the simulator in its dev profile) share those copies through rustc's
+/// shared generics even where they call [`crate::scene::render`] with a display of their own.
+pub fn render_scene(
+    scene: &crate::scene::Scene<'_>,
+) -> Result<RenderedScene<Rgb888>, crate::scene::SceneRenderError<core::convert::Infallible>> {
+    render_scene_as(scene)
+}
+
+/// [`render_scene`] in Rgb565, the colour of most panels: the frame a firmware image renders.
+///
+/// ```
+/// let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::NONE).unwrap();
+/// let out = fixel::host::render_scene_rgb565(&s3.scene()).unwrap();
+/// assert_eq!(out.frame.pixels().len(), 320 * 240);
+/// ```
+pub fn render_scene_rgb565(
+    scene: &crate::scene::Scene<'_>,
+) -> Result<
+    RenderedScene<embedded_graphics_core::pixelcolor::Rgb565>,
+    crate::scene::SceneRenderError<core::convert::Infallible>,
+> {
+    render_scene_as(scene)
+}
+
+fn render_scene_as<C>(
     scene: &crate::scene::Scene<'_>,
 ) -> Result<RenderedScene<C>, crate::scene::SceneRenderError<core::convert::Infallible>>
 where

@@ -191,7 +191,7 @@ fn s3_frame_hash_per_effect_set() {
     let mut got = Vec::new();
     for (name, effects, dynamic, _) in S3_GOLDEN {
         let s = s3::scene_with(effects, dynamic).unwrap();
-        let out = render_scene::<Rgb888>(&s.scene()).unwrap();
+        let out = render_scene(&s.scene()).unwrap();
         got.push((name, fnv1a64(&out.frame.to_rgb8())));
     }
     let want: Vec<(&str, u64)> = S3_GOLDEN.iter().map(|g| (g.0, g.3)).collect();

@@ -13,7 +13,7 @@ use fixel::scenes::s3;
 use fixel::shade::blend::blend_channel;
 
 fn frame(scene: &Scene<'_>) -> FrameBuffer<Rgb888> {
-    render_scene::<Rgb888>(scene).expect("render").frame
+    render_scene(scene).expect("render").frame
 }
 
 fn effects_without(f: impl Fn(&mut Effects)) -> Effects {
@@ -87,7 +87,7 @@ fn plan_for_s3_lists_exactly_its_passes_lanes_and_buffers() {
 fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     // Shadows off: no shadow pass, no map, no light-space lanes, zero texels written.
     let s = s3::scene(effects_without(|e| e.shadows = false)).unwrap();
-    let out = render_scene::<Rgb888>(&s.scene()).unwrap();
+    let out = render_scene(&s.scene()).unwrap();
     assert!(!out
         .plan
         .passes
@@ -99,14 +99,14 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
 
     // With shadows the pass writes texels.
     let s = s3::scene(Effects::ALL).unwrap();
-    let on = render_scene::<Rgb888>(&s.scene()).unwrap();
+    let on = render_scene(&s.scene()).unwrap();
     assert_eq!(on.stats.shadow_texels_written, 2_914, "{:?}", on.stats);
     assert_eq!(on.stats.cube_faces_rendered, 0);
     assert_eq!(on.stats.sort_entries, 2);
 
     // Dynamic reflection: one environment pass, six faces rendered; off: none.
     let s = s3::scene_with(Effects::ALL, true).unwrap();
-    let dynamic = render_scene::<Rgb888>(&s.scene()).unwrap();
+    let dynamic = render_scene(&s.scene()).unwrap();
     assert!(dynamic.plan.passes.contains(&Pass::Environment {
         object: 2,
         size: 64
@@ -117,14 +117,14 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     );
     assert_eq!(dynamic.stats.cube_faces_rendered, 6);
     let s = s3::scene_with(effects_without(|e| e.reflections = false), true).unwrap();
-    let off = render_scene::<Rgb888>(&s.scene()).unwrap();
+    let off = render_scene(&s.scene()).unwrap();
     assert_eq!(off.stats.cube_faces_rendered, 0);
     assert_eq!(off.plan.memory.environment, 0);
     assert_eq!(off.plan.draws[2].lighting, LightingKind::Phong);
 
     // Transparency off: no transparent pass, no sort entries; the pane is cut out instead.
     let s = s3::scene(effects_without(|e| e.transparency = false)).unwrap();
-    let out = render_scene::<Rgb888>(&s.scene()).unwrap();
+    let out = render_scene(&s.scene()).unwrap();
     assert!(!out
         .plan
         .passes
@@ -146,7 +146,7 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
 
     // Everything off: one opaque pass of plain Gouraud draws, nothing else.
     let s = s3::scene(Effects::NONE).unwrap();
-    let out = render_scene::<Rgb888>(&s.scene()).unwrap();
+    let out = render_scene(&s.scene()).unwrap();
     assert_eq!(
         out.plan.passes.as_slice(),
         &[Pass::Opaque {
@@ -357,8 +357,8 @@ fn painters_mode_equals_the_z_buffer_on_separated_convex_objects() {
     };
     let mut painter = z;
     painter.settings.depth = DepthMode::Painter;
-    let a = render_scene::<Rgb888>(&z).unwrap();
-    let b = render_scene::<Rgb888>(&painter).unwrap();
+    let a = render_scene(&z).unwrap();
+    let b = render_scene(&painter).unwrap();
     assert_eq!(b.plan.memory.depth_tile, 0);
     assert_eq!(b.stats.sort_entries, 912);
     let differ = a
