@@ -188,21 +188,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
         color: &'b mut [C],
         depth: &'b mut [D::Stored],
     ) -> Result<Self, ConfigError> {
-        if tile.width == 0
-            || tile.height == 0
-            || tile.width > viewport.width()
-            || tile.height > viewport.height()
-        {
-            return Err(ConfigError::TileSize {
-                tile,
-                screen: Size::new(viewport.width(), viewport.height()),
-            });
-        }
-        let needed = (tile.width * tile.height) as usize;
-        let given = color.len().min(depth.len());
-        if given < needed {
-            return Err(ConfigError::BufferTooSmall { needed, given });
-        }
+        validate(&viewport, tile, color.len().min(depth.len()))?;
         Ok(Renderer {
             color,
             depth,
@@ -288,24 +274,17 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
             while tx < sw {
                 let w = self.tile.width.min(sw - tx);
                 let n = (w * h) as usize;
-                let (color, depth) = (&mut self.color[..n], &mut self.depth[..n]);
-                clear(color, self.clear, depth, D::CLEAR);
-                let mut tile = Tile {
-                    view: TileView {
-                        color,
-                        depth,
-                        x0: tx as i32,
-                        y0: ty as i32,
-                        x1: (tx + w) as i32,
-                        y1: (ty + h) as i32,
-                    },
-                    viewport: &self.viewport,
-                    stats: &mut self.stats,
-                    written: false,
-                };
-                draw_calls(&mut tile).map_err(RenderError::Draw)?;
-                let written = tile.written;
-                let rect = Rectangle::new(Point::new(tx as i32, ty as i32), Size::new(w, h));
+                let rect = tile_rect(tx, ty, w, h);
+                let written = render_tile(
+                    &mut self.color[..n],
+                    &mut self.depth[..n],
+                    self.clear,
+                    rect,
+                    &self.viewport,
+                    &mut self.stats,
+                    &mut draw_calls,
+                )
+                .map_err(RenderError::Draw)?;
                 if written {
                     target
                         .fill_contiguous(&rect, self.color[..n].iter().copied())
@@ -533,6 +512,62 @@ impl<C: PixelColor, D: DepthFormat> DrawTarget for Tile<'_, C, D> {
         self.written = true;
         Ok(())
     }
+}
+
+/// Checks a tile shape against the screen and the buffers (`given` entries in the smallest).
+pub(crate) fn validate(viewport: &Viewport, tile: Size, given: usize) -> Result<(), ConfigError> {
+    if tile.width == 0
+        || tile.height == 0
+        || tile.width > viewport.width()
+        || tile.height > viewport.height()
+    {
+        return Err(ConfigError::TileSize {
+            tile,
+            screen: Size::new(viewport.width(), viewport.height()),
+        });
+    }
+    let needed = (tile.width * tile.height) as usize;
+    if given < needed {
+        return Err(ConfigError::BufferTooSmall { needed, given });
+    }
+    Ok(())
+}
+
+/// The screen rectangle of the tile at `(x, y)`, `w x h` (inside the screen, so `i32`).
+pub(crate) fn tile_rect(x: u32, y: u32, w: u32, h: u32) -> Rectangle {
+    Rectangle::new(Point::new(x as i32, y as i32), Size::new(w, h))
+}
+
+/// Clears one tile's buffers (exactly the tile's pixels) and runs the draw calls on it;
+/// `Ok(true)` when anything was written. Both renderers draw every tile through this.
+pub(crate) fn render_tile<C: Copy, D: DepthFormat, F, E>(
+    color: &mut [C],
+    depth: &mut [D::Stored],
+    clear_color: C,
+    rect: Rectangle,
+    viewport: &Viewport,
+    stats: &mut Stats,
+    draw_calls: &mut F,
+) -> Result<bool, E>
+where
+    F: FnMut(&mut Tile<'_, C, D>) -> Result<(), E>,
+{
+    clear(color, clear_color, depth, D::CLEAR);
+    let mut tile = Tile {
+        view: TileView {
+            color,
+            depth,
+            x0: rect.top_left.x,
+            y0: rect.top_left.y,
+            x1: rect.top_left.x + rect.size.width as i32,
+            y1: rect.top_left.y + rect.size.height as i32,
+        },
+        viewport,
+        stats,
+        written: false,
+    };
+    draw_calls(&mut tile)?;
+    Ok(tile.written)
 }
 
 /// Drops the next `n` items of `it`.

@@ -29,6 +29,7 @@ mod pipeline {
     mod config;
     mod culling;
     mod degenerate;
+    mod double_band;
     mod fill_rule;
     mod hard_cases;
     mod hard_cases_numeric;
