@@ -6,7 +6,7 @@
 //! Interpolated values are compared, pixel by pixel, with the exact plane through the snapped
 //! vertices (`hard::exact_lane`, i128 barycentric weights), within the bound `crate::raster`
 //! states: `(i + j)/2 + 2` lane units plus `2^-32` of the lane range. Varyings are affine in
-//! screen space in this library (README, Conventions), so that is what is tested; depth is
+//! screen space in this library (docs/numerics.md, Conventions), so that is what is tested; depth is
 //! affine in screen space for any projection.
 
 use crate::common::hard;
