@@ -5,7 +5,7 @@ use crate::error::{CliError, Exit, Source};
 use crate::load::{CubeFaces, Loaded};
 use crate::schema::{
     Axis, ColorFormat, CullName, DepthName, FilterName, LightKind, OpacityName, PerspectiveName,
-    ReflectionName, ShadingName, ShadowFilterName, SpinRate, WrapName,
+    ReflectionName, ShadingName, ShadowFilterName, SpinRate, Vec3, WrapName,
 };
 use embedded_graphics_core::pixelcolor::Rgb888;
 use fixel::host::assets::{Texels, TextureData};
@@ -25,10 +25,11 @@ use std::ops::Range;
 /// Settings given on the command line (each overrides the scene file).
 #[derive(Debug, Default, Clone, clap::Args)]
 pub struct Overrides {
-    /// Output size, WIDTHxHEIGHT (e.g. 320x240).
+    /// Output size, WIDTHxHEIGHT (e.g. 320x240). The scene file's tile is clamped to it.
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub size: Option<[u32; 2]>,
-    /// Tile size, WIDTHxHEIGHT (e.g. 320x16 for bands; default: the whole screen).
+    /// Tile size, WIDTHxHEIGHT (e.g. 320x16 for bands; default: the whole screen). A tile
+    /// larger than the screen is clamped to it, with a note on stderr.
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub tile: Option<[u32; 2]>,
     /// Colour format of the tile buffer and the output: rgb565 or rgb888.
@@ -43,16 +44,18 @@ pub struct Overrides {
     /// Perspective correction: affine, every16, every8 or exact.
     #[arg(long, value_name = "MODE", value_parser = names::<PerspectiveName>(PerspectiveName::ALL))]
     pub perspective: Option<PerspectiveName>,
-    /// Texture filter: nearest or bilinear.
+    /// Texture filter: nearest or bilinear (a warning when nothing is textured).
     #[arg(long, value_name = "MODE", value_parser = names::<FilterName>(FilterName::ALL))]
     pub filter: Option<FilterName>,
-    /// Shadow-map side in texels.
+    /// Shadow-map side in texels (a warning when the scene renders no shadow map).
     #[arg(long, value_name = "TEXELS")]
     pub shadow_map: Option<u32>,
-    /// Shadow filter: none, pcf2x2 or pcf3x3.
+    /// Shadow filter: none, pcf2x2 or pcf3x3 (a warning when the scene renders no shadow
+    /// map).
     #[arg(long, value_name = "MODE", value_parser = names::<ShadowFilterName>(ShadowFilterName::ALL))]
     pub shadow_filter: Option<ShadowFilterName>,
-    /// Environment-map face side in texels (dynamic reflections).
+    /// Environment-map face side in texels (dynamic reflections; a warning when the scene
+    /// renders no environment map).
     #[arg(long, value_name = "TEXELS")]
     pub environment: Option<u32>,
     /// Switch shadows off.
@@ -70,6 +73,60 @@ pub struct Overrides {
     /// Shade Phong materials Gouraud.
     #[arg(long)]
     pub no_phong: bool,
+    /// Camera position X,Y,Z (overrides `[camera] eye`).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub eye: Option<[f64; 3]>,
+    /// Point the camera looks at, X,Y,Z (overrides `[camera] target`).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub target: Option<[f64; 3]>,
+}
+
+/// Parses `X,Y,Z`: three finite numbers within ±16384, as the scene file's points.
+pub fn parse_point(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y, z] = parts[..] else {
+        return Err(format!("{s:?} is not X,Y,Z (three numbers, e.g. 0,1.5,4)"));
+    };
+    let n = |v: &str| match v.trim().parse::<f64>() {
+        Ok(f) if f.is_finite() && f.abs() <= 16384.0 => Ok(f),
+        _ => Err(format!(
+            "{v:?} in {s:?} is not a finite number within ±16384"
+        )),
+    };
+    Ok([n(x)?, n(y)?, n(z)?])
+}
+
+/// Where the camera is and what it looks at (the scene file's `[camera]`, `--eye`,
+/// `--target`, and per frame `--orbit`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Eye position.
+    pub eye: [f32; 3],
+    /// Look-at point.
+    pub target: [f32; 3],
+}
+
+impl Pose {
+    /// The pose with the eye turned by `degrees` about the vertical line (world `+y`)
+    /// through the target, right-handed (from `+z` towards `+x`); the distance to the target
+    /// and the eye's height stay. `0` degrees is this pose, bit for bit.
+    pub fn orbit(self, degrees: f64) -> Pose {
+        if degrees == 0.0 {
+            return self;
+        }
+        let (sin, cos) = degrees.to_radians().sin_cos();
+        let t = self.target.map(f64::from);
+        let dx = f64::from(self.eye[0]) - t[0];
+        let dz = f64::from(self.eye[2]) - t[2];
+        Pose {
+            eye: [
+                (t[0] + dx * cos + dz * sin) as f32,
+                self.eye[1],
+                (t[2] - dx * sin + dz * cos) as f32,
+            ],
+            target: self.target,
+        }
+    }
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -128,6 +185,12 @@ pub struct Resolved {
     pub environment: Origin,
     /// Frames of the animation (`[render] frames`).
     pub frames: u32,
+    /// The camera's pose.
+    pub pose: Pose,
+    /// Whether `--eye` or `--target` moved the camera (named in a refusal).
+    pub pose_from_flags: bool,
+    /// Notes for stderr: what was adjusted (an explicit `--tile` larger than the screen).
+    pub notes: Vec<String>,
 }
 
 /// The scene file's `[render]` and `[effects]`, then `o` on top.
@@ -156,11 +219,30 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
         "render.height",
         240,
     );
-    let (tile, tile_origin) = match (o.tile, &r.tile) {
+    let (mut tile, tile_origin) = match (o.tile, &r.tile) {
         (Some(t), _) => (t, Origin::Flag("--tile")),
         (None, Some(t)) => (*t.get_ref(), Origin::File("render.tile", t.span())),
         (None, None) => ([width, height], Origin::Default),
     };
+    // A tile larger than the screen is clamped to it when `--size` resized the screen (the
+    // file's tile is meant for the file's size) or `--tile` asked for it (with a note); the
+    // scene file contradicting itself is refused (`refusal`).
+    let clamped = [tile[0].min(width.max(1)), tile[1].min(height.max(1))];
+    let mut notes = Vec::new();
+    if clamped != tile {
+        match tile_origin {
+            Origin::Flag(_) => {
+                notes.push(format!(
+                    "note: --tile {}x{} is larger than the {width}x{height} screen; \
+                     rendering in {}x{} tiles",
+                    tile[0], tile[1], clamped[0], clamped[1]
+                ));
+                tile = clamped;
+            }
+            Origin::File(..) if o.size.is_some() => tile = clamped,
+            _ => {}
+        }
+    }
     let (shadow_map, shadow_origin) = pick(
         o.shadow_map,
         "--shadow-map",
@@ -176,6 +258,7 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
         64,
     );
     let e = &loaded.file.effects;
+    let c = &loaded.file.camera;
     let mut s = Settings::new(width, height);
     s.tile_width = tile[0];
     s.tile_height = tile[1];
@@ -221,6 +304,12 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
         shadow_map: shadow_origin,
         environment: env_origin,
         frames: r.frames.map_or(1, |f| f.0),
+        pose: Pose {
+            eye: o.eye.map_or(c.eye, Vec3).f32(),
+            target: o.target.map_or(c.target, Vec3).f32(),
+        },
+        pose_from_flags: o.eye.is_some() || o.target.is_some(),
+        notes,
     }
 }
 
@@ -301,8 +390,13 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             "vertex_colors = true needs normals to make the colours from",
         ),
         SceneError::Camera(m) => format!(
-            "{}: camera: {}",
+            "{}: camera{}: {}",
             src.path.display(),
+            if r.pose_from_flags {
+                " (moved by --eye/--target)"
+            } else {
+                ""
+            },
             matrix_problem(m, "the camera")
         ),
         SceneError::Light(l) => format!("{}: lights: {l}", src.path.display()),
@@ -562,6 +656,22 @@ pub fn check_transforms(loaded: &Loaded, scene: &Scene<'_>, frame: u32) -> Resul
         .map_err(|e| CliError::new(Exit::Settings, matrix_problem(e, "the camera")))?;
     for (i, o) in scene.objects.iter().enumerate() {
         if let Err(e) = fixel::shade::light::Transforms::new(&o.model, &vp) {
+            // When even an object of scale 1 at the origin does not fit, the camera is at
+            // fault (a field of view too small for the aspect ratio, near and far too close,
+            // the eye too far away), not this object.
+            if let Err(e) = fixel::shade::light::Transforms::new(&Mat4F::IDENTITY, &vp) {
+                return Err(CliError::new(
+                    Exit::Scene,
+                    format!(
+                        "{}: camera: at frame {frame}, {}: the camera's matrix (projection · \
+                         view) does not fit Q16.16 even for an object of scale 1 at the \
+                         origin (field of view too small for the aspect ratio, near and far \
+                         too close, or the eye too far from the scene)",
+                        loaded.source.path.display(),
+                        matrix_problem(e, "the camera")
+                    ),
+                ));
+            }
             let table = loaded.file.objects.get_ref()[i].get_ref();
             return Err(CliError::new(
                 Exit::Scene,
@@ -604,12 +714,13 @@ pub fn lights(loaded: &Loaded) -> Vec<SceneLight> {
         .collect()
 }
 
-/// The scene over `objects` and `lights`.
+/// The scene over `objects` and `lights`, the camera at `pose`.
 pub fn scene<'a>(
     loaded: &Loaded,
     objects: &'a [Object<'a>],
     lights: &'a [SceneLight],
     settings: Settings,
+    pose: Pose,
 ) -> Scene<'a> {
     let c = &loaded.file.camera;
     let r = &loaded.file.render;
@@ -619,8 +730,8 @@ pub fn scene<'a>(
         lights,
         ambient: r.ambient.map_or(0.0, |a| a.0 as f32),
         camera: Camera {
-            eye: c.eye.f32(),
-            target: c.target.f32(),
+            eye: pose.eye,
+            target: pose.target,
             up: c.up.f32(),
             fov_y_degrees: c.fov.0,
             near: c.near.0 as f32,

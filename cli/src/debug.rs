@@ -17,6 +17,7 @@
 //!   top and left edge and the screen's right and bottom edge) and every tile the renderer
 //!   flushed with `fill_solid` (no fragment in it) dimmed to a third.
 
+use crate::progress::Progress;
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::{PixelColor, Rgb888, RgbColor};
@@ -33,12 +34,14 @@ use fixel::scene::Scene;
 use fixel::shade::TransformVs;
 
 /// A frame buffer that also records every flush: its rectangle and whether it was a
-/// `fill_solid` (an empty tile).
+/// `fill_solid` (an empty tile), and reports each flush to the progress display.
 pub struct Recorder<C> {
     /// The frame.
     pub frame: FrameBuffer<C>,
     /// `(tile, solid)` in flush order.
     pub flushes: Vec<(Rectangle, bool)>,
+    /// Told the number of tiles flushed after every flush.
+    pub progress: Option<Progress>,
 }
 
 impl<C: Copy + Default> Recorder<C> {
@@ -47,6 +50,7 @@ impl<C: Copy + Default> Recorder<C> {
         Recorder {
             frame: FrameBuffer::new(width, height),
             flushes: Vec::new(),
+            progress: None,
         }
     }
 }
@@ -68,11 +72,17 @@ impl<C: PixelColor + Default> DrawTarget for Recorder<C> {
         colors: I,
     ) -> Result<(), Self::Error> {
         self.flushes.push((*area, false));
+        if let Some(p) = &mut self.progress {
+            p.tiles(self.flushes.len());
+        }
         self.frame.fill_contiguous(area, colors)
     }
 
     fn fill_solid(&mut self, area: &Rectangle, color: C) -> Result<(), Self::Error> {
         self.flushes.push((*area, true));
+        if let Some(p) = &mut self.progress {
+            p.tiles(self.flushes.len());
+        }
         self.frame.fill_solid(area, color)
     }
 }

@@ -10,6 +10,9 @@ use std::path::{Path, PathBuf};
 pub enum Exit {
     /// The renderer failed (not expected for a valid plan).
     Render = 1,
+    /// The command line asks for something the simulator refuses (clap's own usage errors
+    /// also exit with 2).
+    Usage = 2,
     /// The scene file cannot be read, is not TOML, or a key or value in it is wrong.
     Scene = 3,
     /// An OBJ or PNG the scene names is missing or malformed.
@@ -105,7 +108,9 @@ impl Source {
     }
 }
 
-/// A path relative to the scene file's directory (absolute paths stay as they are).
+/// A path relative to the scene file's directory (absolute paths stay as they are). A scene
+/// read from standard input (`load::STDIN_NAME`) has no directory: its paths are relative to
+/// the current directory.
 pub fn relative_to(scene: &Path, file: &Path) -> PathBuf {
     match scene.parent() {
         Some(dir) if file.is_relative() => dir.join(file),

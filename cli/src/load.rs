@@ -78,16 +78,33 @@ impl OwnedMesh {
     }
 }
 
-/// Reads and parses `path`, then loads what it names.
+/// The name a scene read from standard input (`-`) goes by in messages.
+pub const STDIN_NAME: &str = "<stdin>";
+
+/// Reads and parses `path` (`-`: standard input, its relative asset paths then resolve
+/// against the current directory), then loads what it names.
 pub fn load(path: &Path) -> Result<Loaded, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let from_stdin = path == Path::new("-");
+    let shown = if from_stdin {
+        Path::new(STDIN_NAME)
+    } else {
+        path
+    };
+    let bytes = if from_stdin {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin(), &mut b).map(|_| b)
+    } else {
+        std::fs::read(path)
+    }
+    .map_err(|e| {
         CliError::new(
             Exit::Scene,
-            format!("{}: cannot read the scene file: {e}", path.display()),
+            format!("{}: cannot read the scene file: {e}", shown.display()),
         )
     })?;
+    let text = utf8(shown, bytes)?;
     let source = Source {
-        path: path.to_path_buf(),
+        path: shown.to_path_buf(),
         text,
     };
     let file = parse(&source)?;
@@ -99,6 +116,33 @@ pub fn load(path: &Path) -> Result<Loaded, CliError> {
         source,
         file,
         objects,
+    })
+}
+
+/// The scene text, or a message naming the line, column and byte offset of the first byte
+/// that is not UTF-8.
+fn utf8(path: &Path, bytes: Vec<u8>) -> Result<String, CliError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = &bytes[..offset];
+        let line = before.iter().filter(|b| **b == b'\n').count() + 1;
+        let start = before
+            .iter()
+            .rposition(|b| *b == b'\n')
+            .map_or(0, |i| i + 1);
+        // Everything before `offset` is valid UTF-8: count its characters for the column.
+        let column = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
+        CliError::new(
+            Exit::Scene,
+            format!(
+                "{}:{line}:{column}: the scene file is not UTF-8 text: byte {:#04x} at byte \
+                 offset {offset} (line {line}, column {column}) does not start a UTF-8 \
+                 character; save the file as UTF-8",
+                path.display(),
+                bytes[offset],
+            ),
+        )
     })
 }
 

@@ -5,17 +5,20 @@
 //! ```text
 //! fixel render scene.toml -o out.png [--size 320x240] [--tile 320x16] [--format rgb565]
 //!              [--frames 0..200] [--apng anim.png] [--debug depth,overdraw,tiles] [--plan]
+//!              [--eye X,Y,Z] [--target X,Y,Z] [--orbit DEGREES]
 //! fixel plan scene.toml [settings]
 //! ```
 //!
 //! Exit codes: 0 success, 1 render failure, 2 usage, 3 scene file, 4 asset (OBJ, PNG),
 //! 5 impossible settings, 6 output. Nothing panics on any input: every failure is a
-//! message naming the file, the line and the key.
+//! message naming the file, the line and the key. A setting that has no effect on the scene
+//! is named in a warning on stderr.
 
 mod build;
 mod debug;
 mod error;
 mod load;
+mod progress;
 mod run;
 mod schema;
 
@@ -35,7 +38,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Render a scene file to PNG (one per frame), with a summary of the work and memory.
+    /// Render a scene file to PNG (one per frame), with progress on stderr and a summary of
+    /// the work and memory.
     Render(RenderArgs),
     /// Print the render plan (passes, varyings, buffers, RAM on a microcontroller) without
     /// rendering.
@@ -45,28 +49,41 @@ enum Command {
 /// `fixel render`.
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
-    /// The scene file (TOML).
+    /// The scene file (TOML); `-` reads it from standard input (its relative asset paths then
+    /// resolve against the current directory).
     pub scene: PathBuf,
-    /// Output PNG. With several frames, the frame number is added: out-0007.png.
-    /// Default: the scene file's name with .png, in the current directory.
+    /// Output PNG (.png or no extension). With several frames, the frame number is added:
+    /// out-0007.png. An existing directory (or a name ending in /) gets the scene file's
+    /// name: DIR/SCENE.png. Missing directories are created. `-` writes the PNG to standard
+    /// output (one frame, no --debug; the summary then goes to stderr).
+    /// Default: the scene file's name with .png in the current directory (scene.png for `-`).
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Frames to render: N, A..B (B excluded), A..=B, or all ([render] frames of the scene).
+    /// At most 10000 frames unless --allow-many-frames.
     #[arg(long, value_name = "RANGE", value_parser = run::parse_frames)]
     pub frames: Option<run::FrameSpec>,
-    /// Also write all frames as one animated PNG.
+    /// Render more than 10000 frames in one run.
+    #[arg(long)]
+    pub allow_many_frames: bool,
+    /// Turn the camera by DEGREES about the vertical line (world +y) through its target over
+    /// the frames of the run, for previews: the k-th frame of n (from 0) is turned by
+    /// DEGREES·k/n.
+    #[arg(long, value_name = "DEGREES", value_parser = run::parse_degrees, allow_hyphen_values = true)]
+    pub orbit: Option<f64>,
+    /// Also write all frames as one animated PNG (.png, .apng or no extension).
     #[arg(long, value_name = "FILE")]
     pub apng: Option<PathBuf>,
-    /// Frames per second of the animated PNG.
-    #[arg(long, default_value_t = 25, value_parser = clap::value_parser!(u16).range(1..=1000))]
-    pub fps: u16,
+    /// Frames per second of the animated PNG [default: 25].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1000))]
+    pub fps: Option<u16>,
     /// Debug views written next to each frame: depth, overdraw, tiles (comma-separated).
     #[arg(long, value_delimiter = ',', value_name = "VIEWS")]
     pub debug: Vec<run::DebugView>,
     /// Print the plan and stop without rendering.
     #[arg(long)]
     pub plan: bool,
-    /// No progress bar and no summary (errors are still printed).
+    /// No progress and no summary (errors, warnings and notes are still printed).
     #[arg(short, long)]
     pub quiet: bool,
     #[command(flatten)]

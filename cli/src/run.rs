@@ -5,6 +5,7 @@ use crate::build::{self, Overrides, Resolved};
 use crate::debug::{self, Recorder};
 use crate::error::{CliError, Exit};
 use crate::load::{self, Loaded};
+use crate::progress::Progress;
 use crate::schema::ColorFormat;
 use crate::RenderArgs;
 use embedded_graphics_core::pixelcolor::{PixelColor, Rgb565, Rgb888};
@@ -50,6 +51,17 @@ pub fn parse_frames(s: &str) -> Result<FrameSpec, String> {
     Ok(FrameSpec::Range(a, b))
 }
 
+/// Parses the degrees of `--orbit`: a finite number.
+pub fn parse_degrees(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(d) if d.is_finite() => Ok(d),
+        _ => Err(format!("{s:?} is not a number of degrees")),
+    }
+}
+
+/// The most frames one run renders without `--allow-many-frames`.
+pub const MAX_FRAMES: u32 = 10_000;
+
 /// A debug view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum DebugView {
@@ -78,11 +90,83 @@ pub fn plan(path: &Path, overrides: &Overrides) -> Result<(), CliError> {
     let views = build::views(&loaded)?;
     let objects = build::objects(&loaded, &views, 0)?;
     let lights = build::lights(&loaded);
-    let scene = build::scene(&loaded, &objects, &lights, resolved.settings);
+    let scene = build::scene(&loaded, &objects, &lights, resolved.settings, resolved.pose);
     let plan = make_plan(&loaded, &resolved, &scene)?;
+    notes(&resolved, overrides, &plan);
     print!("{}", describe(&loaded, &resolved, &scene, &plan));
-    println!("{plan}");
+    println!("{}", named_plan(&loaded, &plan));
     Ok(())
+}
+
+/// Prints the notes of `resolve` and a warning for every setting given on the command line
+/// that has no effect on this scene.
+fn notes(resolved: &Resolved, o: &Overrides, plan: &Plan) {
+    for n in &resolved.notes {
+        eprintln!("{n}");
+    }
+    let no_shadow_map = "this scene renders no shadow map (no light has shadows = true, or \
+                         shadows are switched off)";
+    if let (Some(v), 0) = (o.shadow_map, plan.shadow_texels) {
+        eprintln!("warning: --shadow-map {v} has no effect: {no_shadow_map}");
+    }
+    if let (Some(f), 0) = (o.shadow_filter, plan.shadow_texels) {
+        eprintln!(
+            "warning: --shadow-filter {} has no effect: {no_shadow_map}",
+            f.name()
+        );
+    }
+    if let (Some(v), 0) = (o.environment, plan.environment_texels) {
+        eprintln!(
+            "warning: --environment {v} has no effect: this scene renders no environment map \
+             (no object has reflection = \"dynamic\", or reflections are switched off)"
+        );
+    }
+    if let Some(f) = o.filter {
+        if !plan.draws.iter().any(|d| d.textured) {
+            eprintln!(
+                "warning: --filter {} has no effect: no object is textured (or textures are \
+                 switched off)",
+                f.name()
+            );
+        }
+    }
+}
+
+/// How the plan and messages name object `i`: its `name`, else its mesh (the OBJ file or
+/// the shape), with its key path.
+fn object_name(loaded: &Loaded, i: usize) -> String {
+    let key = format!("objects[{i}]");
+    let Some(o) = loaded.file.objects.get_ref().get(i) else {
+        return key;
+    };
+    let o = o.get_ref();
+    match &o.name {
+        Some(n) => format!("{n:?} ({key})"),
+        None => format!("{} ({key})", o.mesh.get_ref().describe()),
+    }
+}
+
+/// The library's plan text with every object named (`object 2:` becomes
+/// `"ball" (objects[2]):`).
+fn named_plan(loaded: &Loaded, plan: &Plan) -> String {
+    let text = plan.to_string();
+    let mut out = String::with_capacity(text.len() + 64);
+    for (k, line) in text.lines().enumerate() {
+        if k > 0 {
+            out.push('\n');
+        }
+        let named = ["  environment object ", "  object "]
+            .iter()
+            .find_map(|prefix| {
+                let rest = line.strip_prefix(prefix)?;
+                let (index, tail) = rest.split_once(':')?;
+                let i: usize = index.parse().ok()?;
+                let head = prefix.trim_end_matches("object ");
+                Some(format!("{head}{}:{tail}", object_name(loaded, i)))
+            });
+        out.push_str(named.as_deref().unwrap_or(line));
+    }
+    out
 }
 
 fn color_bytes(format: ColorFormat) -> usize {
@@ -314,6 +398,115 @@ fn render_failed<E: core::fmt::Display>(e: SceneRenderError<E>) -> CliError {
     CliError::new(Exit::Render, message)
 }
 
+/// Where the frames go.
+enum Output {
+    /// Files named after this base path (`frame_path`).
+    Files(PathBuf),
+    /// The one frame to standard output.
+    Stdout,
+    /// Only the animated PNG.
+    Nothing,
+}
+
+fn usage(message: String) -> CliError {
+    CliError::new(Exit::Usage, message)
+}
+
+/// The scene file's name without extension (`scene` for standard input).
+fn scene_stem(scene: &Path) -> String {
+    if scene == Path::new("-") {
+        return "scene".into();
+    }
+    scene
+        .file_stem()
+        .map_or_else(|| "frame".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Refuses an output name whose extension is not one of `allowed` (no extension is fine).
+fn check_extension(flag: &str, path: &Path, allowed: &[&str]) -> Result<(), CliError> {
+    match path.extension() {
+        Some(e) if !allowed.iter().any(|a| e.eq_ignore_ascii_case(a)) => Err(usage(format!(
+            "{flag} {}: fixel writes PNG files only; name the file .{} (or give no extension)",
+            path.display(),
+            allowed.join(" or .")
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Creates the directory `path` is to be written in, if it is missing.
+fn create_parent(path: &Path) -> Result<(), CliError> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => std::fs::create_dir_all(dir)
+            .map_err(|e| {
+                CliError::new(
+                    Exit::Output,
+                    format!(
+                        "{}: cannot create the directory for {}: {e}",
+                        dir.display(),
+                        path.display()
+                    ),
+                )
+            }),
+        _ => Ok(()),
+    }
+}
+
+/// Where `-o` sends the frames of a run of `count`.
+fn output(args: &RenderArgs, count: u32) -> Result<Output, CliError> {
+    let Some(o) = &args.output else {
+        return Ok(match args.apng {
+            Some(_) => Output::Nothing,
+            None => Output::Files(PathBuf::from(scene_stem(&args.scene))),
+        });
+    };
+    if o == Path::new("-") {
+        if count > 1 {
+            return Err(usage(format!(
+                "-o - writes one frame to standard output and {count} frames are asked for; \
+                 write files (-o NAME.png) or an animated PNG (--apng NAME.png)"
+            )));
+        }
+        if !args.debug.is_empty() {
+            return Err(usage(
+                "-o -: the debug views are written as files next to the frame; give a file \
+                 name (-o NAME.png)"
+                    .into(),
+            ));
+        }
+        if std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+            return Err(usage(
+                "-o -: standard output is a terminal; redirect it to a file or a program \
+                 (fixel render SCENE -o - > out.png)"
+                    .into(),
+            ));
+        }
+        return Ok(Output::Stdout);
+    }
+    let text = o.to_string_lossy();
+    if o.is_dir() || text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
+        return Ok(Output::Files(o.join(scene_stem(&args.scene))));
+    }
+    check_extension("-o", o, &["png"])?;
+    Ok(Output::Files(o.clone()))
+}
+
+fn write_stdout(w: u32, h: u32, rgb: &[u8]) -> Result<(), CliError> {
+    let fail = |e: &dyn std::fmt::Display| {
+        CliError::new(
+            Exit::Output,
+            format!("-o -: cannot write the PNG to standard output: {e}"),
+        )
+    };
+    let stdout = std::io::stdout().lock();
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(stdout), w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().map_err(|e| fail(&e))?;
+    writer.write_image_data(rgb).map_err(|e| fail(&e))?;
+    writer.finish().map_err(|e| fail(&e))
+}
+
 fn render_as<C>(args: &RenderArgs, loaded: &Loaded, resolved: &Resolved) -> Result<(), CliError>
 where
     C: PixelColor
@@ -331,12 +524,13 @@ where
     let plan = make_plan(
         loaded,
         resolved,
-        &build::scene(loaded, &first, &lights, settings),
+        &build::scene(loaded, &first, &lights, settings, resolved.pose),
     )?;
+    notes(resolved, &args.settings, &plan);
     if args.plan {
-        let scene = build::scene(loaded, &first, &lights, settings);
+        let scene = build::scene(loaded, &first, &lights, settings, resolved.pose);
         print!("{}", describe(loaded, resolved, &scene, &plan));
-        println!("{plan}");
+        println!("{}", named_plan(loaded, &plan));
         return Ok(());
     }
     if args.debug.contains(&DebugView::Depth) && settings.depth == DepthMode::Painter {
@@ -351,19 +545,47 @@ where
         Some(FrameSpec::All) => (0, resolved.frames),
     };
     let count = end - start;
+    if count > MAX_FRAMES && !args.allow_many_frames {
+        let asked = match args.frames {
+            Some(FrameSpec::All) => format!("all ([render] frames = {})", resolved.frames),
+            _ => format!("{start}..{end}"),
+        };
+        return Err(usage(format!(
+            "--frames {asked}: {} frames; one run renders at most {} frames \
+             unless --allow-many-frames is given",
+            thousands(count as u64),
+            thousands(MAX_FRAMES as u64)
+        )));
+    }
     let numbered = count > 1;
-    let base = match (&args.output, &args.apng) {
-        (Some(o), _) => Some(o.clone()),
-        (None, Some(_)) => None,
-        (None, None) => Some(PathBuf::from(
-            args.scene
-                .file_stem()
-                .map_or_else(|| "frame".into(), |s| s.to_os_string()),
-        )),
-    };
+    let out = output(args, count)?;
+    if let Some(d) = args.orbit.filter(|_| count == 1) {
+        eprintln!(
+            "warning: --orbit {d} has no effect on a single frame: the camera turns over the \
+             frames of --frames"
+        );
+    }
+    if let (Some(fps), None) = (args.fps, &args.apng) {
+        eprintln!("warning: --fps {fps} has no effect without --apng");
+    }
+    if let Output::Files(base) = &out {
+        create_parent(base)?;
+    }
     let mut apng = match &args.apng {
-        Some(p) => Some(Apng::create(p, w, h, count, args.fps)?),
+        Some(p) => {
+            check_extension("--apng", p, &["png", "apng"])?;
+            create_parent(p)?;
+            Some(Apng::create(p, w, h, count, args.fps.unwrap_or(25))?)
+        }
         None => None,
+    };
+    // With the image on stdout, the text goes to stderr.
+    let say = |text: &str| {
+        if matches!(out, Output::Stdout) {
+            eprint!("{text}");
+        } else {
+            print!("{text}");
+        }
     };
     let mut buffers = Buffers::<C>::new(&plan, settings.depth);
     // The depth view reads the depth tile after a full-screen frame.
@@ -373,7 +595,7 @@ where
         let mut s = settings;
         s.tile_width = w;
         s.tile_height = h;
-        let scene = build::scene(loaded, &first, &lights, s);
+        let scene = build::scene(loaded, &first, &lights, s, resolved.pose);
         let p = make_plan(loaded, resolved, &scene)?;
         let b = Buffers::<C>::new(&p, s.depth);
         Some((s, p, b))
@@ -381,32 +603,36 @@ where
         None
     };
     drop(first);
-    let bar = if count > 1 && !args.quiet {
-        let bar = indicatif::ProgressBar::new(count as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{prefix} [{bar:40}] {pos}/{len} frames, {elapsed} elapsed, {eta} left",
-        ) {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_prefix("rendering");
-        Some(bar)
-    } else {
-        None
-    };
     if !args.quiet {
         let objects = build::objects(loaded, &views, start)?;
-        let scene = build::scene(loaded, &objects, &lights, settings);
-        print!("{}", describe(loaded, resolved, &scene, &plan));
+        let scene = build::scene(loaded, &objects, &lights, settings, resolved.pose);
+        say(&describe(loaded, resolved, &scene, &plan));
     }
+    let mut progress = Some(Progress::new(
+        args.quiet,
+        count,
+        w.div_ceil(settings.tile_width.max(1)),
+        h.div_ceil(settings.tile_height.max(1)),
+    ));
     let mut totals = Totals::default();
     for frame in start..end {
+        let index = frame - start;
+        let pose = match args.orbit {
+            Some(d) => resolved.pose.orbit(d * f64::from(index) / f64::from(count)),
+            None => resolved.pose,
+        };
         let objects = build::objects(loaded, &views, frame)?;
-        let scene = build::scene(loaded, &objects, &lights, settings);
+        let scene = build::scene(loaded, &objects, &lights, settings, pose);
         build::check_transforms(loaded, &scene, frame)?;
         let mut target = Recorder::<C>::new(w, h);
+        if let Some(p) = &mut progress {
+            p.frame(index, frame);
+        }
+        target.progress = progress.take();
         let t0 = Instant::now();
-        let stats = scene::render(&scene, &plan, &mut buffers.scene_buffers(), &mut target)
-            .map_err(render_failed)?;
+        let result = scene::render(&scene, &plan, &mut buffers.scene_buffers(), &mut target);
+        progress = target.progress.take();
+        let stats = result.map_err(render_failed)?;
         totals.times.push(t0.elapsed());
         totals.frames += 1;
         add(&mut totals.stats, &stats);
@@ -422,46 +648,52 @@ where
                 totals.max_overdraw = totals.max_overdraw.max(n);
             }
         }
-        if let Some(base) = &base {
-            let path = frame_path(base, frame, numbered, None);
-            write_png(&path, w, h, &rgb)?;
-            totals.written.push(path);
-            for view in &args.debug {
-                let path = frame_path(base, frame, numbered, Some(*view));
-                let image = match view {
-                    DebugView::Tiles => debug::tile_grid(&rgb, w, h, &target.flushes),
-                    DebugView::Overdraw => debug::heat_map(&counts),
-                    DebugView::Depth => {
-                        let b = match &mut full {
-                            Some((s, p, b)) => {
-                                let scene = build::scene(loaded, &objects, &lights, *s);
-                                let mut sink = Recorder::<C>::new(w, h);
-                                scene::render(&scene, p, &mut b.scene_buffers(), &mut sink)
-                                    .map_err(render_failed)?;
-                                &*b
-                            }
-                            None => &buffers,
-                        };
-                        let pixels = (w * h) as usize;
-                        match settings.depth {
-                            DepthMode::Z32 => debug::depth_grey(&b.depth32[..pixels], u32::MAX).0,
-                            _ => debug::depth_grey(&b.depth16[..pixels], u16::MAX).0,
-                        }
-                    }
-                };
-                write_png(&path, w, h, &image)?;
+        match &out {
+            Output::Nothing => {}
+            Output::Stdout => {
+                write_stdout(w, h, &rgb)?;
+                totals.written.push(PathBuf::from("standard output"));
+            }
+            Output::Files(base) => {
+                let path = frame_path(base, frame, numbered, None);
+                write_png(&path, w, h, &rgb)?;
                 totals.written.push(path);
+                for view in &args.debug {
+                    let path = frame_path(base, frame, numbered, Some(*view));
+                    let image = match view {
+                        DebugView::Tiles => debug::tile_grid(&rgb, w, h, &target.flushes),
+                        DebugView::Overdraw => debug::heat_map(&counts),
+                        DebugView::Depth => {
+                            let b = match &mut full {
+                                Some((s, p, b)) => {
+                                    let scene = build::scene(loaded, &objects, &lights, *s, pose);
+                                    let mut sink = Recorder::<C>::new(w, h);
+                                    scene::render(&scene, p, &mut b.scene_buffers(), &mut sink)
+                                        .map_err(render_failed)?;
+                                    &*b
+                                }
+                                None => &buffers,
+                            };
+                            let pixels = (w * h) as usize;
+                            match settings.depth {
+                                DepthMode::Z32 => {
+                                    debug::depth_grey(&b.depth32[..pixels], u32::MAX).0
+                                }
+                                _ => debug::depth_grey(&b.depth16[..pixels], u16::MAX).0,
+                            }
+                        }
+                    };
+                    write_png(&path, w, h, &image)?;
+                    totals.written.push(path);
+                }
             }
         }
         if let Some(a) = &mut apng {
             a.frame(&rgb)?;
         }
-        if let Some(bar) = &bar {
-            bar.inc(1);
-        }
     }
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
+    if let Some(p) = progress {
+        p.finish();
     }
     if let Some(a) = apng {
         let path = a.path.clone();
@@ -469,7 +701,7 @@ where
         totals.written.push(path);
     }
     if !args.quiet {
-        print!("{}", summary(&totals, start, end, &plan));
+        say(&summary(&totals, start, end, &plan));
     }
     Ok(())
 }

@@ -247,6 +247,21 @@ pub enum MeshTable {
     Quad(QuadTable),
 }
 
+impl MeshTable {
+    /// What the mesh is, for naming an object without a `name`: the OBJ file as the scene
+    /// file gives it, or the shape (`sphere`).
+    pub fn describe(&self) -> String {
+        match self {
+            MeshTable::Obj(file) => file.display().to_string(),
+            MeshTable::Cube(_) => "cube".into(),
+            MeshTable::Sphere(_) => "sphere".into(),
+            MeshTable::Torus(_) => "torus".into(),
+            MeshTable::Plane(_) => "plane".into(),
+            MeshTable::Quad(_) => "quad".into(),
+        }
+    }
+}
+
 /// A cube.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -650,18 +665,28 @@ impl<'de> Deserialize<'de> for Positive<u32> {
     }
 }
 
-/// A field of view in degrees, `0 < fov < 180`.
+/// The smallest field of view, in degrees: `1/tan(fov/2)`, the projection's scale, stays
+/// below 11,500, well inside the Q16.16 range (±32,768) of the camera's matrix.
+pub const MIN_FOV: f64 = 0.01;
+
+/// A field of view in degrees, `MIN_FOV <= fov < 180`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Angle(pub f32);
 
 impl<'de> Deserialize<'de> for Angle {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         checked(d, |v: f64| {
-            if v.is_finite() && v > 0.0 && v < 180.0 {
+            if v.is_finite() && (MIN_FOV..180.0).contains(&v) {
                 Ok(Angle(v as f32))
             } else {
+                // `{:e}` for the very small and very large (`1e-40`, not 40 zeros).
+                let shown = if v != 0.0 && !(1e-4..1e9).contains(&v.abs()) {
+                    format!("{v:e}")
+                } else {
+                    format!("{v}")
+                };
                 Err(format!(
-                    "{v}: a field of view must be between 0 and 180 degrees"
+                    "{shown}: a field of view must be at least {MIN_FOV} and below 180 degrees"
                 ))
             }
         })

@@ -316,12 +316,25 @@ fn shipped_scenes_render_to_their_pinned_hashes() {
     assert!(wrong.is_empty(), "new hashes: {}", wrong.join(", "));
 }
 
+/// The library's plan text of S3 with the objects named as `s3.toml` names them.
+fn s3_names(plan: &Plan) -> String {
+    let mut text = plan.to_string();
+    for (i, name) in ["floor", "torus", "ball", "pane"].iter().enumerate() {
+        text = text.replace(
+            &format!("  object {i}: "),
+            &format!("  \"{name}\" (objects[{i}]): "),
+        );
+    }
+    text
+}
+
 #[test]
 fn plan_prints_the_library_plan_and_renders_nothing() {
     let stdout = ok(&["plan", "examples/scenes/s3.toml"]);
     let s3 = fixel::scenes::s3::scene(Effects::ALL).unwrap();
     let plan = Plan::new(&s3.scene(), 4).unwrap();
-    assert!(stdout.contains(&plan.to_string()), "{stdout}\n---\n{plan}");
+    let named = s3_names(&plan);
+    assert!(stdout.contains(&named), "{stdout}\n---\n{named}");
     assert!(stdout.contains("4 objects, 1,791 vertices, 3,538 triangles, 1 light"));
     // A 320x16 Rgb565 band on the microcontroller.
     let stdout = ok(&[
@@ -336,7 +349,8 @@ fn plan_prints_the_library_plan_and_renders_nothing() {
     s3.settings.tile_height = 16;
     let plan = Plan::new(&s3.scene(), 2).unwrap();
     assert_eq!(plan.memory.color_tile, 320 * 16 * 2);
-    assert!(stdout.contains(&plan.to_string()), "{stdout}\n---\n{plan}");
+    let named = s3_names(&plan);
+    assert!(stdout.contains(&named), "{stdout}\n---\n{named}");
     // `render --plan` is the same and writes no image.
     let d = out_dir("plan");
     let out = d.join("never.png");
@@ -448,7 +462,7 @@ fn out_of_range_value_names_key_and_limit() {
     fails(
         &["render", "cli/tests/cli_data/bad_value.toml"],
         3,
-        &["bad_value.toml:4:7: camera.fov: 200: a field of view must be between 0 and 180"],
+        &["bad_value.toml:4:7: camera.fov: 200: a field of view must be at least 0.01 and below 180 degrees"],
     );
 }
 
@@ -500,12 +514,6 @@ fn tile_larger_than_the_screen_is_refused_with_the_limit() {
         &["render", "cli/tests/cli_data/tile_too_big.toml"],
         5,
         &["tile_too_big.toml:4:8: render.tile: 200x16: the tile width is 200; it must be at most the screen width 160"],
-    );
-    // The same from the command line names the flag.
-    fails(
-        &["plan", "examples/scenes/s1-flat.toml", "--tile", "320x400"],
-        5,
-        &["--tile 320x400: the tile height is 400; it must be at most the screen height 240"],
     );
 }
 
@@ -568,14 +576,440 @@ fn usage_errors_are_exit_2() {
 
 #[test]
 fn unwritable_output_is_exit_6() {
+    // The directory cannot be made: its parent is a file.
     fails(
         &[
             "render",
-            "examples/scenes/s1-flat.toml",
+            "cli/tests/cli_data/small.toml",
             "-o",
-            "/nonexistent-dir/x.png",
+            "cli/tests/cli_data/small.toml/x.png",
         ],
         6,
-        &["/nonexistent-dir/x.png: cannot write the PNG"],
+        &["cli/tests/cli_data/small.toml: cannot create the directory for cli/tests/cli_data/small.toml/x.png"],
     );
+    // The file cannot be written: a directory of that name is in the way.
+    let d = out_dir("unwritable");
+    std::fs::create_dir_all(d.join("x-0000.png")).unwrap();
+    fails(
+        &[
+            "render",
+            "cli/tests/cli_data/small.toml",
+            "-o",
+            p(&d.join("x.png")),
+            "--frames",
+            "0..2",
+            "-q",
+        ],
+        6,
+        &["x-0000.png: cannot write the PNG"],
+    );
+}
+
+// ---- the command line never ignores what it is given ----
+
+/// Runs with `stdin` as standard input, from the repository root.
+fn fixel_stdin(args: &[&str], stdin: &[u8]) -> Output {
+    use std::io::Write as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fixel"))
+        .args(args)
+        .current_dir(root())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the fixel binary runs");
+    child.stdin.take().unwrap().write_all(stdin).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn an_existing_directory_as_output_gets_the_scene_name() {
+    let d = out_dir("into_dir");
+    let stdout = ok(&["render", "cli/tests/cli_data/small.toml", "-o", p(&d)]);
+    let file = d.join("small.png");
+    assert_eq!(rgb(&file).0, 64);
+    assert!(
+        stdout.contains(&format!("wrote {}", file.display())),
+        "{stdout}"
+    );
+    assert!(!d.with_extension("png").exists(), "nothing beside it");
+    // Numbered frames go into it too, and a name ending in / is a directory (created).
+    let fresh = format!("{}/", d.join("new").display());
+    ok(&[
+        "render",
+        "cli/tests/cli_data/small.toml",
+        "-o",
+        &fresh,
+        "--frames",
+        "3..5",
+        "-q",
+    ]);
+    assert!(d.join("new/small-0003.png").exists() && d.join("new/small-0004.png").exists());
+}
+
+#[test]
+fn missing_output_directories_are_created() {
+    let d = out_dir("mkdir");
+    let out = d.join("out/deeper/s1.png");
+    let anim = d.join("anim/a.png");
+    ok(&[
+        "render",
+        "cli/tests/cli_data/small.toml",
+        "-o",
+        p(&out),
+        "--apng",
+        p(&anim),
+        "-q",
+    ]);
+    assert!(out.exists() && anim.exists());
+}
+
+#[test]
+fn an_output_that_is_not_png_is_refused() {
+    let d = out_dir("jpg");
+    let out = d.join("out.jpg");
+    fails(
+        &["render", "cli/tests/cli_data/small.toml", "-o", p(&out)],
+        2,
+        &[&format!(
+            "-o {}: fixel writes PNG files only; name the file .png (or give no extension)",
+            out.display()
+        )],
+    );
+    assert!(!d.join("out.png").exists() && !out.exists());
+    fails(
+        &[
+            "render",
+            "cli/tests/cli_data/small.toml",
+            "--apng",
+            p(&d.join("a.gif")),
+        ],
+        2,
+        &["a.gif: fixel writes PNG files only; name the file .png or .apng"],
+    );
+    // No extension: .png is added.
+    ok(&[
+        "render",
+        "cli/tests/cli_data/small.toml",
+        "-o",
+        p(&d.join("plain")),
+        "-q",
+    ]);
+    assert!(d.join("plain.png").exists());
+}
+
+#[test]
+fn dash_writes_the_png_to_stdout_and_reads_the_scene_from_stdin() {
+    let d = out_dir("stdio");
+    let file = d.join("file.png");
+    ok(&[
+        "render",
+        "cli/tests/cli_data/small.toml",
+        "-o",
+        p(&file),
+        "-q",
+    ]);
+    let out = fixel(&["render", "cli/tests/cli_data/small.toml", "-o", "-"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(out.stdout.starts_with(b"\x89PNG\r\n\x1a\n"));
+    // The summary goes to stderr when stdout is the image.
+    assert!(
+        text(&out.stderr).contains("rendered frame 0"),
+        "{}",
+        text(&out.stderr)
+    );
+    let piped = d.join("piped.png");
+    std::fs::write(&piped, &out.stdout).unwrap();
+    assert_eq!(rgb(&piped), rgb(&file));
+    fails(
+        &[
+            "render",
+            "cli/tests/cli_data/small.toml",
+            "-o",
+            "-",
+            "--frames",
+            "0..3",
+        ],
+        2,
+        &["-o - writes one frame to standard output and 3 frames are asked for"],
+    );
+    fails(
+        &[
+            "render",
+            "cli/tests/cli_data/small.toml",
+            "-o",
+            "-",
+            "--debug",
+            "tiles",
+        ],
+        2,
+        &["-o -: the debug views are written as files"],
+    );
+    // The scene from stdin: its texture path is relative to the current directory (the
+    // repository root here).
+    let scene = std::fs::read(root().join("cli/tests/cli_data/textures_assets.toml")).unwrap();
+    let from_stdin = d.join("stdin.png");
+    let out = fixel_stdin(&["render", "-", "-o", p(&from_stdin), "-q"], &scene);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(rgb(&from_stdin).0, 32);
+    // Its messages name <stdin>.
+    let bad = std::fs::read(root().join("cli/tests/cli_data/bad_value.toml")).unwrap();
+    let out = fixel_stdin(&["plan", "-"], &bad);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(
+        text(&out.stderr).contains("<stdin>:4:7: camera.fov: 200"),
+        "{}",
+        text(&out.stderr)
+    );
+}
+
+#[test]
+fn frame_ranges_beyond_the_limit_are_refused() {
+    let d = out_dir("many");
+    let out = d.join("f.png");
+    fails(
+        &[
+            "render",
+            "cli/tests/cli_data/small.toml",
+            "--frames",
+            "0..4000000000",
+            "-o",
+            p(&out),
+        ],
+        2,
+        &["--frames 0..4000000000: 4,000,000,000 frames; one run renders at most 10,000 frames unless --allow-many-frames is given"],
+    );
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "nothing written");
+    // The flag lifts the limit (here only planned, not rendered).
+    ok(&[
+        "render",
+        "cli/tests/cli_data/small.toml",
+        "--frames",
+        "0..4000000000",
+        "--allow-many-frames",
+        "--plan",
+    ]);
+}
+
+#[test]
+fn progress_is_shown_on_stderr_unless_quiet() {
+    let d = out_dir("progress");
+    let args = |quiet: bool| {
+        let mut a = vec![
+            "render".to_string(),
+            "cli/tests/cli_data/small.toml".into(),
+            "-o".into(),
+            p(&d.join("p.png")).into(),
+            "--frames".into(),
+            "0..2".into(),
+        ];
+        if quiet {
+            a.push("-q".into());
+        }
+        a
+    };
+    let run = |a: Vec<String>| fixel(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    // stderr is a pipe here: plain lines, the first when the first frame starts.
+    let out = run(args(false));
+    assert!(out.status.success());
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("rendering frame 0 (1 of 2), tile row 1 of 6"),
+        "{err}"
+    );
+    let out = run(args(true));
+    assert!(out.status.success());
+    assert_eq!(text(&out.stderr), "", "quiet");
+}
+
+#[test]
+fn settings_without_effect_on_the_scene_are_warned_about() {
+    let d = out_dir("no_effect");
+    let out = fixel(&[
+        "render",
+        "cli/tests/cli_data/small.toml",
+        "-o",
+        p(&d.join("w.png")),
+        "--shadow-map",
+        "512",
+        "--environment",
+        "32",
+        "--filter",
+        "nearest",
+        "--fps",
+        "10",
+        "--orbit",
+        "90",
+        "-q",
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let err = text(&out.stderr);
+    for warning in [
+        "warning: --shadow-map 512 has no effect: this scene renders no shadow map (no light has shadows = true, or shadows are switched off)",
+        "warning: --environment 32 has no effect: this scene renders no environment map (no object has reflection = \"dynamic\", or reflections are switched off)",
+        "warning: --filter nearest has no effect: no object is textured",
+        "warning: --fps 10 has no effect without --apng",
+        "warning: --orbit 90 has no effect on a single frame",
+    ] {
+        assert!(err.contains(warning), "{warning:?} not in:\n{err}");
+    }
+    // S3 has a shadow map (and `plan` warns too): only the environment has no effect, and
+    // with shadows switched off the shadow map has none either.
+    let out = fixel(&[
+        "plan",
+        "examples/scenes/s3.toml",
+        "--shadow-map",
+        "128",
+        "--environment",
+        "32",
+    ]);
+    let err = text(&out.stderr);
+    assert!(!err.contains("--shadow-map"), "{err}");
+    assert!(
+        err.contains("warning: --environment 32 has no effect"),
+        "{err}"
+    );
+    let out = fixel(&[
+        "plan",
+        "examples/scenes/s3.toml",
+        "--shadow-map",
+        "128",
+        "--no-shadows",
+    ]);
+    assert!(text(&out.stderr).contains("warning: --shadow-map 128 has no effect"));
+}
+
+#[test]
+fn invalid_utf8_is_reported_with_line_column_and_byte_offset() {
+    let d = out_dir("utf8");
+    let scene = d.join("latin1.toml");
+    std::fs::write(
+        &scene,
+        b"[camera]\neye = [0, 0, 3]\n# caf\xe9\ntarget = [0, 0, 0]\n",
+    )
+    .unwrap();
+    fails(
+        &["render", p(&scene)],
+        3,
+        &[&format!(
+            "{}:3:6: the scene file is not UTF-8 text: byte 0xe9 at byte offset 30 (line 3, column 6)",
+            scene.display()
+        )],
+    );
+}
+
+#[test]
+fn a_tiny_field_of_view_is_reported_against_the_camera() {
+    let err = fails(
+        &["render", "cli/tests/cli_data/tiny_fov.toml"],
+        3,
+        &["tiny_fov.toml:4:7: camera.fov: 1e-40: a field of view must be at least 0.01 and below 180 degrees"],
+    );
+    assert!(!err.contains("objects[0]"), "{err}");
+}
+
+#[test]
+fn the_first_error_in_the_file_is_reported_not_the_first_key_alphabetically() {
+    let err = fails(
+        &["plan", "cli/tests/cli_data/two_errors.toml"],
+        3,
+        &["two_errors.toml:2:12: render.subpixel: 9: sub-pixel bits must be 0..=8"],
+    );
+    assert!(!err.contains("camera.fov"), "{err}");
+}
+
+#[test]
+fn a_tile_larger_than_a_smaller_size_is_clamped() {
+    // The showcase's 320x16 bands at 160x120: clamped to 160x16, silently.
+    let d = out_dir("clamp");
+    let out = d.join("small.png");
+    let o = fixel(&[
+        "render",
+        "examples/scenes/showcase.toml",
+        "--size",
+        "160x120",
+        "-o",
+        p(&out),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stderr), "");
+    assert_eq!(rgb(&out).0, 160);
+    // An explicit --tile larger than the screen is clamped with a note.
+    let o = fixel(&["plan", "examples/scenes/s1-flat.toml", "--tile", "320x400"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        text(&o.stderr).contains(
+            "note: --tile 320x400 is larger than the 320x240 screen; rendering in 320x240 tiles"
+        ),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(
+        text(&o.stdout).contains("tile 320x240 (1 tile)"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+#[test]
+fn eye_target_and_orbit_move_the_camera() {
+    let d = out_dir("camera");
+    let hash = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let mut args = vec![
+            "render",
+            "cli/tests/cli_data/unnamed.toml",
+            "-o",
+            p(&out),
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        ok(&args);
+        fnv1a64(&rgb(&out).2)
+    };
+    let plain = hash("plain.png", &[]);
+    assert_eq!(
+        plain,
+        hash("same.png", &["--eye", "0,0,4", "--target", "0,0,0"])
+    );
+    assert_ne!(plain, hash("moved.png", &["--eye", "1,0.5,4"]));
+    assert_ne!(plain, hash("aimed.png", &["--target", "0.5,0,0"]));
+    // Frame 0 of an orbit is the unturned camera; the next frames turn.
+    ok(&[
+        "render",
+        "cli/tests/cli_data/unnamed.toml",
+        "-o",
+        p(&d.join("orbit.png")),
+        "--frames",
+        "0..2",
+        "--orbit",
+        "-90",
+        "-q",
+    ]);
+    assert_eq!(fnv1a64(&rgb(&d.join("orbit-0000.png")).2), plain);
+    assert_ne!(fnv1a64(&rgb(&d.join("orbit-0001.png")).2), plain);
+    fails(
+        &["render", "cli/tests/cli_data/unnamed.toml", "--eye", "1,2"],
+        2,
+        &["\"1,2\" is not X,Y,Z"],
+    );
+    fails(
+        &["plan", "cli/tests/cli_data/unnamed.toml", "--eye", "0,0,0"],
+        5,
+        &["camera (moved by --eye/--target): the camera is degenerate"],
+    );
+}
+
+#[test]
+fn plan_names_objects_by_name_or_mesh() {
+    let stdout = ok(&["plan", "cli/tests/cli_data/unnamed.toml"]);
+    for line in [
+        "  \"box\" (objects[0]): ",
+        "  sphere (objects[1]): ",
+        "  ../../../examples/scenes/models/gem.obj (objects[2]): ",
+    ] {
+        assert!(stdout.contains(line), "{line:?} not in:\n{stdout}");
+    }
+    assert!(!stdout.contains("  object "), "{stdout}");
 }
