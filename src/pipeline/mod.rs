@@ -23,6 +23,7 @@
 pub mod assemble;
 pub mod bin;
 pub mod clip;
+pub mod clip_space;
 pub mod depth;
 pub mod double_band;
 pub mod raster;
@@ -34,6 +35,7 @@ pub mod viewport;
 
 pub use assemble::{DrawError, RenderState};
 pub use bin::{BinnedMesh, TriangleBin};
+pub use clip_space::{ClipSpaceError, ClipSpaceMesh};
 pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
 pub use double_band::{Blocking, DoubleBandRenderer, TileTransfer, TransferError};
 pub use raster::CullMode;

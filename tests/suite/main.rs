@@ -25,6 +25,7 @@ mod layers;
 
 mod pipeline {
     mod clip_regressions;
+    mod clip_space;
     mod clipping;
     mod config;
     mod culling;
