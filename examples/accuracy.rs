@@ -262,17 +262,13 @@ fn cortex_m4_section(rows: &[Row]) -> String {
         rows.iter()
             .find(|r| r.scene == scene && r.setting == setting)
     };
-    let core = "fixel, vertex cache (benches/s1.rs)";
     let error_of = |variant: &str| {
         let row = match variant {
-            "flat" => host("S1 flat", core),
-            "gouraud" => host("S1 gouraud", core),
+            "flat" => host("S1 flat", PEER_JOBS[0].1),
+            "gouraud" => host("S1 gouraud", PEER_JOBS[1].1),
             // The scene path's every-16 setting: the same interpolation of the same colours.
             "gouraud-every16" => host("S1 gouraud", "every 16 px"),
-            "gouraud-exact" => host(
-                "S1 gouraud",
-                "fixel, vertex cache, perspective-correct colour (exact)",
-            ),
+            "gouraud-exact" => host("S1 gouraud", PEER_JOBS[2].1),
             _ => None,
         };
         row.map_or("-".to_string(), |r| {
@@ -572,8 +568,90 @@ fn debug_images(dir: &str, name: &str, o: &Owned, truth: &SceneTruth) -> Result<
     write("error", &diff)
 }
 
+/// The S1 jobs of the core path and the peers, each on the path it is compared on, by the
+/// name the example's `count` mode takes: `(name, label, path, colour interpolation)`.
+const PEER_JOBS: [(&str, &str, &str, &str); 8] = [
+    (
+        "fixel-flat",
+        "fixel, vertex cache (benches/s1.rs)",
+        "`Renderer`, `ShadedMesh` (vertex cache), `TransformVs` + `ConstantColor`",
+        "-",
+    ),
+    (
+        "fixel-gouraud-linear",
+        "fixel, vertex cache, screen-linear colour (benches/s1.rs)",
+        "`Renderer`, `ShadedMesh`, `GouraudVs` + `GouraudFs`",
+        "screen-linear",
+    ),
+    (
+        "fixel-gouraud-exact",
+        "fixel, vertex cache, perspective-correct colour (exact)",
+        "`Renderer`, `ShadedMesh`, `GouraudPerspectiveVs` + `PerspectiveFs<GouraudFs, Exact, 5>`",
+        "perspective-correct",
+    ),
+    (
+        "euc-flat",
+        "euc 0.5",
+        "`Pipeline::draw`, `Triangles` with back-face culling, no varying",
+        "-",
+    ),
+    (
+        "euc-gouraud",
+        "euc 0.5 (perspective-correct colour)",
+        "`Pipeline::draw`, `Triangles` with back-face culling, colour varying",
+        "perspective-correct",
+    ),
+    (
+        "emb3d-flat-record",
+        "embedded-3dgfx 0.7, record + execute",
+        "`K3dMesh` (`RenderMode::Solid`), `K3dengine::record` + `execute` (`FrameCtx`)",
+        "-",
+    ),
+    (
+        "emb3d-flat",
+        "embedded-3dgfx 0.7, immediate",
+        "`K3dengine::transform_point` per vertex, `draw_zbuffered` of `ColoredTriangleWithDepth`",
+        "-",
+    ),
+    (
+        "emb3d-gouraud",
+        "embedded-3dgfx 0.7, immediate (screen-linear colour)",
+        "`K3dengine::transform_point` per vertex, `draw_zbuffered` of `GouraudTriangleWithDepth`",
+        "screen-linear, Rgb565",
+    ),
+];
+
+/// The job `name` of [`PEER_JOBS`] over the S1 frames.
+fn peer_job<'a>(name: &str) -> Option<Job<'a>> {
+    use s1::{Core, Emb3d, EmbPath, Euc, FixelCore};
+    let f = &S1_FRAMES;
+    Some(match name {
+        "fixel-flat" => FixelCore::new().into_job(f, Core::Flat),
+        "fixel-gouraud-linear" => FixelCore::new().into_job(f, Core::Gouraud),
+        "fixel-gouraud-exact" => FixelCore::new().into_job(f, Core::GouraudExact),
+        "euc-flat" => Euc::new().into_job(f, true),
+        "euc-gouraud" => Euc::new().into_job(f, false),
+        "emb3d-flat-record" => Emb3d::new().into_job(f, EmbPath::FlatRecord),
+        "emb3d-flat" => Emb3d::new().into_job(f, EmbPath::Flat),
+        "emb3d-gouraud" => Emb3d::new().into_job(f, EmbPath::Gouraud),
+        _ => return None,
+    })
+}
+
 fn main() -> Result<(), String> {
     let start = Instant::now();
+    // `accuracy count JOB`: one untimed pass over the S1 frames, then one in
+    // `measure::counted_frames`, the region `measure::callgrind_command` counts.
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("count") {
+        let name = args.get(2).map_or("", String::as_str);
+        let mut job = peer_job(name).ok_or_else(|| format!("no job {name:?}"))?;
+        for &k in &job.frames.clone() {
+            (job.run)(k);
+        }
+        measure::counted_frames(&mut job);
+        return Ok(());
+    }
     let mut rows: Vec<Row> = Vec::new();
 
     // ---- S1 ----
@@ -601,18 +679,38 @@ fn main() -> Result<(), String> {
     let euc_flat = measure_frames(&flat.truths, |k| euc.frame(k, true))?;
     let euc_gouraud = measure_frames(&gouraud.truths, |k| euc.frame(k, false))?;
     let mut emb = s1::Emb3d::new();
-    let emb_flat = measure_frames(&flat.truths, |k| emb.frame(k))?;
+    let emb_flat_record = measure_frames(&flat.truths, |k| emb.frame(k, s1::EmbPath::FlatRecord))?;
+    let emb_flat = measure_frames(&flat.truths, |k| emb.frame(k, s1::EmbPath::Flat))?;
+    let emb_gouraud = measure_frames(&gouraud.truths, |k| emb.frame(k, s1::EmbPath::Gouraud))?;
+    // embedded-3dgfx's two flat paths draw the same image (and write the same pixels).
+    for &k in &S1_FRAMES {
+        let (a, b) = (
+            emb.frame(k, s1::EmbPath::FlatRecord),
+            emb.frame(k, s1::EmbPath::Flat),
+        );
+        if a.rgb != b.rgb || a.writes != b.writes {
+            return Err(format!(
+                "embedded-3dgfx: immediate and record + execute differ on frame {k}"
+            ));
+        }
+    }
+    eprintln!("S1 instructions (callgrind)");
+    let insns: Vec<Option<u64>> = PEER_JOBS
+        .iter()
+        .map(|(name, ..)| {
+            let n = measure::instructions(name);
+            eprintln!("  {name}: {n:?}");
+            n
+        })
+        .collect();
 
     eprintln!("S1 timing (interleaved)");
     let mut jobs = flat.jobs(&flat_cases)?;
     jobs.extend(gouraud.jobs(&gouraud_cases)?);
     jobs.extend(lit.jobs(&lit_cases)?);
-    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, s1::Core::Flat));
-    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, s1::Core::Gouraud));
-    jobs.push(s1::FixelCore::new().into_job(&S1_FRAMES, s1::Core::GouraudExact));
-    jobs.push(s1::Euc::new().into_job(&S1_FRAMES, true));
-    jobs.push(s1::Euc::new().into_job(&S1_FRAMES, false));
-    jobs.push(s1::Emb3d::new().into_job(&S1_FRAMES));
+    for (name, ..) in PEER_JOBS {
+        jobs.push(peer_job(name).ok_or("a job of PEER_JOBS")?);
+    }
     let times = time_interleaved(&mut jobs, WARMUP, RUNS_S1);
     drop(jobs);
     let mut t = times.iter().copied();
@@ -623,9 +721,10 @@ fn main() -> Result<(), String> {
     {
         c.time = t.next().ok_or("missing time")?;
     }
-    let mut next = || t.next().ok_or("missing time");
-    let (t_core_flat, t_core_gouraud, t_core_gouraud_exact) = (next()?, next()?, next()?);
-    let (t_euc_flat, t_euc_gouraud, t_emb) = (next()?, next()?, next()?);
+    let peer_times: Vec<Timing> = t.collect();
+    if peer_times.len() != PEER_JOBS.len() {
+        return Err("missing time".into());
+    }
     let (flat_rows, gouraud_rows, lit_rows) = (
         rows_of("S1 flat", &flat_cases),
         rows_of("S1 gouraud", &gouraud_cases),
@@ -642,64 +741,39 @@ fn main() -> Result<(), String> {
             metrics: m,
             peer,
         };
-    let core_name = "fixel, vertex cache (benches/s1.rs)";
-    let core_exact_name = "fixel, vertex cache, perspective-correct colour (exact)";
-    let peer_rows = [
-        peer(
-            "S1 flat",
-            "core API",
-            core_name,
-            t_core_flat,
-            flat_default,
-            core_flat,
-            false,
-        ),
-        peer(
-            "S1 flat",
-            "peer",
-            "euc 0.5",
-            t_euc_flat,
-            flat_default,
-            euc_flat,
-            true,
-        ),
-        peer(
-            "S1 flat",
-            "peer",
-            "embedded-3dgfx 0.7",
-            t_emb,
-            flat_default,
-            emb_flat,
-            true,
-        ),
-        peer(
-            "S1 gouraud",
-            "core API",
-            core_name,
-            t_core_gouraud,
-            gouraud_default,
-            core_gouraud,
-            false,
-        ),
-        peer(
-            "S1 gouraud",
-            "core API",
-            core_exact_name,
-            t_core_gouraud_exact,
-            gouraud_default,
-            core_gouraud_exact,
-            false,
-        ),
-        peer(
-            "S1 gouraud",
-            "peer",
-            "euc 0.5",
-            t_euc_gouraud,
-            gouraud_default,
-            euc_gouraud,
-            true,
-        ),
+    // In the order of `PEER_JOBS`.
+    let peer_metrics = [
+        core_flat,
+        core_gouraud,
+        core_gouraud_exact,
+        euc_flat,
+        euc_gouraud,
+        emb_flat_record,
+        emb_flat,
+        emb_gouraud,
     ];
+    let peer_rows: Vec<Row> = PEER_JOBS
+        .iter()
+        .zip(&peer_times)
+        .zip(peer_metrics)
+        .map(|(((name, setting, ..), &t), m)| {
+            let (scene, d) = if name.contains("flat") {
+                ("S1 flat", flat_default)
+            } else {
+                ("S1 gouraud", gouraud_default)
+            };
+            let is_peer = !name.starts_with("fixel");
+            let knob = if is_peer { "peer" } else { "core API" };
+            peer(scene, knob, setting, t, d, m, is_peer)
+        })
+        .collect();
+    let peer_row = |name: &str| {
+        PEER_JOBS
+            .iter()
+            .position(|(n, ..)| *n == name)
+            .map(|i| (&peer_rows[i], insns[i]))
+            .ok_or_else(|| format!("no job {name}"))
+    };
 
     // S1 frame 0 alone, exact (default) settings.
     let s1_frame0 = fixel_run::measure(&flat.frames[0], &flat.truths[0], false)?;
@@ -931,72 +1005,170 @@ fn main() -> Result<(), String> {
         s3_accurate.time.median,
         s3_exact.time.min,
     );
-    let (core_flat, euc_flat, emb_flat, core_linear, core_g, euc_g) = (
-        &peer_rows[0],
-        &peer_rows[1],
-        &peer_rows[2],
-        &peer_rows[3],
-        &peer_rows[4],
-        &peer_rows[5],
-    );
+    let (core_flat, n_core_flat) = peer_row("fixel-flat")?;
+    let (core_linear, n_core_linear) = peer_row("fixel-gouraud-linear")?;
+    let (core_g, n_core_g) = peer_row("fixel-gouraud-exact")?;
+    let (euc_flat, n_euc_flat) = peer_row("euc-flat")?;
+    let (euc_g, n_euc_g) = peer_row("euc-gouraud")?;
+    let (emb_record, n_emb_record) = peer_row("emb3d-flat-record")?;
+    let (emb_flat, n_emb_flat) = peer_row("emb3d-flat")?;
+    let (emb_g, n_emb_g) = peer_row("emb3d-gouraud")?;
     let errs = |r: &Row| {
         r.metrics.mismatches()
             + r.metrics.double_hits_measured.unwrap_or(0)
             + r.metrics.off_by_more_than_1
     };
-    let faster = core_flat.time.min < euc_flat.time.min
-        && core_flat.time.min < emb_flat.time.min
-        && core_g.time.min < euc_g.time.min;
+    let per_frame = |n: Option<u64>| n.map(|n| n as f64 / S1_FRAMES.len() as f64);
+    // Instructions per frame and fastest frame of a job.
+    let cost = |r: &Row, n: Option<u64>| match per_frame(n) {
+        Some(n) => format!("{:.2}M instructions, {:.3} ms", n / 1e6, r.time.min),
+        None => format!("{:.3} ms", r.time.min),
+    };
+    // A job against fixel's: the ratios of instructions and of fastest frames.
+    let ratio = |r: &Row, n: Option<u64>, f: &Row, fnn: Option<u64>| match (n, fnn) {
+        (Some(n), Some(m)) => format!(
+            "{:.2}x instructions, {:.2}x time",
+            n as f64 / m as f64,
+            r.time.min / f.time.min
+        ),
+        _ => format!("{:.2}x time", r.time.min / f.time.min),
+    };
+    // Faster: in fastest frames and, where counted, in instructions.
+    let beats = |f: &Row, fnn: Option<u64>, r: &Row, n: Option<u64>| {
+        f.time.min < r.time.min && fnn.zip(n).is_none_or(|(a, b)| a < b)
+    };
+    let faster = beats(core_flat, n_core_flat, euc_flat, n_euc_flat)
+        && beats(core_flat, n_core_flat, emb_flat, n_emb_flat)
+        && beats(core_flat, n_core_flat, emb_record, n_emb_record)
+        && beats(core_linear, n_core_linear, emb_g, n_emb_g)
+        && beats(core_g, n_core_g, euc_g, n_euc_g);
     let fewer = errs(core_flat) < errs(euc_flat)
         && errs(core_flat) < errs(emb_flat)
+        && errs(core_linear) < errs(emb_g)
         && errs(core_g) < errs(euc_g);
     let _ = writeln!(
         md,
-        "4. **fixel at exact settings faster than both peers on S1, with fewer errors: {}** \
-         (faster: {}; fewer errors: {}). Exact settings on the core path: 8 sub-pixel bits, \
-         and for gouraud perspective-correct colour (`PerspectiveFs<_, Exact, 5>`). Fastest \
-         frames, flat: fixel {:.3} ms (scene path {:.3} ms), euc {:.3} ms ({:.1}x fixel), \
-         embedded-3dgfx {:.3} ms ({:.1}x); gouraud: fixel {:.3} ms (scene path {:.3} ms), \
-         euc {:.3} ms ({:.1}x); embedded-3dgfx has no vertex-colour mode. Errors over the 20 \
-         frames, counted as coverage mismatches + pixels written twice + pixels over 1 LSB: \
-         flat fixel {}, euc {}, embedded-3dgfx {}; gouraud fixel {}, euc {}.\n\
-         \x20   - fixel's screen-linear Gouraud (`GouraudFs`, as `benches/s1.rs` draws it): \
-         {:.3} ms, {} pixels over 1 LSB (by up to {:.2} LSB): perspective correction costs \
-         {:.0}% on this path and removes them.\n\
-         \x20   - euc rasterizes the unsnapped `f32` vertices and interpolates colour \
-         perspective-correctly: its coverage errors are the {} pixels whose centres lie within \
-         1/512 px of an edge, on the other side of it from the snapped edge (against the \
-         ideal geometry it has {}; fixel {}). It wrote no pixel twice on these frames (its \
-         edge test is inclusive: a centre exactly on a shared edge would be drawn twice).\n\
+        "4. **fixel faster than both peers on S1, with fewer errors, like with like: {}** \
+         (faster: {}; fewer errors: {}). Each renderer on its fastest path for the same image \
+         (section \"The peers\" below), colour interpolated the same way: flat with flat; \
+         fixel's screen-linear Gouraud with embedded-3dgfx's, which is screen-linear; fixel's \
+         perspective-correct Gouraud (the exact setting) with euc's, which is \
+         perspective-correct. Per frame:\n\
+         \x20   - flat: fixel {}; euc {} ({} fixel's); embedded-3dgfx {} ({}).\n\
+         \x20   - Gouraud, screen-linear: fixel {}; embedded-3dgfx {} ({}).\n\
+         \x20   - Gouraud, perspective-correct: fixel {}; euc {} ({}).\n\
+         \x20   - Errors over the 20 frames, counted as coverage mismatches + pixels written \
+         twice + pixels over 1 LSB: flat fixel {}, euc {}, embedded-3dgfx {}; screen-linear \
+         Gouraud fixel {}, embedded-3dgfx {}; perspective-correct Gouraud fixel {}, euc {}.\n\
+         \x20   - fixel's screen-linear Gouraud puts {} pixels over 1 LSB (by up to {:.2} LSB) \
+         against the perspective-correct reference; perspective correction removes them for \
+         {:.0}% more time on the core path.\n\
+         \x20   - euc rasterizes the unsnapped `f32` vertices: its coverage errors are the {} \
+         pixels whose centres lie within 1/512 px of an edge, on the other side of it from the \
+         snapped edge (against the ideal geometry it has {}; fixel {}). It wrote no pixel twice \
+         on these frames (its edge test is inclusive: a centre exactly on a shared edge would \
+         be drawn twice).\n\
          \x20   - embedded-3dgfx truncates vertices to whole pixels and writes Rgb565, so its \
-         colour is off by 2 LSB everywhere (the flat colour's green, 128, is 130 in Rgb565), \
-         and its coverage is off by thousands of pixels with {} pixels written twice.\n",
+         flat colour is off by 2 LSB everywhere (the flat colour's green, 128, is 130 in \
+         Rgb565) and its Gouraud colour by up to {:.1} LSB; its coverage is off by thousands \
+         of pixels with {} pixels written twice (flat).\n",
         if faster && fewer { "met" } else { "not met" },
         if faster { "yes" } else { "no" },
         if fewer { "yes" } else { "no" },
-        core_flat.time.min,
-        flat_rows[0].time.min,
-        euc_flat.time.min,
-        euc_flat.time.min / core_flat.time.min,
-        emb_flat.time.min,
-        emb_flat.time.min / core_flat.time.min,
-        core_g.time.min,
-        gouraud_rows[0].time.min,
-        euc_g.time.min,
-        euc_g.time.min / core_g.time.min,
+        cost(core_flat, n_core_flat),
+        cost(euc_flat, n_euc_flat),
+        ratio(euc_flat, n_euc_flat, core_flat, n_core_flat),
+        cost(emb_flat, n_emb_flat),
+        ratio(emb_flat, n_emb_flat, core_flat, n_core_flat),
+        cost(core_linear, n_core_linear),
+        cost(emb_g, n_emb_g),
+        ratio(emb_g, n_emb_g, core_linear, n_core_linear),
+        cost(core_g, n_core_g),
+        cost(euc_g, n_euc_g),
+        ratio(euc_g, n_euc_g, core_g, n_core_g),
         errs(core_flat),
         errs(euc_flat),
         errs(emb_flat),
+        errs(core_linear),
+        errs(emb_g),
         errs(core_g),
         errs(euc_g),
-        core_linear.time.min,
         core_linear.metrics.off_by_more_than_1,
         core_linear.metrics.max_error,
         100.0 * (core_g.time.min / core_linear.time.min - 1.0),
         euc_flat.metrics.mismatches(),
         unsnapped_euc,
         unsnapped_core,
+        emb_g.metrics.max_error,
         emb_flat.metrics.double_hits_measured.unwrap_or(0),
+    );
+
+    // The peers, job by job.
+    let _ = writeln!(
+        md,
+        "## The peers\n\n\
+         Each job renders the 20 S1 frames and nothing else: clear colour and depth, draw, \
+         and for fixel the flush of its full-frame tile into a host frame buffer (the peers \
+         draw into theirs directly). The frames measured for error, the masks and the \
+         pixel-write counts come from separate, untimed runs of the same code. Instructions \
+         are counted by callgrind, one job at a time, over one pass of the 20 frames after an \
+         untimed one (the example runs this for each job; without valgrind the column is \
+         empty):\n\n\
+         ```sh\n\
+         cargo build --release --example accuracy\n\
+         valgrind --tool=callgrind --callgrind-out-file=/dev/null --collect-atstart=no \\\n\
+         \x20   --toggle-collect='*counted_frames*' target/release/examples/accuracy count JOB\n\
+         ```\n\n\
+         Times are the fastest frames of the interleaved S1 run above. Each ratio is against \
+         fixel's job of the same kind (flat, screen-linear or perspective-correct Gouraud).\n\n\
+         | scene | JOB | renderer and path | colour interpolation | instructions per frame | \
+         vs fixel | fastest frame ms | vs fixel | errors |\n\
+         |---|---|---|---|---:|---:|---:|---:|---:|"
+    );
+    for (name, base) in [
+        ("fixel-flat", "fixel-flat"),
+        ("euc-flat", "fixel-flat"),
+        ("emb3d-flat", "fixel-flat"),
+        ("emb3d-flat-record", "fixel-flat"),
+        ("fixel-gouraud-linear", "fixel-gouraud-linear"),
+        ("emb3d-gouraud", "fixel-gouraud-linear"),
+        ("fixel-gouraud-exact", "fixel-gouraud-exact"),
+        ("euc-gouraud", "fixel-gouraud-exact"),
+    ] {
+        let (r, n) = peer_row(name)?;
+        let (b, bn) = peer_row(base)?;
+        let (_, _, path, interpolation) = PEER_JOBS
+            .iter()
+            .find(|j| j.0 == name)
+            .ok_or("a job of PEER_JOBS")?;
+        let n_cell = per_frame(n).map_or("-".into(), |n| format!("{n:.0}"));
+        let n_ratio = n
+            .zip(bn)
+            .map_or("-".into(), |(a, b)| format!("{:.2}", a as f64 / b as f64));
+        let _ = writeln!(
+            md,
+            "| {} | `{name}` | {path} | {interpolation} | {n_cell} | {n_ratio} | {:.3} | {:.2} | {} |",
+            r.scene,
+            r.time.min,
+            r.time.min / b.time.min,
+            errs(r),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nembedded-3dgfx's public paths for S1 flat draw the same image (the example checks \
+         it on every frame): through the engine (`record` + `execute`) {}, immediately \
+         ({}) {}. `record` transforms each face's three vertices again instead of each vertex \
+         once, clips every face against five planes and stores the primitives; `execute` then \
+         draws them with the same per-primitive rasterizer and tracks a dirty region. \
+         `execute_tiled` adds a binning pass before the same rasterizer, and its bins are a \
+         `heapless::Vec` of `BIN_CAP` tiles of `BIN_CAP` triangle indices each, so holding \
+         S1's triangles would take several megabytes: it is not measured. For vertex colours \
+         the immediate path is the only one: no render mode draws unlit vertex colours \
+         (`GouraudLightDir` lights them).\n",
+        cost(emb_record, n_emb_record),
+        PEER_JOBS[6].2,
+        cost(emb_flat, n_emb_flat),
     );
 
     md.push_str(&cortex_m4_section(&rows));

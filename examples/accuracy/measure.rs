@@ -65,6 +65,51 @@ pub fn time_interleaved(jobs: &mut [Job<'_>], warmup: usize, runs: usize) -> Vec
         .collect()
 }
 
+/// Renders every frame of `job` once: the region `instructions` counts (kept out of line so
+/// that callgrind can toggle collection on it).
+#[inline(never)]
+pub fn counted_frames(job: &mut Job<'_>) {
+    for &k in &job.frames {
+        (job.run)(k);
+    }
+}
+
+/// The callgrind command that counts the instructions of the example's job `name`:
+/// collection only inside [`counted_frames`], which the example's `count` mode calls once
+/// after one untimed pass over the same frames.
+pub fn callgrind_command(exe: &str, name: &str) -> Vec<String> {
+    [
+        "valgrind",
+        "--tool=callgrind",
+        "--callgrind-out-file=/dev/null",
+        "--collect-atstart=no",
+        "--toggle-collect=*counted_frames*",
+        exe,
+        "count",
+        name,
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+/// Instructions executed by the example's job `name` over its frames, from callgrind (`None`
+/// if valgrind is not installed or the run fails). Deterministic: the same binary and job give
+/// the same count on any load.
+pub fn instructions(name: &str) -> Option<u64> {
+    let exe = std::env::current_exe().ok()?;
+    let cmd = callgrind_command(exe.to_str()?, name);
+    let out = std::process::Command::new(&cmd[0])
+        .args(&cmd[1..])
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let text = String::from_utf8_lossy(&out.stderr);
+    let line = text.lines().find(|l| l.contains("Collected :"))?;
+    line.rsplit(':').next()?.trim().parse().ok()
+}
+
 /// The mean squared error behind a PSNR (0 for `inf`).
 pub fn mse_of(psnr_db: f64) -> f64 {
     if psnr_db.is_infinite() {

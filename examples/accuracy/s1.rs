@@ -285,39 +285,65 @@ impl FixelCore {
 
 // ---- euc 0.5 ----
 
-struct EucSphere<'a> {
+/// euc's S1 pipeline. Flat has no varying (`VsOut = ()`), so euc interpolates nothing per
+/// pixel; Gouraud carries the vertex colour, which euc 0.5 always interpolates
+/// perspective-correctly (it has no screen-linear mode).
+struct EucSphere<'a, V> {
     mvp: vek::Mat4<f32>,
     positions: &'a [[f32; 3]],
     colors: &'a [[f32; 3]],
-    flat: bool,
     /// No depth test (for counting fragments).
     counting: bool,
+    varying: core::marker::PhantomData<V>,
 }
 
-impl euc::Pipeline for EucSphere<'_> {
+/// What [`EucSphere`] interpolates: nothing (flat) or the vertex colour (Gouraud).
+trait EucVarying: Clone + euc::Interpolate {
+    fn of(c: [f32; 3]) -> Self;
+    fn pixel(&self) -> u32;
+}
+
+impl EucVarying for () {
+    #[inline(always)]
+    fn of(_: [f32; 3]) {}
+
+    #[inline(always)]
+    fn pixel(&self) -> u32 {
+        0x00ff_8000
+    }
+}
+
+impl EucVarying for vek::Rgb<f32> {
+    #[inline(always)]
+    fn of(c: [f32; 3]) -> Self {
+        vek::Rgb::new(c[0], c[1], c[2])
+    }
+
+    #[inline(always)]
+    fn pixel(&self) -> u32 {
+        // Rounded (`benches/s1.rs` truncates; rounding is the fair comparison of error).
+        let ch = |v: f32| (v + 0.5).clamp(0.0, 255.0) as u32;
+        (ch(self.r) << 16) | (ch(self.g) << 8) | ch(self.b)
+    }
+}
+
+impl<V: EucVarying> euc::Pipeline for EucSphere<'_, V> {
     type Vertex = u16;
-    type VsOut = vek::Rgb<f32>;
+    type VsOut = V;
     type Pixel = u32;
 
     #[inline(always)]
-    fn vert(&self, i: &u16) -> ([f32; 4], Self::VsOut) {
+    fn vert(&self, i: &u16) -> ([f32; 4], V) {
         let p = self.positions[*i as usize];
-        let c = self.colors[*i as usize];
         (
             (self.mvp * vek::Vec4::new(p[0], p[1], p[2], 1.0)).into_array(),
-            vek::Rgb::new(c[0], c[1], c[2]),
+            V::of(self.colors[*i as usize]),
         )
     }
 
     #[inline(always)]
-    fn frag(&self, c: &Self::VsOut) -> u32 {
-        if self.flat {
-            0x00ff_8000
-        } else {
-            // Rounded (benches/s1.rs truncates; rounding is the fair comparison of error).
-            let ch = |v: f32| (v + 0.5).clamp(0.0, 255.0) as u32;
-            (ch(c.r) << 16) | (ch(c.g) << 8) | ch(c.b)
-        }
+    fn frag(&self, v: &V) -> u32 {
+        v.pixel()
     }
 
     fn get_depth_strategy(&self) -> euc::DepthStrategy {
@@ -396,26 +422,26 @@ impl Euc {
         }
     }
 
-    fn pipeline(&self, k: u32, flat: bool, counting: bool) -> EucSphere<'_> {
+    fn pipeline<V>(&self, k: u32, counting: bool) -> EucSphere<'_, V> {
         EucSphere {
             mvp: vek_mat(k),
             positions: &self.positions,
             colors: &self.colors,
-            flat,
             counting,
+            varying: core::marker::PhantomData,
         }
     }
 
-    pub fn draw(&mut self, k: u32, flat: bool) {
+    fn draw_with<V: EucVarying>(&mut self, k: u32) {
         use euc::{rasterizer, Pipeline, Target};
         self.color.clear(0);
         self.depth.clear(1.0);
-        let p = EucSphere {
+        let p = EucSphere::<V> {
             mvp: vek_mat(k),
             positions: &self.positions,
             colors: &self.colors,
-            flat,
             counting: false,
+            varying: core::marker::PhantomData,
         };
         p.draw::<rasterizer::Triangles<_, rasterizer::BackfaceCullingEnabled>, _>(
             &self.verts,
@@ -424,8 +450,26 @@ impl Euc {
         );
     }
 
-    pub fn frame(&mut self, k: u32, flat: bool) -> Frame {
+    /// Renders frame `k`: flat (no varying) or Gouraud (perspective-correct colour).
+    pub fn draw(&mut self, k: u32, flat: bool) {
+        if flat {
+            self.draw_with::<()>(k)
+        } else {
+            self.draw_with::<vek::Rgb<f32>>(k)
+        }
+    }
+
+    fn count<V: EucVarying>(&self, k: u32, counter: &mut Counter) {
         use euc::{rasterizer, Pipeline};
+        self.pipeline::<V>(k, true).draw::<rasterizer::Triangles<
+            euc::buffer::Buffer2d<f32>,
+            rasterizer::BackfaceCullingEnabled,
+        >, _>(&self.verts, counter, None);
+    }
+
+    /// Frame `k` (as [`Euc::draw`] renders it) with its fragment counts, counted in a second
+    /// run (back faces culled, no depth test).
+    pub fn frame(&mut self, k: u32, flat: bool) -> Frame {
         self.draw(k, flat);
         let rgb: Vec<u8> = self
             .color
@@ -437,10 +481,11 @@ impl Euc {
         let mut counter = Counter {
             counts: vec![0; (W * H) as usize],
         };
-        self.pipeline(k, flat, true).draw::<rasterizer::Triangles<
-            euc::buffer::Buffer2d<f32>,
-            rasterizer::BackfaceCullingEnabled,
-        >, _>(&self.verts, &mut counter, None);
+        if flat {
+            self.count::<()>(k, &mut counter);
+        } else {
+            self.count::<vek::Rgb<f32>>(k, &mut counter);
+        }
         Frame {
             rgb,
             covered,
@@ -461,10 +506,9 @@ impl Euc {
 
 // ---- embedded-3dgfx 0.7 ----
 
-/// An Rgb565 frame that counts the pixels it is sent.
+/// An Rgb565 frame: what embedded-3dgfx draws into (one `draw_iter` call per pixel).
 struct Fb565 {
     pixels: Vec<Rgb565>,
-    writes: Vec<u32>,
 }
 
 impl embedded_graphics_core::geometry::OriginDimensions for Fb565 {
@@ -483,33 +527,157 @@ impl embedded_graphics_core::draw_target::DrawTarget for Fb565 {
     {
         for embedded_graphics_core::Pixel(p, c) in pixels {
             if p.x >= 0 && p.y >= 0 && (p.x as u32) < W && (p.y as u32) < H {
-                let i = (p.y as u32 * W + p.x as u32) as usize;
-                self.pixels[i] = c;
-                self.writes[i] += 1;
+                self.pixels[(p.y as u32 * W + p.x as u32) as usize] = c;
             }
         }
         Ok(())
     }
+}
 
-    fn clear(&mut self, color: Rgb565) -> Result<(), Self::Error> {
-        self.pixels.fill(color);
+/// Counts the pixels sent to each position (for the untimed counting run).
+struct Writes {
+    counts: Vec<u32>,
+}
+
+impl embedded_graphics_core::geometry::OriginDimensions for Writes {
+    fn size(&self) -> Size {
+        Size::new(W, H)
+    }
+}
+
+impl embedded_graphics_core::draw_target::DrawTarget for Writes {
+    type Color = Rgb565;
+    type Error = core::convert::Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Self::Error>
+    where
+        I: IntoIterator<Item = embedded_graphics_core::Pixel<Rgb565>>,
+    {
+        for embedded_graphics_core::Pixel(p, _) in pixels {
+            if p.x >= 0 && p.y >= 0 && (p.x as u32) < W && (p.y as u32) < H {
+                self.counts[(p.y as u32 * W + p.x as u32) as usize] += 1;
+            }
+        }
         Ok(())
     }
 }
 
-/// embedded-3dgfx 0.7 on S1 flat (its `Solid` mode is flat only: per-vertex colours are
-/// used only for points): the sphere as `f32` vertices with `f32` face normals (so that it
+/// How embedded-3dgfx is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EmbPath {
+    /// Flat, through the engine: `K3dMesh` in `RenderMode::Solid`, `K3dengine::record` into a
+    /// `CommandBuffer`, `K3dengine::execute` with a `FrameCtx`. Per face, `record` tests the
+    /// face normal in world space, transforms the three vertices again, clips against five
+    /// planes and stores the primitive; `execute` then draws each one and tracks a dirty
+    /// region.
+    FlatRecord,
+    /// Flat, immediate: each vertex once through `K3dengine::transform_point`, the engine's
+    /// back-face test, and `draw_zbuffered` of a `ColoredTriangleWithDepth` per face (the
+    /// pattern of the crate's `gouraud_demo`). The same image as [`EmbPath::FlatRecord`]
+    /// (the example checks it on every frame measured).
+    Flat,
+    /// Vertex colours, immediate as [`EmbPath::Flat`] with a `GouraudTriangleWithDepth` per
+    /// face: colour interpolated linearly in screen space, in Rgb565 (the engine has no
+    /// render mode for unlit vertex colours).
+    Gouraud,
+}
+
+/// embedded-3dgfx 0.7 on S1: the sphere as `f32` vertices with `f32` face normals (so that it
 /// culls back faces), the S1 camera's `f32` view-projection written into the engine's camera,
-/// the frame's rotation as the model matrix, record + execute into an Rgb565 frame with a 16-bit
-/// depth buffer (feature `depth-u16`, the crate's MCU recipe; fixel's default is 16-bit too).
+/// the frame's rotation as the model matrix, an Rgb565 frame with a 16-bit depth buffer
+/// (feature `depth-u16`, the crate's MCU recipe; fixel's default is 16-bit too), driven as
+/// [`EmbPath`] says.
 pub struct Emb3d {
+    scene: Emb3dScene,
+    fb: Fb565,
+}
+
+/// Everything of [`Emb3d`] but its frame buffer.
+struct Emb3dScene {
     engine: embedded_3dgfx::prelude::K3dengine,
     vertices: Vec<[f32; 3]>,
     faces: Vec<[usize; 3]>,
     normals: Vec<[f32; 3]>,
+    colors: Vec<Rgb565>,
+    screen: Vec<Option<nalgebra::Point3<i32>>>,
     commands: Box<embedded_3dgfx::prelude::CommandBuffer<2048>>,
     zbuffer: Vec<embedded_3dgfx::prelude::ZDepth>,
-    fb: Fb565,
+}
+
+impl Emb3dScene {
+    fn draw_into<D>(&mut self, k: u32, path: EmbPath, fb: &mut D)
+    where
+        D: embedded_graphics_core::draw_target::DrawTarget<Color = Rgb565>
+            + embedded_graphics_core::geometry::OriginDimensions,
+        D::Error: core::fmt::Debug,
+    {
+        use embedded_3dgfx::pipeline::rasterize::draw::draw_zbuffered;
+        use embedded_3dgfx::prelude::*;
+        let model = {
+            let m = model(k).0;
+            nalgebra::Matrix4::from_fn(|i, j| m[i][j])
+        };
+        if path == EmbPath::FlatRecord {
+            let geometry = Geometry {
+                vertices: &self.vertices,
+                faces: &self.faces,
+                normals: &self.normals,
+                ..Geometry::default()
+            };
+            let mut mesh = K3dMesh::new(geometry);
+            mesh.set_color(Rgb565::from(S1_FLAT_COLOR));
+            mesh.set_render_mode(RenderMode::Solid);
+            mesh.model_matrix = model;
+            self.engine
+                .record(core::iter::once(&mesh), &mut self.commands, None)
+                .expect("records");
+            let mut ctx = FrameCtx {
+                zbuffer: &mut self.zbuffer,
+                width: W as usize,
+                height: H as usize,
+            };
+            self.engine
+                .execute::<_, 2048>(fb, &mut ctx, &self.commands, None)
+                .expect("executes");
+            return;
+        }
+        embedded_3dgfx::clear_zbuffer(&mut self.zbuffer, Z_MAX_VALUE);
+        let transform = self.engine.camera.vp_matrix * model;
+        for (s, v) in self.screen.iter_mut().zip(&self.vertices) {
+            *s = self.engine.transform_point(v, transform);
+        }
+        let eye = self.engine.camera.position;
+        let flat = Rgb565::from(S1_FLAT_COLOR);
+        for (f, n) in self.faces.iter().zip(&self.normals) {
+            // The engine's back-face test for `RenderMode::Solid`, in world space.
+            let n = model.transform_vector(&nalgebra::Vector3::new(n[0], n[1], n[2]));
+            let v0 = self.vertices[f[0]];
+            let v0 = model.transform_point(&nalgebra::Point3::new(v0[0], v0[1], v0[2]));
+            if (eye - v0).dot(&n) < 0.0 {
+                continue;
+            }
+            let (Some(a), Some(b), Some(c)) =
+                (self.screen[f[0]], self.screen[f[1]], self.screen[f[2]])
+            else {
+                continue;
+            };
+            let points = [a.xy(), b.xy(), c.xy()];
+            let depths = [a.z as f32, b.z as f32, c.z as f32];
+            let primitive = match path {
+                EmbPath::Gouraud => DrawPrimitive::GouraudTriangleWithDepth {
+                    points,
+                    depths,
+                    colors: f.map(|i| self.colors[i]),
+                },
+                _ => DrawPrimitive::ColoredTriangleWithDepth {
+                    points,
+                    depths,
+                    color: flat,
+                },
+            };
+            draw_zbuffered(primitive, fb, &mut self.zbuffer, W as usize);
+        }
+    }
 }
 
 impl Emb3d {
@@ -538,53 +706,33 @@ impl Emb3d {
         }
         let n = (W * H) as usize;
         Emb3d {
-            engine,
-            vertices,
-            faces,
-            normals,
-            commands: Box::new(CommandBuffer::new()),
-            zbuffer: vec![Z_MAX_VALUE; n],
+            scene: Emb3dScene {
+                engine,
+                screen: vec![None; vertices.len()],
+                vertices,
+                faces,
+                normals,
+                colors: SPHERE_COLORS.iter().map(|c| Rgb565::from(*c)).collect(),
+                commands: Box::new(CommandBuffer::new()),
+                zbuffer: vec![Z_MAX_VALUE; n],
+            },
             fb: Fb565 {
                 pixels: vec![Rgb565::BLACK; n],
-                writes: vec![0; n],
             },
         }
     }
 
-    pub fn draw(&mut self, k: u32) {
-        use embedded_3dgfx::prelude::*;
-        let geometry = Geometry {
-            vertices: &self.vertices,
-            faces: &self.faces,
-            normals: &self.normals,
-            ..Geometry::default()
-        };
-        let mut mesh = K3dMesh::new(geometry);
-        mesh.set_color(Rgb565::from(S1_FLAT_COLOR));
-        mesh.set_render_mode(RenderMode::Solid);
-        let m = model(k).0;
-        for (i, row) in m.iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                mesh.model_matrix[(i, j)] = *v;
-            }
-        }
+    /// Renders frame `k` into the frame buffer (cleared first, as is the depth buffer).
+    pub fn draw(&mut self, k: u32, path: EmbPath) {
         self.fb.pixels.fill(Rgb565::BLACK);
-        self.fb.writes.fill(0);
-        self.engine
-            .record(core::iter::once(&mesh), &mut self.commands, None)
-            .expect("records");
-        let mut ctx = FrameCtx {
-            zbuffer: &mut self.zbuffer,
-            width: W as usize,
-            height: H as usize,
-        };
-        self.engine
-            .execute::<_, 2048>(&mut self.fb, &mut ctx, &self.commands, None)
-            .expect("executes");
+        self.scene.draw_into(k, path, &mut self.fb);
     }
 
-    pub fn frame(&mut self, k: u32) -> Frame {
-        self.draw(k);
+    /// Frame `k` as [`Emb3d::draw`] renders it, with the pixel writes of a second, untimed run
+    /// into a counting target. embedded-3dgfx always tests depth, so the writes are those
+    /// that pass its depth test (which undercounts double hits).
+    pub fn frame(&mut self, k: u32, path: EmbPath) -> Frame {
+        self.draw(k, path);
         let rgb: Vec<u8> = self
             .fb
             .pixels
@@ -595,18 +743,22 @@ impl Emb3d {
             })
             .collect();
         let covered = fixel::host::metrics::mask_not_clear(&rgb, [0, 0, 0]);
+        let mut writes = Writes {
+            counts: vec![0; (W * H) as usize],
+        };
+        self.scene.draw_into(k, path, &mut writes);
         Frame {
             rgb,
             covered,
-            writes: Some(self.fb.writes.clone()),
+            writes: Some(writes.counts),
         }
     }
 
-    pub fn into_job<'a>(mut self, frames: &[u32]) -> Job<'a> {
+    pub fn into_job<'a>(mut self, frames: &[u32], path: EmbPath) -> Job<'a> {
         Job {
             frames: frames.to_vec(),
             run: Box::new(move |k| {
-                self.draw(k);
+                self.draw(k, path);
                 std::hint::black_box(self.fb.pixels.len());
             }),
         }
