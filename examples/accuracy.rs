@@ -18,6 +18,11 @@
 //! - Times are host times per frame after warm-up, every configuration of a scene timed
 //!   interleaved with the others; the table gives the median and the fastest frame, and ratios
 //!   use the fastest (`measure::Timing` says why: the machine is noisy and shared).
+//! - The peers run on their fastest paths for the same image ([`PEER_JOBS`]; `s1::EmbPath`
+//!   says which of embedded-3dgfx's), Gouraud paired with fixel's by how it interpolates
+//!   colour. `accuracy count JOB` renders one job's frames for callgrind
+//!   (`measure::callgrind_command`); the example runs it for every job when valgrind is
+//!   installed and reports instructions per frame.
 //! - `results/accuracy.md` embeds `accuracy/method.md` and `accuracy/reading.md` (the static
 //!   text) around the generated tables and targets.
 //!
@@ -873,7 +878,7 @@ fn main() -> Result<(), String> {
     p_gouraud.extend(peers_gouraud.iter().copied());
     let panels = vec![
         panel("S1 flat, 20 frames: fixel and the peers", &p_flat),
-        panel("S1 gouraud, 20 frames: fixel and euc", &p_gouraud),
+        panel("S1 gouraud, 20 frames: fixel and the peers", &p_gouraud),
         panel("S1 lit, 20 frames", &lit_rows.iter().collect::<Vec<_>>()),
         panel("S3, frame 0", &s3_rows.iter().collect::<Vec<_>>()),
     ];
