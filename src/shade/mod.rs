@@ -7,6 +7,7 @@
 //! | [`perspective`] | perspective-correct interpolation, chosen by type ([`perspective::PerspectiveFs`]) |
 //! | [`light`] | fixed-point lighting (Blinn-Phong), flat, Gouraud and Phong lit shaders |
 //! | [`texture`] | textures: texel formats, wrap modes, nearest and bilinear filtering |
+//! | [`textured`] | textured shaders, unlit and Gouraud-lit |
 //! | [`cubemap`] | cube maps sampled by a direction (reflections, skies) |
 //! | [`shadow`] | shadow maps: light space, the caster pass, bias, filters and lookups |
 //! | [`blend`] | alpha blending over the tile's colour |
@@ -20,6 +21,7 @@ pub mod light;
 pub mod perspective;
 pub mod shadow;
 pub mod texture;
+pub mod textured;
 
 pub use color::{
     ConstantColor, GouraudFs, GouraudPerspectiveVs, GouraudRgb565Fs, GouraudVs, TransformVs,
