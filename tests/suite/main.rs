@@ -47,6 +47,7 @@ mod shade {
     mod perspective;
     mod shadow;
     mod texture;
+    mod textured;
 }
 
 mod order {
