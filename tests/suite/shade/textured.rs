@@ -13,7 +13,7 @@ use fixel::pipeline::{Depth16, RenderState, Renderer, Stats, SubPixelBits, Viewp
 use fixel::prelude::*;
 use fixel::shade::light::{normalize, Intensity, Light, Lighting, Lights, Material, Transforms};
 use fixel::shade::perspective::{Exact, PerspectiveFs};
-use fixel::shade::texture::{format, ClampToEdge, MirroredRepeat, Nearest, Repeat, Texture};
+use fixel::shade::texture::{ClampToEdge, MirroredRepeat, Nearest, Repeat, Texture};
 use fixel::shade::textured::{TexturedFs, TexturedLitFs, TexturedLitVs, TexturedVs};
 
 /// 8x8 screen, 4x4 texture: each texel covers a 2x2 block of pixel centres.
