@@ -30,21 +30,21 @@ struct Buffers {
 }
 
 impl Buffers {
-    fn new(plan: &Plan) -> Buffers {
-        let n = plan.tile_pixels;
+    fn new(plan: &Plan<'_>) -> Buffers {
+        let n = plan.tile_pixels();
         Buffers {
             color: vec![Rgb888::default(); n],
             depth16: vec![0; n],
             depth32: vec![0; n],
-            shadow: vec![0; plan.shadow_texels],
-            environment: vec![0; plan.environment_texels],
-            band: vec![Rgb565::default(); plan.environment_band_texels],
-            band_depth: vec![0; plan.environment_band_texels],
-            sort: vec![SortEntry::EMPTY; plan.sort_entries],
+            shadow: vec![0; plan.shadow_texels()],
+            environment: vec![0; plan.environment_texels()],
+            band: vec![Rgb565::default(); plan.environment_band_texels()],
+            band_depth: vec![0; plan.environment_band_texels()],
+            sort: vec![SortEntry::EMPTY; plan.sort_entries()],
         }
     }
 
-    fn frame(&mut self, scene: &Scene<'_>, plan: &Plan, fb: &mut FrameBuffer<Rgb888>) {
+    fn frame(&mut self, plan: &Plan<'_>, fb: &mut FrameBuffer<Rgb888>) {
         let mut b = SceneBuffers {
             color: &mut self.color,
             depth16: &mut self.depth16,
@@ -55,7 +55,7 @@ impl Buffers {
             environment_depth: &mut self.band_depth,
             sort: &mut self.sort,
         };
-        render(scene, plan, &mut b, fb).expect("render");
+        render(plan, &mut b, fb).expect("render");
     }
 }
 
@@ -64,12 +64,12 @@ fn run(c: &mut Criterion, group: &str, cases: Vec<(String, Scene<'_>)>) {
     g.sample_size(30);
     for (name, scene) in cases {
         let plan = Plan::new(&scene, core::mem::size_of::<Rgb888>()).expect("plan");
-        eprintln!("{group}/{name}: buffers {} bytes", plan.memory.total());
+        eprintln!("{group}/{name}: buffers {} bytes", plan.memory().total());
         let mut bufs = Buffers::new(&plan);
         let mut fb = FrameBuffer::new(scene.settings.width, scene.settings.height);
-        g.bench_with_input(BenchmarkId::from_parameter(&name), &scene, |b, scene| {
+        g.bench_with_input(BenchmarkId::from_parameter(&name), &plan, |b, plan| {
             b.iter(|| {
-                bufs.frame(black_box(scene), &plan, &mut fb);
+                bufs.frame(black_box(plan), &mut fb);
             })
         });
     }

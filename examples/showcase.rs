@@ -301,7 +301,7 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
         let out = fixel::host::render_scene(&s.scene()).expect("render");
         println!(
             "{name}: {} bytes of buffers, {} shadow texels, {} cube faces, {} sort entries",
-            out.plan.memory.total(),
+            out.plan.memory().total(),
             out.stats.shadow_texels_written,
             out.stats.cube_faces_rendered,
             out.stats.sort_entries

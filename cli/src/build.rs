@@ -409,6 +409,23 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             "{}: a value is not a usable number ({f})",
             src.path.display()
         ),
+        SceneError::LaneRange {
+            object,
+            what,
+            reach,
+            limit,
+        } => object_problem(
+            loaded,
+            object,
+            &format!(
+                "its {what}s reach {reach} units and its shader holds at most {limit} \
+                 (move or scale it toward the origin, or smaller texture coordinates)"
+            ),
+        ),
+        SceneError::MemoryOverflow { what } => format!(
+            "{}: the {what} needs more bytes than this machine can address",
+            src.path.display()
+        ),
     };
     CliError::new(Exit::Settings, message)
 }

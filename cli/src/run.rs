@@ -9,7 +9,7 @@ use crate::progress::Progress;
 use crate::schema::ColorFormat;
 use crate::RenderArgs;
 use embedded_graphics_core::pixelcolor::{PixelColor, Rgb565, Rgb888};
-use fixel::scene::{self, DepthMode, Plan, SceneBuffers, SceneRenderError, SceneStats};
+use fixel::scene::{self, DepthMode, Plan, SceneBuffers, SceneError, SceneRenderError, SceneStats};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -91,7 +91,7 @@ pub fn plan(path: &Path, overrides: &Overrides) -> Result<(), CliError> {
     let objects = build::objects(&loaded, &views, 0)?;
     let lights = build::lights(&loaded);
     let scene = build::scene(&loaded, &objects, &lights, resolved.settings, resolved.pose);
-    let plan = make_plan(&loaded, &resolved, &scene)?;
+    let plan = make_plan(&loaded, &resolved, &scene, 0)?;
     notes(&resolved, overrides, &plan);
     print!("{}", describe(&loaded, &resolved, &scene, &plan));
     println!("{}", named_plan(&loaded, &plan));
@@ -100,29 +100,29 @@ pub fn plan(path: &Path, overrides: &Overrides) -> Result<(), CliError> {
 
 /// Prints the notes of `resolve` and a warning for every setting given on the command line
 /// that has no effect on this scene.
-fn notes(resolved: &Resolved, o: &Overrides, plan: &Plan) {
+fn notes(resolved: &Resolved, o: &Overrides, plan: &Plan<'_>) {
     for n in &resolved.notes {
         eprintln!("{n}");
     }
     let no_shadow_map = "this scene renders no shadow map (no light has shadows = true, or \
                          shadows are switched off)";
-    if let (Some(v), 0) = (o.shadow_map, plan.shadow_texels) {
+    if let (Some(v), 0) = (o.shadow_map, plan.shadow_texels()) {
         eprintln!("warning: --shadow-map {v} has no effect: {no_shadow_map}");
     }
-    if let (Some(f), 0) = (o.shadow_filter, plan.shadow_texels) {
+    if let (Some(f), 0) = (o.shadow_filter, plan.shadow_texels()) {
         eprintln!(
             "warning: --shadow-filter {} has no effect: {no_shadow_map}",
             f.name()
         );
     }
-    if let (Some(v), 0) = (o.environment, plan.environment_texels) {
+    if let (Some(v), 0) = (o.environment, plan.environment_texels()) {
         eprintln!(
             "warning: --environment {v} has no effect: this scene renders no environment map \
              (no object has reflection = \"dynamic\", or reflections are switched off)"
         );
     }
     if let Some(f) = o.filter {
-        if !plan.draws.iter().any(|d| d.textured) {
+        if !plan.draws().iter().any(|d| d.textured) {
             eprintln!(
                 "warning: --filter {} has no effect: no object is textured (or textures are \
                  switched off)",
@@ -148,7 +148,7 @@ fn object_name(loaded: &Loaded, i: usize) -> String {
 
 /// The library's plan text with every object named (`object 2:` becomes
 /// `"ball" (objects[2]):`).
-fn named_plan(loaded: &Loaded, plan: &Plan) -> String {
+fn named_plan(loaded: &Loaded, plan: &Plan<'_>) -> String {
     let text = plan.to_string();
     let mut out = String::with_capacity(text.len() + 64);
     for (k, line) in text.lines().enumerate() {
@@ -176,12 +176,22 @@ fn color_bytes(format: ColorFormat) -> usize {
     }
 }
 
-fn make_plan(
+/// The plan of `scene` (frame `frame`), or the scene file's problem: a model matrix that does
+/// not fit with the camera's is reported at its object, as [`build::check_transforms`] does.
+fn make_plan<'a>(
     loaded: &Loaded,
     resolved: &Resolved,
-    scene: &scene::Scene<'_>,
-) -> Result<Plan, CliError> {
-    Plan::new(scene, color_bytes(resolved.format)).map_err(|e| build::refusal(loaded, resolved, e))
+    scene: &scene::Scene<'a>,
+    frame: u32,
+) -> Result<Plan<'a>, CliError> {
+    Plan::new(scene, color_bytes(resolved.format)).map_err(|e| {
+        if let (SceneError::Camera(_), Ok(_)) = (e, debug::view_projection(scene)) {
+            if let Err(e) = build::check_transforms(loaded, scene, frame) {
+                return e;
+            }
+        }
+        build::refusal(loaded, resolved, e)
+    })
 }
 
 fn thousands(n: u64) -> String {
@@ -209,7 +219,7 @@ fn lower(v: impl core::fmt::Debug) -> String {
 }
 
 /// The scene and settings in a few lines (the head of `plan` and of the summary).
-fn describe(loaded: &Loaded, r: &Resolved, scene: &scene::Scene<'_>, plan: &Plan) -> String {
+fn describe(loaded: &Loaded, r: &Resolved, scene: &scene::Scene<'_>, plan: &Plan<'_>) -> String {
     let s = &r.settings;
     let triangles: usize = scene.objects.iter().map(|o| o.mesh.triangle_count()).sum();
     let vertices: usize = scene.objects.iter().map(|o| o.mesh.vertex_count()).sum();
@@ -265,7 +275,7 @@ fn describe(loaded: &Loaded, r: &Resolved, scene: &scene::Scene<'_>, plan: &Plan
     let _ = writeln!(
         out,
         "  RAM on a microcontroller: {} bytes of buffers; meshes and textures in flash: {} bytes",
-        thousands(plan.memory.total() as u64),
+        thousands(plan.memory().total() as u64),
         thousands(flash as u64)
     );
     out
@@ -354,8 +364,8 @@ struct Buffers<C> {
 }
 
 impl<C: Copy + Default> Buffers<C> {
-    fn new(plan: &Plan, depth: DepthMode) -> Self {
-        let n = plan.tile_pixels;
+    fn new(plan: &Plan<'_>, depth: DepthMode) -> Self {
+        let n = plan.tile_pixels();
         Buffers {
             color: vec![C::default(); n],
             depth16: if depth == DepthMode::Z16 {
@@ -368,11 +378,11 @@ impl<C: Copy + Default> Buffers<C> {
             } else {
                 Vec::new()
             },
-            shadow: vec![0; plan.shadow_texels],
-            environment: vec![0; plan.environment_texels],
-            environment_band: vec![Rgb565::default(); plan.environment_band_texels],
-            environment_depth: vec![0; plan.environment_band_texels],
-            sort: vec![fixel::order::SortEntry::EMPTY; plan.sort_entries],
+            shadow: vec![0; plan.shadow_texels()],
+            environment: vec![0; plan.environment_texels()],
+            environment_band: vec![Rgb565::default(); plan.environment_band_texels()],
+            environment_depth: vec![0; plan.environment_band_texels()],
+            sort: vec![fixel::order::SortEntry::EMPTY; plan.sort_entries()],
         }
     }
 
@@ -525,6 +535,7 @@ where
         loaded,
         resolved,
         &build::scene(loaded, &first, &lights, settings, resolved.pose),
+        0,
     )?;
     notes(resolved, &args.settings, &plan);
     if args.plan {
@@ -596,13 +607,12 @@ where
         s.tile_width = w;
         s.tile_height = h;
         let scene = build::scene(loaded, &first, &lights, s, resolved.pose);
-        let p = make_plan(loaded, resolved, &scene)?;
+        let p = make_plan(loaded, resolved, &scene, 0)?;
         let b = Buffers::<C>::new(&p, s.depth);
-        Some((s, p, b))
+        Some((s, b))
     } else {
         None
     };
-    drop(first);
     if !args.quiet {
         let objects = build::objects(loaded, &views, start)?;
         let scene = build::scene(loaded, &objects, &lights, settings, resolved.pose);
@@ -624,13 +634,17 @@ where
         let objects = build::objects(loaded, &views, frame)?;
         let scene = build::scene(loaded, &objects, &lights, settings, pose);
         build::check_transforms(loaded, &scene, frame)?;
+        // Every frame's scene is planned (and checked) again: a plan renders its own scene.
+        // The buffers of the first frame's plan fit every frame (the same objects, lights
+        // and settings; only the matrices and the camera move).
+        let frame_plan = make_plan(loaded, resolved, &scene, frame)?;
         let mut target = Recorder::<C>::new(w, h);
         if let Some(p) = &mut progress {
             p.frame(index, frame);
         }
         target.progress = progress.take();
         let t0 = Instant::now();
-        let result = scene::render(&scene, &plan, &mut buffers.scene_buffers(), &mut target);
+        let result = scene::render(&frame_plan, &mut buffers.scene_buffers(), &mut target);
         progress = target.progress.take();
         let stats = result.map_err(render_failed)?;
         totals.times.push(t0.elapsed());
@@ -665,10 +679,11 @@ where
                         DebugView::Overdraw => debug::heat_map(&counts),
                         DebugView::Depth => {
                             let b = match &mut full {
-                                Some((s, p, b)) => {
+                                Some((s, b)) => {
                                     let scene = build::scene(loaded, &objects, &lights, *s, pose);
+                                    let p = make_plan(loaded, resolved, &scene, frame)?;
                                     let mut sink = Recorder::<C>::new(w, h);
-                                    scene::render(&scene, p, &mut b.scene_buffers(), &mut sink)
+                                    scene::render(&p, &mut b.scene_buffers(), &mut sink)
                                         .map_err(render_failed)?;
                                     &*b
                                 }
@@ -710,7 +725,7 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1000.0
 }
 
-fn summary(t: &Totals, start: u32, end: u32, plan: &Plan) -> String {
+fn summary(t: &Totals, start: u32, end: u32, plan: &Plan<'_>) -> String {
     let n = t.frames.max(1) as u64;
     let per = |v: u32| thousands(v as u64 / n);
     let f = &t.stats.frame;
@@ -773,7 +788,7 @@ fn summary(t: &Totals, start: u32, end: u32, plan: &Plan) -> String {
         per(t.stats.cube_faces_rendered),
         per(t.stats.sort_entries),
     );
-    let m = &plan.memory;
+    let m = &plan.memory();
     let _ = writeln!(
         out,
         "  memory: colour tile {}, depth tile {}, shadow maps {}, environment {}, sort {}: {} \

@@ -119,14 +119,14 @@ where
     s3.settings.tile_height = tile.1;
     let scene = s3.scene();
     let plan = Plan::new(&scene, core::mem::size_of::<C>()).unwrap();
-    let n = plan.tile_pixels;
+    let n = plan.tile_pixels();
     let mut color = vec![C::default(); n];
     let mut depth16 = vec![0u16; n];
-    let mut shadow = vec![0u16; plan.shadow_texels];
-    let mut environment = vec![0u16; plan.environment_texels];
-    let mut band = vec![Rgb565::default(); plan.environment_band_texels];
-    let mut env_depth = vec![0u16; plan.environment_band_texels];
-    let mut sort = vec![fixel::order::SortEntry::EMPTY; plan.sort_entries];
+    let mut shadow = vec![0u16; plan.shadow_texels()];
+    let mut environment = vec![0u16; plan.environment_texels()];
+    let mut band = vec![Rgb565::default(); plan.environment_band_texels()];
+    let mut env_depth = vec![0u16; plan.environment_band_texels()];
+    let mut sort = vec![fixel::order::SortEntry::EMPTY; plan.sort_entries()];
     let mut buffers = SceneBuffers {
         color: &mut color,
         depth16: &mut depth16,
@@ -138,7 +138,7 @@ where
         sort: &mut sort,
     };
     let mut fb = FrameBuffer::<C>::new(320, 240);
-    fixel::scene::render(&scene, &plan, &mut buffers, &mut fb).unwrap();
+    fixel::scene::render(&plan, &mut buffers, &mut fb).unwrap();
     fb.to_rgb8()
 }
 
@@ -317,7 +317,7 @@ fn shipped_scenes_render_to_their_pinned_hashes() {
 }
 
 /// The library's plan text of S3 with the objects named as `s3.toml` names them.
-fn s3_names(plan: &Plan) -> String {
+fn s3_names(plan: &Plan<'_>) -> String {
     let mut text = plan.to_string();
     for (i, name) in ["floor", "torus", "ball", "pane"].iter().enumerate() {
         text = text.replace(
@@ -348,7 +348,7 @@ fn plan_prints_the_library_plan_and_renders_nothing() {
     let mut s3 = s3;
     s3.settings.tile_height = 16;
     let plan = Plan::new(&s3.scene(), 2).unwrap();
-    assert_eq!(plan.memory.color_tile, 320 * 16 * 2);
+    assert_eq!(plan.memory().color_tile, 320 * 16 * 2);
     let named = s3_names(&plan);
     assert!(stdout.contains(&named), "{stdout}\n---\n{named}");
     // `render --plan` is the same and writes no image.

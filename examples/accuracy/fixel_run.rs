@@ -153,17 +153,17 @@ pub struct Buffers {
 }
 
 impl Buffers {
-    pub fn new(plan: &Plan, s: &Settings) -> Buffers {
-        let n = plan.tile_pixels;
+    pub fn new(plan: &Plan<'_>, s: &Settings) -> Buffers {
+        let n = plan.tile_pixels();
         Buffers {
             color: vec![Rgb888::BLACK; n],
             depth16: vec![0; if s.depth == DepthMode::Z16 { n } else { 0 }],
             depth32: vec![0; if s.depth == DepthMode::Z32 { n } else { 0 }],
-            shadow: vec![0; plan.shadow_texels],
-            environment: vec![0; plan.environment_texels],
-            environment_band: vec![Rgb565::BLACK; plan.environment_band_texels],
-            environment_depth: vec![0; plan.environment_band_texels],
-            sort: vec![SortEntry::EMPTY; plan.sort_entries],
+            shadow: vec![0; plan.shadow_texels()],
+            environment: vec![0; plan.environment_texels()],
+            environment_band: vec![Rgb565::BLACK; plan.environment_band_texels()],
+            environment_depth: vec![0; plan.environment_band_texels()],
+            sort: vec![SortEntry::EMPTY; plan.sort_entries()],
         }
     }
 
@@ -187,45 +187,49 @@ pub fn render_rgb(o: &Owned) -> Result<Vec<u8>, String> {
     let plan = Plan::new(&scene, 4).map_err(|e| format!("{e:?}"))?;
     let mut b = Buffers::new(&plan, &o.settings);
     let mut fb = FrameBuffer::<Rgb888>::new(o.settings.width, o.settings.height);
-    render(&scene, &plan, &mut b.view(), &mut fb).map_err(|e| format!("{e:?}"))?;
+    render(&plan, &mut b.view(), &mut fb).map_err(|e| format!("{e:?}"))?;
     Ok(fb.to_rgb8())
 }
 
-/// A timing job: one scene per frame (same settings), its plan and buffers, preallocated.
+/// A timing job: one scene per frame (same settings), their plans and the buffers,
+/// preallocated.
 pub struct SceneJob {
-    frames: Vec<Owned>,
-    plan: Plan,
+    /// One plan per frame, each with its scene: the frames are leaked, so that the plans
+    /// (made before timing) can borrow them for the rest of the run.
+    plans: Vec<Plan<'static>>,
     buffers: Buffers,
     fb: FrameBuffer<Rgb888>,
 }
 
 impl SceneJob {
     pub fn new(frames: Vec<Owned>) -> Result<SceneJob, String> {
+        let frames: &'static [Owned] = Box::leak(frames.into_boxed_slice());
         let first = frames.first().ok_or("no frames")?;
-        let plan = Plan::new(&first.scene(), 4).map_err(|e| format!("{e:?}"))?;
-        let buffers = Buffers::new(&plan, &first.settings);
+        let plans = frames
+            .iter()
+            .map(|o| Plan::new(&o.scene(), 4).map_err(|e| format!("{e:?}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let buffers = Buffers::new(&plans[0], &first.settings);
         let fb = FrameBuffer::new(first.settings.width, first.settings.height);
-        Ok(SceneJob {
-            frames,
-            plan,
-            buffers,
-            fb,
-        })
+        Ok(SceneJob { plans, buffers, fb })
     }
 
     /// Renders frame `k` (an index into the frames); a render error panics (every scene
     /// rendered once without error before it is timed).
     pub fn frame(&mut self, k: u32) {
-        let scene = self.frames[k as usize].scene();
-        render(&scene, &self.plan, &mut self.buffers.view(), &mut self.fb)
-            .expect("measured before, rendered without error");
+        render(
+            &self.plans[k as usize],
+            &mut self.buffers.view(),
+            &mut self.fb,
+        )
+        .expect("measured before, rendered without error");
         std::hint::black_box(self.fb.pixels().len());
     }
 
     /// The job for [`time_interleaved`](super::measure::time_interleaved).
     pub fn into_job<'a>(mut self) -> Job<'a> {
         Job {
-            frames: (0..self.frames.len() as u32).collect(),
+            frames: (0..self.plans.len() as u32).collect(),
             run: Box::new(move |k| self.frame(k)),
         }
     }

@@ -320,11 +320,11 @@ impl<C> OriginDimensions for StrictTarget<C> {
 
 /// A scene rendered on the host: the frame, the plan it ran and what it did.
 #[derive(Debug, Clone)]
-pub struct RenderedScene<C> {
+pub struct RenderedScene<'a, C> {
     /// The frame.
     pub frame: FrameBuffer<C>,
-    /// The plan that ran.
-    pub plan: crate::scene::Plan,
+    /// The plan that ran (with its scene).
+    pub plan: crate::scene::Plan<'a>,
     /// What each effect did.
     pub stats: crate::scene::SceneStats,
 }
@@ -342,9 +342,9 @@ pub struct RenderedScene<C> {
 /// the two host colours are compiled once, in this crate. Crates built at opt-level 0 or 1
 /// (tests, examples, the simulator in its dev profile) share those copies through rustc's
 /// shared generics even where they call [`crate::scene::render`] with a display of their own.
-pub fn render_scene(
-    scene: &crate::scene::Scene<'_>,
-) -> Result<RenderedScene<Rgb888>, crate::scene::SceneRenderError<core::convert::Infallible>> {
+pub fn render_scene<'a>(
+    scene: &crate::scene::Scene<'a>,
+) -> Result<RenderedScene<'a, Rgb888>, crate::scene::SceneRenderError<core::convert::Infallible>> {
     render_scene_as(scene)
 }
 
@@ -355,18 +355,18 @@ pub fn render_scene(
 /// let out = fixel::host::render_scene_rgb565(&s3.scene()).unwrap();
 /// assert_eq!(out.frame.pixels().len(), 320 * 240);
 /// ```
-pub fn render_scene_rgb565(
-    scene: &crate::scene::Scene<'_>,
+pub fn render_scene_rgb565<'a>(
+    scene: &crate::scene::Scene<'a>,
 ) -> Result<
-    RenderedScene<embedded_graphics_core::pixelcolor::Rgb565>,
+    RenderedScene<'a, embedded_graphics_core::pixelcolor::Rgb565>,
     crate::scene::SceneRenderError<core::convert::Infallible>,
 > {
     render_scene_as(scene)
 }
 
-fn render_scene_as<C>(
-    scene: &crate::scene::Scene<'_>,
-) -> Result<RenderedScene<C>, crate::scene::SceneRenderError<core::convert::Infallible>>
+fn render_scene_as<'a, C>(
+    scene: &crate::scene::Scene<'a>,
+) -> Result<RenderedScene<'a, C>, crate::scene::SceneRenderError<core::convert::Infallible>>
 where
     C: embedded_graphics_core::pixelcolor::PixelColor
         + Default
@@ -376,7 +376,7 @@ where
     use embedded_graphics_core::pixelcolor::Rgb565;
     let plan = crate::scene::Plan::new(scene, core::mem::size_of::<C>())?;
     let s = &scene.settings;
-    let n = plan.tile_pixels;
+    let n = plan.tile_pixels();
     let mut color = vec![C::default(); n];
     let mut depth16 = vec![
         0u16;
@@ -394,11 +394,11 @@ where
             0
         }
     ];
-    let mut shadow = vec![0u16; plan.shadow_texels];
-    let mut environment = vec![0u16; plan.environment_texels];
-    let mut environment_band = vec![Rgb565::default(); plan.environment_band_texels];
-    let mut environment_depth = vec![0u16; plan.environment_band_texels];
-    let mut sort = vec![crate::order::SortEntry::EMPTY; plan.sort_entries];
+    let mut shadow = vec![0u16; plan.shadow_texels()];
+    let mut environment = vec![0u16; plan.environment_texels()];
+    let mut environment_band = vec![Rgb565::default(); plan.environment_band_texels()];
+    let mut environment_depth = vec![0u16; plan.environment_band_texels()];
+    let mut sort = vec![crate::order::SortEntry::EMPTY; plan.sort_entries()];
     let mut buffers = crate::scene::SceneBuffers {
         color: &mut color,
         depth16: &mut depth16,
@@ -410,7 +410,7 @@ where
         sort: &mut sort,
     };
     let mut frame = FrameBuffer::new(s.width, s.height);
-    let stats = crate::scene::render(scene, &plan, &mut buffers, &mut frame)?;
+    let stats = crate::scene::render(&plan, &mut buffers, &mut frame)?;
     Ok(RenderedScene { frame, plan, stats })
 }
 

@@ -7,6 +7,14 @@
 //! single pixel is drawn; [`render`] then runs exactly those passes with caller-provided
 //! buffers of those sizes ([`SceneBuffers`]).
 //!
+//! The plan carries its scene ([`Plan::scene`]) and [`render`] takes the plan alone, so a
+//! frame draws the scene its plan was checked against. [`Plan::new`] checks every limit the
+//! passes rely on and returns a [`SceneError`] naming the limit and the value: object and
+//! light counts, screen, tile, shadow-map and environment sizes, buffer bytes, camera, model
+//! and light values, and the range of every lane a draw interpolates (world positions within
+//! the general shader's perspective headroom, `±512` units; [`SceneError::LaneRange`]). A
+//! planned frame with buffers of the plan's sizes fails only on the display.
+//!
 //! # What a scene pays for
 //!
 //! | the scene has | the plan adds | memory |
@@ -458,6 +466,27 @@ pub enum SceneError {
     MissingColors(usize),
     /// The shadow map could not be set up.
     Shadow(crate::shade::shadow::ShadowError),
+    /// A lane a draw's shader interpolates would leave its range: world positions beyond the
+    /// position limit of the vertex shaders (`±16384` units; the vertex would be dropped), or,
+    /// in the general shader's perspective-corrected lanes, world positions or rebased
+    /// texture coordinates beyond its headroom (`±512` units with
+    /// [`AttributePrecision::Q21`] and the subdivided modes, `±16384` with
+    /// [`AttributePrecision::Q16`]; the lane would saturate).
+    LaneRange {
+        /// The object.
+        object: usize,
+        /// Which lanes: `"world position"` or `"texture coordinate"`.
+        what: &'static str,
+        /// Their largest magnitude, in whole units (rounded up).
+        reach: u32,
+        /// The largest admitted, in units.
+        limit: u32,
+    },
+    /// A buffer's bytes (or the frame's total) do not fit `usize`.
+    MemoryOverflow {
+        /// Which buffer.
+        what: &'static str,
+    },
 }
 
 impl core::fmt::Display for SceneError {
@@ -486,6 +515,21 @@ impl core::fmt::Display for SceneError {
                 write!(f, "object {i} uses vertex colours but its mesh has none")
             }
             SceneError::Shadow(e) => write!(f, "the shadow map cannot be set up: {e}"),
+            SceneError::LaneRange {
+                object,
+                what,
+                reach,
+                limit,
+            } => write!(
+                f,
+                "object {object}'s {what} lanes reach {reach} units, its shader holds {limit}"
+            ),
+            SceneError::MemoryOverflow { what } => {
+                write!(
+                    f,
+                    "the {what} needs more bytes than this target can address"
+                )
+            }
         }
     }
 }
@@ -662,7 +706,7 @@ mod tests {
 
     #[test]
     fn error_messages() {
-        let cases: [(SceneError, &str); 9] = [
+        let cases: [(SceneError, &str); 11] = [
             (
                 SceneError::TooManyObjects {
                     count: 17,
@@ -707,6 +751,21 @@ mod tests {
             (
                 SceneError::Light(crate::shade::light::LightError::ZeroDirection),
                 "a light is unusable: a directional light has a zero direction",
+            ),
+            (
+                SceneError::LaneRange {
+                    object: 1,
+                    what: "world position",
+                    reach: 601,
+                    limit: 512,
+                },
+                "object 1's world position lanes reach 601 units, its shader holds 512",
+            ),
+            (
+                SceneError::MemoryOverflow {
+                    what: "colour tile",
+                },
+                "the colour tile needs more bytes than this target can address",
             ),
         ];
         for (e, want) in cases {

@@ -109,13 +109,13 @@ impl Lanes {
 
     /// Total varyings the draw uses.
     pub const fn total(&self) -> usize {
-        (self.color
-            + self.light
-            + self.normal_position
-            + self.uv
-            + self.light_space
-            + self.n_dot_l
-            + self.w) as usize
+        self.color as usize
+            + self.light as usize
+            + self.normal_position as usize
+            + self.uv as usize
+            + self.light_space as usize
+            + self.n_dot_l as usize
+            + self.w as usize
     }
 }
 
@@ -152,42 +152,55 @@ pub struct Memory {
 }
 
 impl Memory {
-    /// Sum of all buffers.
+    /// Sum of all buffers (saturated at `usize::MAX`; exact for a [`Plan`]'s memory, which
+    /// [`Plan::new`] checks to fit).
     pub const fn total(&self) -> usize {
-        self.color_tile + self.depth_tile + self.shadow_maps + self.environment + self.sort
+        self.color_tile
+            .saturating_add(self.depth_tile)
+            .saturating_add(self.shadow_maps)
+            .saturating_add(self.environment)
+            .saturating_add(self.sort)
     }
 }
 
-/// What a scene will run and what it needs ([module docs](super)).
+/// What a scene will run and what it needs, bound to that scene ([module docs](super)).
+///
+/// A plan is made by [`Plan::new`] from one scene and carries that scene (a copy of the
+/// [`Scene`] value, which borrows the same meshes, materials and lights): [`super::render`]
+/// takes the plan alone, so a frame always runs the scene its plan was checked against. Its
+/// parts are read through accessors; nothing in a plan can be changed after it is checked.
 ///
 /// ```
 /// use fixel::scene::{Pass, Plan};
 /// let scene = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
 /// let plan = Plan::new(&scene.scene(), 2).unwrap();
-/// assert!(matches!(plan.passes[0], Pass::Shadow { size: 256, .. }));
-/// assert_eq!(plan.memory.shadow_maps, 256 * 256 * 2);
+/// assert!(matches!(plan.passes()[0], Pass::Shadow { size: 256, .. }));
+/// assert_eq!(plan.memory().shadow_maps, 256 * 256 * 2);
+/// assert_eq!(plan.scene().objects.len(), 4);
 /// println!("{plan}");
 /// ```
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Plan {
-    /// The passes, in order.
-    pub passes: heapless::Vec<Pass, MAX_PASSES>,
-    /// The colour-pass draws, in scene order.
-    pub draws: heapless::Vec<DrawPlan, MAX_OBJECTS>,
-    /// Buffer sizes.
-    pub memory: Memory,
-    /// Shadow-map texels (`u16`) [`super::SceneBuffers::shadow`] must hold.
-    pub shadow_texels: usize,
-    /// Environment texels (`Rgb565`) [`super::SceneBuffers::environment`] must hold.
-    pub environment_texels: usize,
-    /// Texels of the colour and depth bands environment faces are rendered in
-    /// ([`super::SceneBuffers::environment_band`], [`super::SceneBuffers::environment_depth`]):
-    /// `size x min(size, 16)`.
-    pub environment_band_texels: usize,
-    /// Sort entries [`super::SceneBuffers::sort`] must hold.
-    pub sort_entries: usize,
-    /// Colour and depth tile pixels.
-    pub tile_pixels: usize,
+///
+/// The plan cannot outlive the data of its scene:
+///
+/// ```compile_fail
+/// use fixel::scene::Plan;
+/// let plan = {
+///     let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
+///     Plan::new(&s3.scene(), 2).unwrap()
+/// }; // `s3` (the objects the plan draws) is dropped here
+/// println!("{plan}");
+/// ```
+#[derive(Debug, Clone)]
+pub struct Plan<'a> {
+    scene: Scene<'a>,
+    passes: heapless::Vec<Pass, MAX_PASSES>,
+    draws: heapless::Vec<DrawPlan, MAX_OBJECTS>,
+    memory: Memory,
+    shadow_texels: usize,
+    environment_texels: usize,
+    environment_band_texels: usize,
+    sort_entries: usize,
+    tile_pixels: usize,
 }
 
 fn check_size(what: &'static str, value: u32, max: u32) -> Result<(), SceneError> {
@@ -197,9 +210,44 @@ fn check_size(what: &'static str, value: u32, max: u32) -> Result<(), SceneError
     Ok(())
 }
 
-impl Plan {
-    /// Derives the plan of `scene` for a colour format of `color_bytes` bytes per pixel.
-    pub fn new(scene: &Scene<'_>, color_bytes: usize) -> Result<Plan, SceneError> {
+/// `a · b`, or [`SceneError::MemoryOverflow`] naming `what`.
+fn bytes(what: &'static str, a: usize, b: usize) -> Result<usize, SceneError> {
+    a.checked_mul(b).ok_or(SceneError::MemoryOverflow { what })
+}
+
+/// `a + b`, or [`SceneError::MemoryOverflow`] naming `what`.
+fn sum(what: &'static str, a: usize, b: usize) -> Result<usize, SceneError> {
+    a.checked_add(b).ok_or(SceneError::MemoryOverflow { what })
+}
+
+impl<'a> Plan<'a> {
+    /// Derives and checks the plan of `scene` for a colour format of `color_bytes` bytes per
+    /// pixel.
+    ///
+    /// Every limit a frame relies on is checked here, before a pixel is drawn: the object and
+    /// light counts ([`MAX_OBJECTS`], [`MAX_LIGHTS`]), the screen, tile, shadow-map and
+    /// environment sizes ([`MAX_SIZE`]), the bytes of every buffer (they must fit `usize`),
+    /// the camera, model and light values, the shadow map's light space, the meshes'
+    /// attributes each material needs, and the range of the lanes each draw's shader
+    /// interpolates ([`SceneError::LaneRange`]: world positions within the general shader's
+    /// perspective headroom, `±512` units, texture coordinates likewise after rebasing). A
+    /// plan from this function renders without [`SceneRenderError::Scene`](super::SceneRenderError::Scene)
+    /// errors, given buffers of the sizes it states.
+    ///
+    /// ```
+    /// use fixel::math::Mat4F;
+    /// use fixel::scene::{Plan, SceneError};
+    /// let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
+    /// // The Phong torus moved 600 units away: its position lanes would saturate.
+    /// let mut objects = s3.objects;
+    /// objects[1].model = Mat4F::translation([600.0, 0.0, 0.0]).unwrap();
+    /// let scene = fixel::scene::Scene { objects: &objects, ..s3.scene() };
+    /// assert_eq!(
+    ///     Plan::new(&scene, 2).err(),
+    ///     Some(SceneError::LaneRange { object: 1, what: "world position", reach: 601, limit: 512 })
+    /// );
+    /// ```
+    pub fn new(scene: &Scene<'a>, color_bytes: usize) -> Result<Plan<'a>, SceneError> {
         let s = &scene.settings;
         check_size("width", s.width, MAX_SIZE)?;
         check_size("height", s.height, MAX_SIZE)?;
@@ -222,6 +270,7 @@ impl Plan {
         let any_caster = scene.objects.iter().any(|o| o.casts_shadow);
         let any_receiver = scene.objects.iter().any(|o| o.receives_shadow);
         let mut plan = Plan {
+            scene: *scene,
             passes: heapless::Vec::new(),
             draws: heapless::Vec::new(),
             memory: Memory::default(),
@@ -229,6 +278,7 @@ impl Plan {
             environment_texels: 0,
             environment_band_texels: 0,
             sort_entries: 0,
+            // Both sides are at most MAX_SIZE = 2^12: the product is below 2^24.
             tile_pixels: (s.tile_width * s.tile_height) as usize,
         };
         // Shadow passes: one per shadowing directional light, when something casts and
@@ -242,11 +292,12 @@ impl Plan {
                 {
                     check_size("shadow map size", s.shadow_map_size, MAX_SIZE)?;
                     let casters = scene.objects.iter().filter(|o| o.casts_shadow).count();
-                    let _ = plan.passes.push(Pass::Shadow {
+                    plan.push(Pass::Shadow {
                         light: i,
                         size: s.shadow_map_size,
                         casters,
-                    });
+                    })?;
+                    // At most MAX_SIZE^2 = 2^24.
                     plan.shadow_texels = (s.shadow_map_size * s.shadow_map_size) as usize;
                     shadow_light = Some(i);
                 }
@@ -257,12 +308,15 @@ impl Plan {
             for (i, o) in scene.objects.iter().enumerate() {
                 if matches!(o.material.reflection, Reflection::Dynamic) {
                     check_size("environment size", s.environment_size, MAX_SIZE)?;
-                    let _ = plan.passes.push(Pass::Environment {
+                    plan.push(Pass::Environment {
                         object: i,
                         size: s.environment_size,
-                    });
+                    })?;
+                    // At most MAX_SIZE^2 = 2^24, and MAX_SIZE · 16 for the band.
                     let face = (s.environment_size * s.environment_size) as usize;
-                    plan.environment_texels += 6 * face;
+                    let faces = bytes("environment map", 6, face)?;
+                    plan.environment_texels =
+                        sum("environment map", plan.environment_texels, faces)?;
                     let band = (s.environment_size * s.environment_size.min(16)) as usize;
                     plan.environment_band_texels = plan.environment_band_texels.max(band);
                 }
@@ -274,30 +328,36 @@ impl Plan {
         // Sorting is per object and per tile: the largest sorted object sets the entries.
         let (mut opaque_max, mut transparent_max) = (0usize, 0usize);
         for (i, o) in scene.objects.iter().enumerate() {
-            let d = draw_plan(scene, i, shadow_light)?;
+            let d = draw_plan(scene, i, o, shadow_light)?;
+            let caster = shadow_light.is_some() && o.casts_shadow;
+            check_lanes(scene, o, &d, caster)?;
+            // The sum of at most MAX_OBJECTS slice lengths: far below usize::MAX.
             let n = o.mesh.triangle_count();
             if d.opacity == Opacity::Blend {
                 transparent += 1;
-                transparent_tris += n;
+                transparent_tris = transparent_tris.saturating_add(n);
                 transparent_max = transparent_max.max(n);
             } else {
                 opaque += 1;
-                opaque_tris += n;
+                opaque_tris = opaque_tris.saturating_add(n);
                 opaque_max = opaque_max.max(n);
             }
-            let _ = plan.draws.push(d);
+            plan.draws.push(d).map_err(|_| SceneError::TooManyObjects {
+                count: scene.objects.len(),
+                limit: MAX_OBJECTS,
+            })?;
         }
         let painter = s.depth == DepthMode::Painter;
         let opaque_sorted = if painter { opaque_tris } else { 0 };
-        let _ = plan.passes.push(Pass::Opaque {
+        plan.push(Pass::Opaque {
             draws: opaque,
             sorted_triangles: opaque_sorted,
-        });
+        })?;
         if transparent > 0 {
-            let _ = plan.passes.push(Pass::Transparent {
+            plan.push(Pass::Transparent {
                 draws: transparent,
                 sorted_triangles: transparent_tris,
-            });
+            })?;
         }
         plan.sort_entries = if painter { opaque_max } else { 0 }.max(transparent_max);
         let depth_bytes = match s.depth {
@@ -305,19 +365,197 @@ impl Plan {
             DepthMode::Z32 => 4,
             DepthMode::Painter => 0,
         };
+        let environment = sum(
+            "environment map",
+            bytes("environment map", plan.environment_texels, 2)?,
+            bytes("environment band", plan.environment_band_texels, 4)?,
+        )?;
         plan.memory = Memory {
-            color_tile: plan.tile_pixels * color_bytes,
-            depth_tile: plan.tile_pixels * depth_bytes,
-            shadow_maps: plan.shadow_texels * 2,
-            environment: plan.environment_texels * 2 + plan.environment_band_texels * 4,
-            sort: plan.sort_entries * SORT_ENTRY_BYTES,
+            color_tile: bytes("colour tile", plan.tile_pixels, color_bytes)?,
+            depth_tile: bytes("depth tile", plan.tile_pixels, depth_bytes)?,
+            shadow_maps: bytes("shadow map", plan.shadow_texels, 2)?,
+            environment,
+            sort: bytes("sort entries", plan.sort_entries, SORT_ENTRY_BYTES)?,
         };
+        // The total fits too, so that `Memory::total` is exact.
+        let m = &plan.memory;
+        [m.depth_tile, m.shadow_maps, m.environment, m.sort]
+            .into_iter()
+            .try_fold(m.color_tile, |t, b| sum("frame", t, b))?;
+        // The values each pass converts (lights, shadow light space, every draw's
+        // transforms and material in every view) are converted once here, so that a frame
+        // cannot fail on them halfway.
+        super::render::check_views(&plan)?;
         Ok(plan)
+    }
+
+    fn push(&mut self, p: Pass) -> Result<(), SceneError> {
+        // MAX_PASSES has room for a shadow pass per light, an environment pass per object and
+        // the two colour passes, and the counts were checked: this cannot fail.
+        self.passes.push(p).map_err(|_| SceneError::TooManyObjects {
+            count: self.scene.objects.len(),
+            limit: MAX_OBJECTS,
+        })
+    }
+
+    /// The scene this plan was made for (the one [`super::render`] draws).
+    pub fn scene(&self) -> &Scene<'a> {
+        &self.scene
+    }
+
+    /// The passes, in the order they run.
+    pub fn passes(&self) -> &[Pass] {
+        &self.passes
+    }
+
+    /// The colour-pass draws, in scene order.
+    pub fn draws(&self) -> &[DrawPlan] {
+        &self.draws
     }
 
     /// The draw plan of object `object`, if it is drawn.
     pub fn draw(&self, object: usize) -> Option<&DrawPlan> {
         self.draws.iter().find(|d| d.object == object)
+    }
+
+    /// Bytes of every buffer.
+    pub fn memory(&self) -> Memory {
+        self.memory
+    }
+
+    /// Colour and depth tile pixels ([`super::SceneBuffers::color`] and the depth tile of the
+    /// scene's [`DepthMode`] must hold them).
+    pub fn tile_pixels(&self) -> usize {
+        self.tile_pixels
+    }
+
+    /// Shadow-map texels (`u16`) [`super::SceneBuffers::shadow`] must hold.
+    pub fn shadow_texels(&self) -> usize {
+        self.shadow_texels
+    }
+
+    /// Environment texels (`Rgb565`) [`super::SceneBuffers::environment`] must hold.
+    pub fn environment_texels(&self) -> usize {
+        self.environment_texels
+    }
+
+    /// Texels of the colour and depth bands environment faces are rendered in
+    /// ([`super::SceneBuffers::environment_band`], [`super::SceneBuffers::environment_depth`]):
+    /// `size x min(size, 16)`.
+    pub fn environment_band_texels(&self) -> usize {
+        self.environment_band_texels
+    }
+
+    /// Sort entries [`super::SceneBuffers::sort`] must hold.
+    pub fn sort_entries(&self) -> usize {
+        self.sort_entries
+    }
+}
+
+/// Largest raw Q16.16 magnitude of a lane the general shader corrects with `headroom` bits
+/// ([`crate::shade::perspective`]: `|a| <= 2^(30 - h)` keeps `a·q·2^h / 2^30` within
+/// `±2^30`); with `headroom` 0 it is also the world-position limit of the vertex shaders
+/// ([`crate::math::Vec3::within_position_limit`]).
+const fn lane_limit(headroom: u32) -> i64 {
+    1 << (30 - headroom)
+}
+
+/// A raw Q16.16 magnitude in whole units, rounded up, saturated to `u32`.
+fn units(raw: i64) -> u32 {
+    let u = (raw + 0xFFFF) >> 16;
+    u32::try_from(u).unwrap_or(u32::MAX)
+}
+
+/// Checks the ranges of the lanes draw `d` of object `o` interpolates: world positions within
+/// the position limit wherever a vertex shader computes them, the shadow pass's included for
+/// a `caster` (beyond it the vertex would be dropped), and within the perspective headroom
+/// where they are corrected lanes (beyond it they would saturate), and texture coordinates,
+/// after the per-triangle rebasing, within the headroom.
+fn check_lanes(
+    scene: &Scene<'_>,
+    o: &super::Object<'_>,
+    d: &DrawPlan,
+    caster: bool,
+) -> Result<(), SceneError> {
+    let l = &d.lanes;
+    let s = &scene.settings;
+    // Only the constant-colour shader and the unlit vertex-colour fast path compute no world
+    // positions.
+    let world =
+        caster || !(l.total() == 0 || (l.stepped() == 3 && d.lighting == LightingKind::Unlit));
+    let corrected = s.perspective != PerspectiveChoice::Affine && l.stepped() > 3;
+    let headroom = match (s.perspective, s.precision) {
+        (PerspectiveChoice::Exact, super::AttributePrecision::Q16) => 0,
+        _ => super::render::HEADROOM,
+    };
+    let object = d.object;
+    if world {
+        let limit = if corrected && l.normal_position > 0 {
+            lane_limit(headroom)
+        } else {
+            lane_limit(0)
+        };
+        let model = o.model.to_fixed()?;
+        let mut reach = 0i64;
+        for p in o.mesh.positions() {
+            let r = match model.transform_point(*p) {
+                Some(w) => [w.x, w.y, w.z]
+                    .into_iter()
+                    .map(|c| (c.to_bits() as i64).abs())
+                    .max()
+                    .unwrap_or(0),
+                // Beyond i32: beyond every limit.
+                None => 1 << 31,
+            };
+            reach = reach.max(r);
+        }
+        if reach > limit {
+            return Err(SceneError::LaneRange {
+                object,
+                what: "world position",
+                reach: units(reach),
+                limit: units(limit),
+            });
+        }
+    }
+    if d.textured && corrected {
+        let wraps = o.material.texture.map(|t| (t.wrap_u, t.wrap_v));
+        if let Some((wu, wv)) = wraps {
+            let limit = lane_limit(headroom);
+            let mut reach = 0i64;
+            for t in 0..o.mesh.triangle_count() {
+                let Some(idx) = o.mesh.triangle(t) else {
+                    continue;
+                };
+                let uv = idx.map(|i| o.mesh.vertex(i).and_then(|v| v.uv).unwrap_or_default());
+                for (k, w) in [(0, wu), (1, wv)] {
+                    let mut c = uv.map(|p| [p[k].to_bits()]);
+                    rebase_coords(w, &mut c);
+                    for [x] in c {
+                        reach = reach.max((x as i64).abs());
+                    }
+                }
+            }
+            if reach > limit {
+                return Err(SceneError::LaneRange {
+                    object,
+                    what: "texture coordinate",
+                    reach: units(reach),
+                    limit: units(limit),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One coordinate of a triangle rebased as the general shader rebases it.
+fn rebase_coords(w: super::WrapMode, c: &mut [[i32; 1]; 3]) {
+    use crate::shade::texture::{rebase_lane, ClampToEdge, MirroredRepeat, Repeat};
+    match w {
+        super::WrapMode::Repeat => rebase_lane::<Repeat, 1>(c, 0),
+        super::WrapMode::Clamp => rebase_lane::<ClampToEdge, 1>(c, 0),
+        super::WrapMode::Mirror => rebase_lane::<MirroredRepeat, 1>(c, 0),
     }
 }
 
@@ -325,9 +563,9 @@ impl Plan {
 fn draw_plan(
     scene: &Scene<'_>,
     i: usize,
+    o: &super::Object<'_>,
     shadow_light: Option<usize>,
 ) -> Result<DrawPlan, SceneError> {
-    let o = &scene.objects[i];
     let m = &o.material;
     let fx = scene.settings.effects;
     let reflect = fx.reflections && !matches!(m.reflection, Reflection::None);
@@ -401,7 +639,7 @@ fn draw_plan(
     })
 }
 
-impl fmt::Display for Plan {
+impl fmt::Display for Plan<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "passes:")?;
         for p in &self.passes {

@@ -97,7 +97,7 @@ const K: usize = super::MAX_LIGHTS;
 
 /// Headroom bits of the general shader's perspective correction: lanes up to `2^24` raw
 /// (light of 256 colour units; positions within ±512 units).
-const HEADROOM: u32 = 5;
+pub(crate) const HEADROOM: u32 = 5;
 
 /// The caller-provided buffers of a frame, each at least as long as the [`Plan`] says
 /// (slices the plan does not need may be empty).
@@ -153,9 +153,10 @@ pub struct SceneStats {
 
 /// Why a frame could not be rendered.
 ///
-/// Apart from [`SceneRenderError::Target`], these come from a plan that does not fit the scene
-/// or the buffers ([`Plan::new`] of the same scene and buffers of the sizes it gives never
-/// fail that way).
+/// [`SceneRenderError::BufferTooSmall`] is a buffer shorter than the plan says; with buffers of
+/// the plan's sizes a frame fails only on the display ([`SceneRenderError::Target`]): every
+/// value the passes convert was checked by [`Plan::new`], and the sorted draws get the entries
+/// the plan counted.
 ///
 /// ```
 /// use fixel::scene::{SceneError, SceneRenderError};
@@ -691,13 +692,13 @@ fn object_centre(o: &Object<'_>) -> [f32; 3] {
 
 fn prepare<'s>(
     scene: &Scene<'s>,
+    o: &'s Object<'s>,
     plan: &DrawPlan,
     view: &View,
     lights: &Lights<K>,
     shadow: Option<ShadowLookup<'s>>,
     env: Option<EnvMap<'s>>,
 ) -> Result<PreparedDraw<'s>, SceneError> {
-    let o = &scene.objects[plan.object];
     let m = &o.material;
     let transforms = Transforms::new(&o.model, &view.vp)?;
     let eye = Vec3::from_f32(view.eye[0], view.eye[1], view.eye[2])?;
@@ -901,7 +902,7 @@ struct Draws<'s> {
 
 fn prepare_all<'s>(
     scene: &Scene<'s>,
-    plan: &Plan,
+    plan: &Plan<'s>,
     view: &View,
     lights: &Lights<K>,
     shadow: Option<ShadowLookup<'s>>,
@@ -909,12 +910,14 @@ fn prepare_all<'s>(
     skip: Option<usize>,
 ) -> Result<Draws<'s>, SceneError> {
     let mut list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
-    for d in &plan.draws {
+    // A plan has one draw per object, in scene order.
+    for (d, o) in plan.draws().iter().zip(scene.objects) {
         if Some(d.object) == skip {
             continue;
         }
         let env = envs.iter().find(|e| e.0 == d.object).map(|e| e.1);
-        let p = prepare(scene, d, view, lights, shadow, env)?;
+        let p = prepare(scene, o, d, view, lights, shadow, env)?;
+        // At most MAX_OBJECTS draws: there is room.
         let _ = list.push(p);
     }
     let painter = scene.settings.depth == DepthMode::Painter;
@@ -959,7 +962,7 @@ where
     for d in &draws.list {
         let sorted_draw = painter || d.plan.opacity == Opacity::Blend;
         let s = if sorted_draw { Some(&mut *sort) } else { None };
-        *sorted += draw_object(tile, vp, d, persp, s)?;
+        *sorted = sorted.saturating_add(draw_object(tile, vp, d, persp, s)?);
     }
     Ok(())
 }
@@ -986,6 +989,7 @@ impl DrawTarget for FaceTarget<'_> {
     {
         for Pixel(p, c) in pixels {
             if p.x >= 0 && p.y >= 0 && (p.x as u32) < self.size && (p.y as u32) < self.size {
+                // Below size^2 <= 2^24.
                 if let Some(t) = self
                     .face
                     .get_mut((p.y as u32 * self.size + p.x as u32) as usize)
@@ -1001,15 +1005,19 @@ impl DrawTarget for FaceTarget<'_> {
     where
         I: IntoIterator<Item = Self::Color>,
     {
-        let w = area.size.width as usize;
+        // The renderer flushes whole tiles inside the face; anything else is clipped to it.
+        let size = self.size as i64;
+        let (x0, y0) = (area.top_left.x as i64, area.top_left.y as i64);
+        let (w, h) = (area.size.width as i64, area.size.height as i64);
         let mut it = colors.into_iter();
-        for row in 0..area.size.height as usize {
-            let y = area.top_left.y as usize + row;
-            let start = y * self.size as usize + area.top_left.x as usize;
-            for x in 0..w {
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
                 let Some(c) = it.next() else { return Ok(()) };
-                if let Some(t) = self.face.get_mut(start + x) {
-                    *t = RawU16::from(c).into_inner();
+                if (0..size).contains(&x) && (0..size).contains(&y) {
+                    // Below size^2 <= 2^24.
+                    if let Some(t) = self.face.get_mut((y * size + x) as usize) {
+                        *t = RawU16::from(c).into_inner();
+                    }
                 }
             }
         }
@@ -1053,14 +1061,77 @@ fn face_view(face: Face, c: [f32; 3], near: f32, far: f32) -> View {
     }
 }
 
-/// Renders one frame of `scene` as `plan` says, into `target`.
+/// Checks what a frame converts before it draws: the lights, the shadow map's light space and
+/// every draw's transforms and material in every view the plan renders (for [`Plan::new`]).
+pub(crate) fn check_views(plan: &Plan<'_>) -> Result<(), SceneError> {
+    let scene = plan.scene();
+    let s = &scene.settings;
+    let lights = scene_lights(scene)?;
+    let light_of = |light: usize| scene.lights.get(light).map(|l| l.source);
+    for p in plan.passes() {
+        match *p {
+            Pass::Shadow { light, .. } => {
+                if let Some(super::SceneLightSource::Directional { direction }) = light_of(light) {
+                    shadow_light_space(scene, direction)?;
+                    for o in scene.objects.iter().filter(|o| o.casts_shadow) {
+                        o.model.to_fixed().map_err(SceneError::Camera)?;
+                    }
+                }
+            }
+            Pass::Environment { object, .. } => {
+                let Some(o) = scene.objects.get(object) else {
+                    continue;
+                };
+                let centre = object_centre(o);
+                for face in Face::ALL {
+                    let view = face_view(face, centre, scene.camera.near, scene.camera.far);
+                    prepare_all(scene, plan, &view, &lights, None, &[], Some(object))?;
+                }
+            }
+            Pass::Opaque { .. } | Pass::Transparent { .. } => {}
+        }
+    }
+    let camera = View {
+        vp: camera_matrices(scene, s.width, s.height)?,
+        eye: scene.camera.eye,
+        mirror: false,
+    };
+    prepare_all(scene, plan, &camera, &lights, None, &[], None)?;
+    Ok(())
+}
+
+/// Renders one frame of the plan's scene ([`Plan::scene`]) as the plan says, into `target`.
 ///
 /// Runs the shadow pass, the environment passes, then for every screen tile the opaque and
 /// the transparent draws, and flushes the tile. The buffers must hold what the plan says
-/// ([`SceneRenderError::BufferTooSmall`] otherwise).
+/// ([`SceneRenderError::BufferTooSmall`] otherwise, before anything is drawn).
+///
+/// ```
+/// use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
+/// use fixel::host::FrameBuffer;
+/// use fixel::order::SortEntry;
+/// use fixel::scene::{render, Effects, Plan, SceneBuffers};
+/// let s3 = fixel::scenes::s3::scene(Effects::NONE).unwrap();
+/// let plan = Plan::new(&s3.scene(), 4).unwrap();
+/// let n = plan.tile_pixels();
+/// let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
+/// let mut sort = vec![SortEntry::EMPTY; plan.sort_entries()];
+/// let mut buffers = SceneBuffers {
+///     color: &mut color,
+///     depth16: &mut depth,
+///     depth32: &mut [],
+///     shadow: &mut [],
+///     environment: &mut [],
+///     environment_band: &mut [],
+///     environment_depth: &mut [],
+///     sort: &mut sort,
+/// };
+/// let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
+/// let stats = render(&plan, &mut buffers, &mut frame).unwrap();
+/// assert_eq!(stats.passes, 1);
+/// ```
 pub fn render<C, T>(
-    scene: &Scene<'_>,
-    plan: &Plan,
+    plan: &Plan<'_>,
     buffers: &mut SceneBuffers<'_, C>,
     target: &mut T,
 ) -> Result<SceneStats, SceneRenderError<T::Error>>
@@ -1068,6 +1139,7 @@ where
     C: PixelColor + Default + From<Rgb888> + Blend,
     T: DrawTarget<Color = C>,
 {
+    let scene = plan.scene();
     let s = &scene.settings;
     let need = |what: &'static str, needed: usize, given: usize| {
         if given < needed {
@@ -1080,29 +1152,37 @@ where
             Ok(())
         }
     };
-    need("colour tile", plan.tile_pixels, buffers.color.len())?;
+    need("colour tile", plan.tile_pixels(), buffers.color.len())?;
     match s.depth {
-        DepthMode::Z16 => need("16-bit depth tile", plan.tile_pixels, buffers.depth16.len())?,
-        DepthMode::Z32 => need("32-bit depth tile", plan.tile_pixels, buffers.depth32.len())?,
+        DepthMode::Z16 => need(
+            "16-bit depth tile",
+            plan.tile_pixels(),
+            buffers.depth16.len(),
+        )?,
+        DepthMode::Z32 => need(
+            "32-bit depth tile",
+            plan.tile_pixels(),
+            buffers.depth32.len(),
+        )?,
         DepthMode::Painter => {}
     }
-    need("shadow map", plan.shadow_texels, buffers.shadow.len())?;
+    need("shadow map", plan.shadow_texels(), buffers.shadow.len())?;
     need(
         "environment",
-        plan.environment_texels,
+        plan.environment_texels(),
         buffers.environment.len(),
     )?;
     need(
         "environment band",
-        plan.environment_band_texels,
+        plan.environment_band_texels(),
         buffers.environment_band.len(),
     )?;
     need(
         "environment depth",
-        plan.environment_band_texels,
+        plan.environment_band_texels(),
         buffers.environment_depth.len(),
     )?;
-    need("sort entries", plan.sort_entries, buffers.sort.len())?;
+    need("sort entries", plan.sort_entries(), buffers.sort.len())?;
 
     let mut stats = SceneStats::default();
     let lights = scene_lights(scene)?;
@@ -1115,15 +1195,24 @@ where
     // 1. Shadow pass: an orthographic map fitted to the casters and receivers.
     let mut shadow_view: Option<ShadowLookup<'_>> = None;
     if let Some(&Pass::Shadow { light, size, .. }) = plan
-        .passes
+        .passes()
         .iter()
         .find(|p| matches!(p, Pass::Shadow { .. }))
     {
-        if let super::SceneLightSource::Directional { direction } = scene.lights[light].source {
+        let source = scene.lights.get(light).map(|l| l.source);
+        if let Some(super::SceneLightSource::Directional { direction }) = source {
             let ls = shadow_light_space(scene, direction)?;
+            // At most MAX_SIZE^2 = 2^24 (checked by the plan), and the buffer holds it.
             let n = (size * size) as usize;
-            let mut map =
-                ShadowMap::new(&mut buffers.shadow[..n], size, ls).map_err(SceneError::Shadow)?;
+            let texels = buffers
+                .shadow
+                .get_mut(..n)
+                .ok_or(SceneRenderError::BufferTooSmall {
+                    what: "shadow map",
+                    needed: n,
+                    given: 0,
+                })?;
+            let mut map = ShadowMap::new(texels, size, ls).map_err(SceneError::Shadow)?;
             map.clear();
             for o in scene.objects.iter().filter(|o| o.casts_shadow) {
                 let model = o.model.to_fixed().map_err(SceneError::Camera)?;
@@ -1143,19 +1232,31 @@ where
     let mut env_offset = 0usize;
     let mut env_objects: heapless::Vec<(usize, u32, usize), { super::MAX_OBJECTS }> =
         heapless::Vec::new();
-    for p in &plan.passes {
+    for p in plan.passes() {
         if let Pass::Environment { object, size } = *p {
+            let Some(o) = scene.objects.get(object) else {
+                continue;
+            };
+            // At most MAX_SIZE^2 = 2^24 (checked by the plan); the plan's environment texels
+            // are the sum of six faces per pass, and the buffer holds them.
             let face_len = (size * size) as usize;
-            let faces = &mut buffers.environment[env_offset..env_offset + 6 * face_len];
-            let centre = object_centre(&scene.objects[object]);
+            let end = env_offset.saturating_add(6 * face_len);
+            let faces = buffers.environment.get_mut(env_offset..end).ok_or(
+                SceneRenderError::BufferTooSmall {
+                    what: "environment",
+                    needed: end,
+                    given: 0,
+                },
+            )?;
+            let centre = object_centre(o);
             let fvp = Viewport::new(size, size, s.subpixel).ok_or(SceneError::BadSize {
                 what: "environment size",
                 value: size,
                 max: super::MAX_SIZE,
             })?;
-            let band = plan.environment_band_texels / size as usize;
-            for (f, face) in faces.chunks_mut(face_len).enumerate() {
-                let view = face_view(Face::ALL[f], centre, scene.camera.near, scene.camera.far);
+            let band = plan.environment_band_texels() / size.max(1) as usize;
+            for (&f, face) in Face::ALL.iter().zip(faces.chunks_mut(face_len)) {
+                let view = face_view(f, centre, scene.camera.near, scene.camera.far);
                 let draws =
                     prepare_all(scene, plan, &view, &lights, shadow_view, &[], Some(object))?;
                 let mut r = Renderer::<Rgb565, Depth16>::new(
@@ -1184,20 +1285,24 @@ where
                     RenderError::Draw(d) => SceneRenderError::Draw(d),
                     RenderError::Target(never) => match never {},
                 })?;
-                stats.sort_entries += sorted;
+                stats.sort_entries = stats.sort_entries.saturating_add(sorted);
                 stats.cube_faces_rendered += 1;
             }
             let _ = env_objects.push((object, size, env_offset));
-            env_offset += 6 * face_len;
+            env_offset = end;
             stats.passes += 1;
         }
     }
     let mut envs: heapless::Vec<(usize, EnvMap<'_>), { super::MAX_OBJECTS }> = heapless::Vec::new();
     for &(object, size, offset) in &env_objects {
         let face_len = (size * size) as usize;
-        let faces = &buffers.environment[offset..offset + 6 * face_len];
-        let tex =
-            |k: usize| Texture::rgb565(size, size, &faces[k * face_len..(k + 1) * face_len]).ok();
+        let Some(faces) = buffers.environment.get(offset..offset + 6 * face_len) else {
+            continue;
+        };
+        let tex = |k: usize| {
+            let texels = faces.get(k * face_len..(k + 1) * face_len)?;
+            Texture::rgb565(size, size, texels).ok()
+        };
         if let (Some(a), Some(b), Some(c), Some(d), Some(e), Some(f)) =
             (tex(0), tex(1), tex(2), tex(3), tex(4), tex(5))
         {
@@ -1255,7 +1360,7 @@ where
         DepthMode::Painter => {
             // `()` is zero-sized: this "depth buffer" of any length takes no memory.
             let mut units = [(); 1 << 24];
-            let n = plan.tile_pixels.min(1 << 24);
+            let n = plan.tile_pixels().min(1 << 24);
             main_pass::<C, T, NoDepth>(
                 vp,
                 tile,
@@ -1272,9 +1377,9 @@ where
         }
     }?;
     stats.frame = frame;
-    stats.sort_entries += sorted;
+    stats.sort_entries = stats.sort_entries.saturating_add(sorted);
     stats.passes += 1 + plan
-        .passes
+        .passes()
         .iter()
         .filter(|p| matches!(p, Pass::Transparent { .. }))
         .count() as u32;

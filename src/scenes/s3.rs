@@ -389,7 +389,7 @@ impl S3 {
 /// use fixel::scene::{Effects, Plan};
 /// let s3 = fixel::scenes::s3::scene(Effects::ALL).unwrap();
 /// let plan = Plan::new(&s3.scene(), 2).unwrap();
-/// assert_eq!(plan.draws.len(), 4);
+/// assert_eq!(plan.draws().len(), 4);
 /// ```
 pub fn scene(effects: Effects) -> Result<S3, MeshError> {
     scene_with(effects, false)

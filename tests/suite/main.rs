@@ -11,7 +11,8 @@
 //!   errors, degenerate input, the hard cases and the property tests.
 //! - `shade`: lighting, shadow mapping, textures, cube maps, perspective-correct interpolation.
 //! - `order`: the sorted mesh and the painter's algorithm.
-//! - `scene`: the scene layer on S3 (render plan, effects, shadows, the pane).
+//! - `scene`: the scene layer on S3 (render plan, effects, shadows, the pane) and the plan's
+//!   checks (a plan carries its scene; every limit refused with its value).
 //! - `host`: assets, the `f64` reference renderer, the error metrics.
 //! - `accuracy`: the error logic of `examples/accuracy.rs` and the targets of
 //!   `results/accuracy.md` (the example's modules, included by path).
@@ -56,6 +57,7 @@ mod order {
 }
 
 mod scene {
+    mod plan;
     mod s3;
 }
 

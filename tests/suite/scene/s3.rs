@@ -27,7 +27,7 @@ fn plan_for_s3_lists_exactly_its_passes_lanes_and_buffers() {
     let s = s3::scene(Effects::ALL).unwrap();
     let plan = Plan::new(&s.scene(), 4).unwrap();
     assert_eq!(
-        plan.passes.as_slice(),
+        plan.passes(),
         &[
             Pass::Shadow {
                 light: 0,
@@ -45,7 +45,7 @@ fn plan_for_s3_lists_exactly_its_passes_lanes_and_buffers() {
         ]
     );
     let lanes: Vec<(LightingKind, Lanes)> =
-        plan.draws.iter().map(|d| (d.lighting, d.lanes)).collect();
+        plan.draws().iter().map(|d| (d.lighting, d.lanes)).collect();
     let l = |light, normal_position, uv, light_space, n_dot_l, w| Lanes {
         color: 0,
         light,
@@ -68,14 +68,14 @@ fn plan_for_s3_lists_exactly_its_passes_lanes_and_buffers() {
             (LightingKind::Unlit, l(0, 0, 2, 0, 0, 1)),
         ]
     );
-    assert_eq!(plan.shadow_texels, 256 * 256);
-    assert_eq!(plan.environment_texels, 0);
-    assert_eq!(plan.sort_entries, 2);
-    assert_eq!(plan.memory.shadow_maps, 131_072);
-    assert_eq!(plan.memory.environment, 0);
-    assert_eq!(plan.memory.sort, 16);
-    assert_eq!(plan.memory.color_tile, 320 * 240 * 4);
-    assert_eq!(plan.memory.depth_tile, 320 * 240 * 2);
+    assert_eq!(plan.shadow_texels(), 256 * 256);
+    assert_eq!(plan.environment_texels(), 0);
+    assert_eq!(plan.sort_entries(), 2);
+    assert_eq!(plan.memory().shadow_maps, 131_072);
+    assert_eq!(plan.memory().environment, 0);
+    assert_eq!(plan.memory().sort, 16);
+    assert_eq!(plan.memory().color_tile, 320 * 240 * 4);
+    assert_eq!(plan.memory().depth_tile, 320 * 240 * 2);
     let text = plan.to_string();
     assert!(
         text.contains("shadow      light 0: 256x256 16-bit map, 2 casters"),
@@ -90,11 +90,11 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     let out = render_scene(&s.scene()).unwrap();
     assert!(!out
         .plan
-        .passes
+        .passes()
         .iter()
         .any(|p| matches!(p, Pass::Shadow { .. })));
-    assert_eq!(out.plan.memory.shadow_maps, 0);
-    assert_eq!(out.plan.draws[0].lanes.light_space, 0);
+    assert_eq!(out.plan.memory().shadow_maps, 0);
+    assert_eq!(out.plan.draws()[0].lanes.light_space, 0);
     assert_eq!(out.stats.shadow_texels_written, 0);
 
     // With shadows the pass writes texels.
@@ -107,55 +107,55 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     // Dynamic reflection: one environment pass, six faces rendered; off: none.
     let s = s3::scene_with(Effects::ALL, true).unwrap();
     let dynamic = render_scene(&s.scene()).unwrap();
-    assert!(dynamic.plan.passes.contains(&Pass::Environment {
+    assert!(dynamic.plan.passes().contains(&Pass::Environment {
         object: 2,
         size: 64
     }));
     assert_eq!(
-        dynamic.plan.memory.environment,
+        dynamic.plan.memory().environment,
         6 * 64 * 64 * 2 + 64 * 16 * 4
     );
     assert_eq!(dynamic.stats.cube_faces_rendered, 6);
     let s = s3::scene_with(effects_without(|e| e.reflections = false), true).unwrap();
     let off = render_scene(&s.scene()).unwrap();
     assert_eq!(off.stats.cube_faces_rendered, 0);
-    assert_eq!(off.plan.memory.environment, 0);
-    assert_eq!(off.plan.draws[2].lighting, LightingKind::Phong);
+    assert_eq!(off.plan.memory().environment, 0);
+    assert_eq!(off.plan.draws()[2].lighting, LightingKind::Phong);
 
     // Transparency off: no transparent pass, no sort entries; the pane is cut out instead.
     let s = s3::scene(effects_without(|e| e.transparency = false)).unwrap();
     let out = render_scene(&s.scene()).unwrap();
     assert!(!out
         .plan
-        .passes
+        .passes()
         .iter()
         .any(|p| matches!(p, Pass::Transparent { .. })));
-    assert_eq!(out.plan.sort_entries, 0);
+    assert_eq!(out.plan.sort_entries(), 0);
     assert_eq!(out.stats.sort_entries, 0);
-    assert_eq!(out.plan.draws[3].opacity, Opacity::Cutout);
+    assert_eq!(out.plan.draws()[3].opacity, Opacity::Cutout);
 
     // Textures off: no uv lanes anywhere.
     let s = s3::scene(effects_without(|e| e.textures = false)).unwrap();
     let plan = Plan::new(&s.scene(), 4).unwrap();
-    assert!(plan.draws.iter().all(|d| d.lanes.uv == 0 && !d.textured));
+    assert!(plan.draws().iter().all(|d| d.lanes.uv == 0 && !d.textured));
 
     // Phong off: the torus is Gouraud.
     let s = s3::scene(effects_without(|e| e.phong = false)).unwrap();
     let plan = Plan::new(&s.scene(), 4).unwrap();
-    assert_eq!(plan.draws[1].lighting, LightingKind::Gouraud);
+    assert_eq!(plan.draws()[1].lighting, LightingKind::Gouraud);
 
     // Everything off: one opaque pass of plain Gouraud draws, nothing else.
     let s = s3::scene(Effects::NONE).unwrap();
     let out = render_scene(&s.scene()).unwrap();
     assert_eq!(
-        out.plan.passes.as_slice(),
+        out.plan.passes(),
         &[Pass::Opaque {
             draws: 4,
             sorted_triangles: 0
         }]
     );
     assert_eq!(
-        out.plan.memory.shadow_maps + out.plan.memory.environment + out.plan.memory.sort,
+        out.plan.memory().shadow_maps + out.plan.memory().environment + out.plan.memory().sort,
         0
     );
     assert_eq!(
@@ -359,7 +359,7 @@ fn painters_mode_equals_the_z_buffer_on_separated_convex_objects() {
     painter.settings.depth = DepthMode::Painter;
     let a = render_scene(&z).unwrap();
     let b = render_scene(&painter).unwrap();
-    assert_eq!(b.plan.memory.depth_tile, 0);
+    assert_eq!(b.plan.memory().depth_tile, 0);
     assert_eq!(b.stats.sort_entries, 912);
     let differ = a
         .frame
@@ -405,7 +405,7 @@ fn interpolated_colour_is_screen_linear_only_at_the_affine_setting() {
     use fixel::scene::PerspectiveChoice;
     // S3 with every effect off: the floor, torus and ball are plain Gouraud draws.
     let mut s = s3::scene(Effects::NONE).unwrap();
-    let lanes = |s: &s3::S3| Plan::new(&s.scene(), 4).unwrap().draws[0].lanes;
+    let lanes = |s: &s3::S3| Plan::new(&s.scene(), 4).unwrap().draws()[0].lanes;
     // Exact (the default), every 8 and every 16 px: the light lanes and `w` in the general
     // shader, stepped as its 7-lane class.
     for p in [
