@@ -1,6 +1,6 @@
 //! The board's rendering code (`fixel_rp2040_st7789::draw_frame`) driven through mipidsi's ST7789
 //! driver over a recording SPI bus and DC pin, on the host: the bytes the panel would receive
-//! are checked against fixel's host rendering of the same frame, and the command stream against
+//! are checked against the host rendering of the same frame (one full-screen tile), and the command stream against
 //! fixel's flush contract (one address window and one pixel stream per 240x16 band).
 
 use core::cell::RefCell;
@@ -11,7 +11,6 @@ use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_hal::delay::DelayNs;
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::spi::{ErrorType as SpiErrorType, Operation, SpiDevice};
-use fixel::host::FrameBuffer;
 use fixel::pipeline::{SubPixelBits, Viewport};
 use fixel_rp2040_st7789::{
     draw_frame, BandRenderer, Scene, BANDS, BAND_HEIGHT, BAND_PIXELS, HEIGHT, WIDTH,
@@ -20,6 +19,51 @@ use mipidsi::interface::SpiInterface;
 use mipidsi::models::ST7789;
 use mipidsi::options::ColorInversion;
 use std::rc::Rc;
+
+/// A whole frame in memory, as the host reference: the pixels `fill_contiguous` and
+/// `fill_solid` write (the renderer never calls anything else).
+struct FrameBuffer {
+    pixels: Vec<Rgb565>,
+}
+
+impl FrameBuffer {
+    fn new() -> Self {
+        FrameBuffer {
+            pixels: vec![Rgb565::default(); (WIDTH * HEIGHT) as usize],
+        }
+    }
+
+    /// The frame in the panel's byte order: Rgb565 big-endian.
+    fn be_bytes(&self) -> Vec<u8> {
+        self.pixels
+            .iter()
+            .flat_map(|&c| RawU16::from(c).into_inner().to_be_bytes())
+            .collect()
+    }
+}
+
+impl embedded_graphics_core::geometry::OriginDimensions for FrameBuffer {
+    fn size(&self) -> Size {
+        Size::new(WIDTH, HEIGHT)
+    }
+}
+
+impl embedded_graphics_core::draw_target::DrawTarget for FrameBuffer {
+    type Color = Rgb565;
+    type Error = Infallible;
+
+    fn draw_iter<I>(&mut self, pixels: I) -> Result<(), Infallible>
+    where
+        I: IntoIterator<Item = embedded_graphics_core::Pixel<Rgb565>>,
+    {
+        for embedded_graphics_core::Pixel(p, c) in pixels {
+            if (0..WIDTH as i32).contains(&p.x) && (0..HEIGHT as i32).contains(&p.y) {
+                self.pixels[(p.y as u32 * WIDTH + p.x as u32) as usize] = c;
+            }
+        }
+        Ok(())
+    }
+}
 
 /// What the panel sees: the DC level at each SPI write, and the bytes.
 #[derive(Debug, Default)]
@@ -116,24 +160,16 @@ const CASET: u8 = 0x2A;
 const RASET: u8 = 0x2B;
 const RAMWR: u8 = 0x2C;
 
-/// The frame as fixel's host harness renders it (one full-screen tile), in the panel's byte
-/// order: Rgb565 big-endian.
+/// The frame rendered on the host in one full-screen tile into a frame buffer, in the panel's
+/// byte order: Rgb565 big-endian.
 fn host_frame(scene: &Scene, frame: u32) -> Vec<u8> {
     let vp = Viewport::new(WIDTH, HEIGHT, SubPixelBits::DEFAULT).unwrap();
     let n = (WIDTH * HEIGHT) as usize;
     let (mut color, mut depth) = (vec![Rgb565::default(); n], vec![0u16; n]);
     let mut r = BandRenderer::new(vp, Size::new(WIDTH, HEIGHT), &mut color, &mut depth).unwrap();
-    let mut fb = FrameBuffer::<Rgb565>::new(WIDTH, HEIGHT);
+    let mut fb = FrameBuffer::new();
     draw_frame(scene, &mut r, &mut fb, frame).unwrap();
-    // `FIXEL_BOARD_PNG=DIR cargo test` saves the frames the test checks (README.md's picture).
-    if let Some(dir) = std::env::var_os("FIXEL_BOARD_PNG") {
-        let path = std::path::Path::new(&dir).join(format!("frame-{frame:03}.png"));
-        fb.write_png(&path).unwrap();
-    }
-    fb.pixels()
-        .iter()
-        .flat_map(|&c| RawU16::from(c).into_inner().to_be_bytes())
-        .collect()
+    fb.be_bytes()
 }
 
 fn be16(a: u32, b: u32) -> Vec<u8> {
@@ -225,12 +261,7 @@ fn the_scene_renders_the_same_in_any_band_height() {
     let vp = Viewport::new(WIDTH, HEIGHT, SubPixelBits::DEFAULT).unwrap();
     let (mut color, mut depth) = ([Rgb565::default(); 240 * 40], [0u16; 240 * 40]);
     let mut r = BandRenderer::new(vp, Size::new(WIDTH, 40), &mut color, &mut depth).unwrap();
-    let mut fb = FrameBuffer::<Rgb565>::new(WIDTH, HEIGHT);
+    let mut fb = FrameBuffer::new();
     draw_frame(&scene, &mut r, &mut fb, 7).unwrap();
-    let bytes: Vec<u8> = fb
-        .pixels()
-        .iter()
-        .flat_map(|&c| RawU16::from(c).into_inner().to_be_bytes())
-        .collect();
-    assert_eq!(bytes, host_frame(&scene, 7));
+    assert_eq!(fb.be_bytes(), host_frame(&scene, 7));
 }
