@@ -59,7 +59,7 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::PixelColor;
 use embedded_graphics_core::primitives::Rectangle;
 
-// The RAM figures above and in docs/firmware.md (single- and double-buffered, 16-bit depth).
+// The RAM figures above and in docs/firmware.md and README (single- and double-buffered, 16-bit depth).
 const _: () = {
     use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
     const fn bytes(w: usize, h: usize, color: usize, buffers: usize) -> usize {
