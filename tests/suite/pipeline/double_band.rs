@@ -178,15 +178,36 @@ fn a_simulated_dma_sink_receives_the_ordinary_renderers_tiles() {
 
 #[test]
 fn tiles_nothing_was_drawn_in_arrive_as_the_clear_colour() {
-    // 32x32 tiles: the sphere leaves the corner tiles empty.
-    let (expected, stats) = ordinary(32, 32);
+    // 32x32 tiles: the sphere leaves the corner tiles empty. The ordinary renderer flushes them
+    // with `fill_solid`; the double-band renderer sends their cleared buffers.
+    let (_, stats) = ordinary(32, 32);
     assert_eq!(stats.tiles_solid, SOLID_32X32);
-    let solid: Vec<_> = expected
+    let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
+    let n = 32 * 32;
+    let (mut a, mut b, mut depth) = (
+        vec![Rgb565::default(); n],
+        vec![Rgb565::default(); n],
+        vec![0u16; n],
+    );
+    let mut r = DoubleBandRenderer::<Rgb565, Depth16>::new(
+        vp,
+        Size::new(32, 32),
+        &mut a,
+        &mut b,
+        &mut depth,
+    )
+    .unwrap();
+    r.set_clear_color(Rgb565::new(3, 7, 11));
+    let mut dma = SimulatedDma::new();
+    r.render(&mut dma, s1_gouraud).unwrap();
+    assert_eq!(r.stats().tiles_solid, SOLID_32X32);
+    let cleared = dma
+        .received
         .tiles
         .iter()
-        .filter(|(_, c)| c.iter().all(|c| *c == Rgb565::default()))
-        .collect();
-    assert_eq!(solid.len() as u32, SOLID_32X32);
+        .filter(|(_, c)| c.iter().all(|c| *c == Rgb565::new(3, 7, 11)))
+        .count();
+    assert_eq!(cleared as u32, SOLID_32X32);
 }
 
 #[test]
