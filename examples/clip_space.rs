@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mesh = ClipSpaceMesh::new(&vertices, Indices::U16(&triangles))?;
 
     let (w, h) = (320, 240);
-    let vp = Viewport::new(w, h, SubPixelBits::DEFAULT).ok_or("viewport")?;
+    let vp = Viewport::new(w, h, SubPixelBits::DEFAULT)?;
     let (mut color, mut depth) = (vec![Rgb888::BLACK; 320 * 16], vec![0u16; 320 * 16]);
     let mut renderer =
         Renderer::<Rgb888, Depth16>::new(vp, Size::new(320, 16), &mut color, &mut depth)?;

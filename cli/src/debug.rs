@@ -192,7 +192,7 @@ pub fn view_projection(scene: &Scene<'_>) -> Result<Mat4F, MatrixError> {
 pub fn overdraw_counts(scene: &Scene<'_>) -> Result<Vec<u32>, String> {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
-    let vp = Viewport::new(w, h, s.subpixel).ok_or("the screen size is out of range")?;
+    let vp = Viewport::new(w, h, s.subpixel).map_err(|e| e.to_string())?;
     let pixels = (w * h) as usize;
     let mut color = vec![Rgb888::BLACK; pixels];
     let mut depth = vec![0u16; pixels];

@@ -43,4 +43,4 @@ pub use shader::{ClipVertex, FragmentShader, VertexShader};
 pub use stats::Stats;
 pub use tile::{ConfigError, RenderError, Renderer, Tile};
 pub use vertex::{OnTheFly, PostVertex, ShadedMesh, TriangleOrder, VertexSource};
-pub use viewport::{SubPixelBits, Viewport};
+pub use viewport::{SubPixelBits, Viewport, ViewportError};

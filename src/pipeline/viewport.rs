@@ -33,6 +33,7 @@
 
 use crate::math::{mul_i64_u64, recip63};
 use crate::pipeline::ClipVertex;
+use core::fmt;
 
 /// Number of sub-pixel bits used for snapping (0..=8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,6 +67,63 @@ impl Default for SubPixelBits {
 /// Largest admitted screen dimension in pixels.
 pub const MAX_SCREEN_SIZE: u32 = 4096;
 
+/// A side of the viewport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dimension {
+    /// The horizontal side.
+    Width,
+    /// The vertical side.
+    Height,
+}
+
+impl fmt::Display for Dimension {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Dimension::Width => "width",
+            Dimension::Height => "height",
+        })
+    }
+}
+
+/// Why [`Viewport::new`] refused a size.
+///
+/// ```
+/// use fixel::pipeline::viewport::{Dimension, SubPixelBits, Viewport, ViewportError};
+/// let e = Viewport::new(320, 5000, SubPixelBits::DEFAULT).unwrap_err();
+/// assert_eq!(e, ViewportError::Size { dimension: Dimension::Height, value: 5000, max: 4096 });
+/// assert_eq!(e.to_string(), "the viewport height is 5000, it must be in 1..=4096");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ViewportError {
+    /// A side is 0 or larger than `max` ([`MAX_SCREEN_SIZE`]).
+    Size {
+        /// Which side.
+        dimension: Dimension,
+        /// The size asked for, in pixels.
+        value: u32,
+        /// The largest admitted size (the smallest is 1).
+        max: u32,
+    },
+}
+
+impl fmt::Display for ViewportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ViewportError::Size {
+                dimension,
+                value,
+                max,
+            } => write!(
+                f,
+                "the viewport {dimension} is {value}, it must be in 1..={max}"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for ViewportError {}
+
 /// The window a frame is rendered to: its size and the snapping precision.
 ///
 /// Guarantees (checked by [`Viewport::new`]): `1 <= width, height <= 4096`.
@@ -82,20 +140,40 @@ pub struct Viewport {
 const _: () = assert!(core::mem::size_of::<Viewport>() == 10);
 
 impl Viewport {
-    /// A viewport of `width x height` pixels; `None` when a side is 0 or above 4096.
+    /// A viewport of `width x height` pixels; [`ViewportError::Size`] when a side is 0 or
+    /// above [`MAX_SCREEN_SIZE`] (the width is checked first).
     ///
     /// ```
-    /// use fixel::pipeline::viewport::{SubPixelBits, Viewport};
+    /// use fixel::pipeline::viewport::{Dimension, SubPixelBits, Viewport, ViewportError};
     /// let vp = Viewport::new(320, 240, SubPixelBits::DEFAULT).unwrap();
     /// assert_eq!(vp.width(), 320);
-    /// assert!(Viewport::new(0, 240, SubPixelBits::DEFAULT).is_none());
-    /// assert!(Viewport::new(5000, 240, SubPixelBits::DEFAULT).is_none());
+    /// assert_eq!(
+    ///     Viewport::new(0, 240, SubPixelBits::DEFAULT),
+    ///     Err(ViewportError::Size { dimension: Dimension::Width, value: 0, max: 4096 })
+    /// );
+    /// let e = Viewport::new(5000, 240, SubPixelBits::DEFAULT).unwrap_err();
+    /// assert_eq!(e.to_string(), "the viewport width is 5000, it must be in 1..=4096");
     /// ```
-    pub const fn new(width: u32, height: u32, subpixel: SubPixelBits) -> Option<Viewport> {
-        if width == 0 || height == 0 || width > MAX_SCREEN_SIZE || height > MAX_SCREEN_SIZE {
-            return None;
+    pub const fn new(
+        width: u32,
+        height: u32,
+        subpixel: SubPixelBits,
+    ) -> Result<Viewport, ViewportError> {
+        if width == 0 || width > MAX_SCREEN_SIZE {
+            return Err(ViewportError::Size {
+                dimension: Dimension::Width,
+                value: width,
+                max: MAX_SCREEN_SIZE,
+            });
         }
-        Some(Viewport {
+        if height == 0 || height > MAX_SCREEN_SIZE {
+            return Err(ViewportError::Size {
+                dimension: Dimension::Height,
+                value: height,
+                max: MAX_SCREEN_SIZE,
+            });
+        }
+        Ok(Viewport {
             width: width as u16,
             height: height as u16,
             subpixel,

@@ -1249,7 +1249,7 @@ where
                 },
             )?;
             let centre = object_centre(o);
-            let fvp = Viewport::new(size, size, s.subpixel).ok_or(SceneError::BadSize {
+            let fvp = Viewport::new(size, size, s.subpixel).map_err(|_| SceneError::BadSize {
                 what: "environment size",
                 value: size,
                 max: super::MAX_SIZE,
@@ -1314,7 +1314,7 @@ where
 
     // 3. Colour passes, tile by tile.
     let draws = prepare_all(scene, plan, &camera, &lights, shadow_view, &envs, None)?;
-    let vp = Viewport::new(s.width, s.height, s.subpixel).ok_or_else(|| {
+    let vp = Viewport::new(s.width, s.height, s.subpixel).map_err(|_| {
         let (what, value) = match s.width {
             1..=super::MAX_SIZE => ("height", s.height),
             _ => ("width", s.width),

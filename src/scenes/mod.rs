@@ -322,8 +322,8 @@ where
 
 /// The S2 screen (a constant: checked when the crate is compiled).
 const S2_VIEWPORT: Viewport = match Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT) {
-    Some(vp) => vp,
-    None => panic!("240x240 is a valid viewport"),
+    Ok(vp) => vp,
+    Err(_) => panic!("240x240 is a valid viewport"),
 };
 
 /// Why an S2 frame was not rendered.

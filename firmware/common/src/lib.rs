@@ -430,7 +430,7 @@ struct Outcome {
 
 /// The S2 viewport (`Viewport::new` checks its arguments; these always pass).
 fn s2_viewport() -> Option<Viewport> {
-    Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT)
+    Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT).ok()
 }
 
 /// [`Geometry::PerBand`]: every band shades the vertices its triangles need again.

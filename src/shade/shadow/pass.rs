@@ -229,7 +229,7 @@ impl<'a> ShadowMap<'a> {
             });
         }
         let viewport =
-            Viewport::new(size, size, SubPixelBits::DEFAULT).ok_or(ShadowError::MapSize)?;
+            Viewport::new(size, size, SubPixelBits::DEFAULT).map_err(|_| ShadowError::MapSize)?;
         // (2^32 - 3·2^16) · ratio < 2^32 · 2^23: fits u64.
         let slope_unit =
             ((((1u64 << 32) - 3 * (1 << 16)) * light.ratio as u64) >> 16).div_ceil(size as u64);

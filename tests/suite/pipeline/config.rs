@@ -4,8 +4,9 @@ use crate::common::*;
 use embedded_graphics_core::geometry::{Point, Size};
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888, RgbColor};
 use fixel::host::{FrameBuffer, StrictError, StrictTarget};
+use fixel::pipeline::viewport::{Dimension, MAX_SCREEN_SIZE};
 use fixel::pipeline::{ConfigError, RenderError};
-use fixel::pipeline::{Depth16, Depth32, Renderer, Stats, SubPixelBits, Viewport};
+use fixel::pipeline::{Depth16, Depth32, Renderer, Stats, SubPixelBits, Viewport, ViewportError};
 
 fn buffer_bytes<C, D>(w: u32, h: u32, tw: u32, th: u32) -> usize
 where
@@ -93,9 +94,22 @@ fn bad_tile_sizes_and_small_buffers_are_config_errors() {
     };
     assert_eq!(r.err(), Some(small));
     // Viewports and sub-pixel precision are checked at construction too.
-    assert!(Viewport::new(0, 1, SubPixelBits::DEFAULT).is_none());
-    assert!(Viewport::new(4097, 1, SubPixelBits::DEFAULT).is_none());
-    assert!(Viewport::new(4096, 4096, SubPixelBits::DEFAULT).is_some());
+    let size = |dimension, value| ViewportError::Size {
+        dimension,
+        value,
+        max: MAX_SCREEN_SIZE,
+    };
+    let vp = |w, h| Viewport::new(w, h, SubPixelBits::DEFAULT);
+    assert_eq!(vp(0, 1), Err(size(Dimension::Width, 0)));
+    assert_eq!(vp(4097, 1), Err(size(Dimension::Width, 4097)));
+    assert_eq!(vp(1, 0), Err(size(Dimension::Height, 0)));
+    assert_eq!(vp(4096, 4097), Err(size(Dimension::Height, 4097)));
+    assert_eq!(vp(0, 0), Err(size(Dimension::Width, 0)));
+    assert!(vp(4096, 4096).is_ok());
+    assert_eq!(
+        vp(1, 4097).unwrap_err().to_string(),
+        "the viewport height is 4097, it must be in 1..=4096"
+    );
     assert!(SubPixelBits::new(9).is_none());
     assert_eq!(SubPixelBits::new(8), Some(SubPixelBits::DEFAULT));
 }
