@@ -461,6 +461,7 @@ pub fn matrix_problem(e: MatrixError, what: &str) -> String {
              near not below far, or a zero field of view)"
         ),
         MatrixError::Float(f) => format!("{what} has a value out of range ({f})"),
+        e => format!("{what}: {e}"),
     }
 }
 

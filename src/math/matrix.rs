@@ -15,6 +15,7 @@ pub struct Mat4 {
 
 /// Why a matrix could not be built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MatrixError {
     /// A parameter or an entry was not a valid finite number in range.
     Float(FloatError),

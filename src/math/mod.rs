@@ -63,6 +63,7 @@ pub const VARYING_LIMIT_BITS: u32 = 14;
 
 /// Why an `f32` could not become a fixed-point value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum FloatError {
     /// The value was NaN.
     NotANumber,

@@ -57,6 +57,7 @@ pub const MAX_SEGMENTS: u32 = 1024;
 
 /// Why a shape could not be generated.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum ShapeError {
     /// A size is NaN, infinite, zero or negative (or, for the uv repeat, beyond `±16000`).
     BadSize {
@@ -500,6 +501,7 @@ impl Default for Quad {
 
 /// Any of the generated shapes.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum Shape {
     /// A cube.
     Cube(Cube),

@@ -46,6 +46,7 @@ impl Indices<'_> {
 
 /// Why a mesh was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MeshError {
     /// Triangle `triangle` names vertex `index`, but the mesh has only `vertex_count`.
     IndexOutOfRange {

@@ -101,6 +101,7 @@ use core::ops::Range;
 /// Which number orders a triangle (larger = farther); see the module docs for where each is
 /// wrong.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum DepthKey {
     /// Mean window depth of the three vertices: the depth at the screen-space centroid.
     #[default]
@@ -143,6 +144,7 @@ impl SortEntry {
 /// What one [`SortedMesh::sort`] pass did (the counters a frame can show, e.g. "zero sort
 /// entries when nothing transparent is visible").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct SortStats {
     /// Triangles of the source looked at.
     pub triangles: u32,

@@ -41,6 +41,7 @@ pub struct RenderState {
 /// assert_eq!(e.to_string(), "caller storage holds 10 entries, 994 needed");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum DrawError {
     /// Caller storage is too small: the vertex cache holds `capacity` entries but the mesh has
     /// `needed` vertices, or the bins of a [`BinnedMesh`](crate::pipeline::BinnedMesh) `capacity` entries for `needed`

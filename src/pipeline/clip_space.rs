@@ -63,6 +63,7 @@ use core::fmt;
 /// assert_eq!(ClipSpaceError::TooManyVertices.to_string(), "more vertices than a u32 index can name");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ClipSpaceError {
     /// Triangle `triangle` names vertex `index`, but there are only `vertex_count`.
     IndexOutOfRange {

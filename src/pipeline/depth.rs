@@ -186,6 +186,7 @@ impl DepthFormat for NoDepth {
 
 /// When a fragment passes the depth test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum DepthTest {
     /// Passes when nearer than the stored value (the default).
     #[default]

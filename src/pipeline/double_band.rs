@@ -164,6 +164,7 @@ impl<'b, T: DrawTarget> TileTransfer<'b, T::Color> for Blocking<'b, T> {
 /// assert_eq!(TransferError::<&str, &str>::Draw("sort").to_string(), "a draw failed: sort");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum TransferError<T, D> {
     /// A transfer failed ([`TileTransfer::finish`] said so).
     Transfer(T),

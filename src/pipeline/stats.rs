@@ -5,7 +5,12 @@
 /// Geometry counters add up over every tile pass: with one full-screen tile they count each
 /// triangle once; with `T` tiles a triangle is counted once per tile that considered it
 /// (`triangles_in` is `T ×` the triangle count). Fragment counters count each pixel once.
+///
+/// The renderer fills it in and programs read its fields; outside this crate it cannot be
+/// built field by field (`#[non_exhaustive]`, so counters can be added), only as
+/// `Stats::default()`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct Stats {
     /// Triangles read from index buffers.
     pub triangles_in: u32,

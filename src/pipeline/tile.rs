@@ -49,6 +49,7 @@ const _: () = assert!(
 /// assert_eq!(e.to_string(), "a tile buffer holds 1000 entries, the tile needs 3840");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// A tile side is zero or larger than the screen.
     TileSize {
@@ -98,6 +99,7 @@ impl core::error::Error for ConfigError {}
 /// assert!(core::error::Error::source(&e).is_some());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum RenderError<T, D> {
     /// The draw target failed.
     Target(T),

@@ -200,6 +200,7 @@ pub fn face_coords(dir: Vec3) -> FaceCoords {
 
 /// Why a cube map could not be built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum CubeMapError {
     /// A face is not square.
     NotSquare {

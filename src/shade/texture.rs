@@ -216,6 +216,7 @@ impl From<Rgba8> for EgRgb565 {
 
 /// Why a texture could not be built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum TextureError {
     /// Width or height is 0 or above [`MAX_SIZE`].
     Size {

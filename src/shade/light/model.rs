@@ -32,6 +32,7 @@ pub(super) const POSITION_RAW_LIMIT: i32 = 1 << 30;
 
 /// Why a light, a material or a lighting set-up was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum LightError {
     /// A parameter was NaN, infinite or outside its range.
     Float(FloatError),
@@ -140,6 +141,7 @@ impl Intensity {
 
 /// Where a light is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum LightSource {
     /// Infinitely far away, its light travelling along `travel` (so `l = -travel`, normalised).
     Directional {

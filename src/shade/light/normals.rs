@@ -12,6 +12,7 @@ use crate::mesh::Indices;
 
 /// Why [`vertex_normals`] failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum NormalsError {
     /// `out` does not have one entry per position.
     LengthMismatch {

@@ -62,6 +62,7 @@ pub const LANE_EXTENT: i32 = 1 << 24;
 
 /// Why a light or a shadow map could not be built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ShadowError {
     /// An `f32` input was NaN, infinite or outside the admitted range.
     Float(FloatError),

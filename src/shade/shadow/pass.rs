@@ -108,6 +108,7 @@ impl<const N: usize> FragmentShader<N, ()> for DepthOnly {
 
 /// Work done by shadow passes (summed over the draws since the last clear).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct ShadowStats {
     /// Triangles read from index buffers.
     pub triangles_in: u32,

@@ -58,6 +58,11 @@ fn render(
 
 // ---- Order ---------------------------------------------------------------------------------
 
+/// A sort pass's counters `(triangles, sorted, culled, outside)`.
+fn counts(s: SortStats) -> (u32, u32, u32, u32) {
+    (s.triangles, s.sorted, s.culled, s.outside)
+}
+
 /// Checks the draw order: keys never increase, equal keys keep mesh order, every triangle at
 /// most once.
 fn assert_back_to_front(entries: &[SortEntry]) {
@@ -104,6 +109,7 @@ fn s1_sort_is_back_to_front_by_the_documented_key() {
                 DepthKey::CentroidW => {
                     ((w[0] + w[1] + w[2]).div_euclid(3) as i32 as u32) ^ (1 << 31)
                 }
+                k => panic!("no reference key for {k:?}"),
             };
             assert_eq!(e.key(), want, "{key:?} triangle {}", e.triangle());
         }
@@ -278,15 +284,7 @@ fn too_few_entries_is_an_error_with_the_exact_need() {
         );
     }
     let s = SortedMesh::sort(&vp, &src, CullMode::Back, DepthKey::Centroid, &mut entries).unwrap();
-    assert_eq!(
-        s.stats(),
-        SortStats {
-            triangles: 1984,
-            sorted: S1_FRONT as u32,
-            culled: 1550,
-            outside: 2
-        }
-    );
+    assert_eq!(counts(s.stats()), (1984, S1_FRONT as u32, 1550, 2));
     // Without culling every triangle with area needs an entry.
     let got = SortedMesh::sort(&vp, &src, CullMode::None, DepthKey::Centroid, &mut entries);
     assert_eq!(
@@ -368,15 +366,7 @@ fn nothing_to_sort_takes_zero_entries() {
         shader: &vs,
     };
     let t = SortedMesh::sort(&vp, &src_off, CullMode::None, DepthKey::Centroid, &mut []).unwrap();
-    assert_eq!(
-        t.stats(),
-        SortStats {
-            triangles: 2,
-            sorted: 0,
-            culled: 0,
-            outside: 2
-        }
-    );
+    assert_eq!(counts(t.stats()), (2, 0, 0, 2));
     let glass = AlphaBlend {
         color: Rgb888::WHITE,
         alpha: 128,

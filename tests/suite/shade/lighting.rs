@@ -116,6 +116,7 @@ fn reference<const K: usize>(
         let to_light = match l.source() {
             LightSource::Directional { travel } => unit(f(bits(travel)).map(|c| -c)),
             LightSource::Point { position } => unit(sub(f(bits(position)), p)),
+            s => panic!("no reference for {s:?}"),
         };
         let c = l.color().map(intensity);
         let d = dot(n, to_light).max(0.0);
