@@ -105,10 +105,7 @@ fn main() {
             Mat4F::look_at([0.0, 0.1, 1.45], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]).expect("view");
         let mvp = proj.mul(&view).to_fixed().expect("mvp");
         let mesh = sphere_mesh().expect("mesh");
-        let state = RenderState {
-            cull: CullMode::None,
-            ..RenderState::default()
-        };
+        let state = RenderState::DEFAULT.with_cull(CullMode::None);
         let mut fb = FrameBuffer::new(w, h);
         r.render(&mut fb, |t| {
             t.draw(&mesh, &GouraudVs { mvp }, &GouraudFs, &state)

@@ -210,13 +210,9 @@ pub fn overdraw_counts(scene: &Scene<'_>) -> Result<Vec<u32>, String> {
     let mut fb = FrameBuffer::<Rgb888>::new(w, h);
     r.render(&mut fb, |tile| {
         for (mesh, vs, cull) in &draws {
-            let state = RenderState {
-                cull: *cull,
-                depth: DepthState {
-                    test: DepthTest::Always,
-                    write: false,
-                },
-            };
+            let state = RenderState::DEFAULT
+                .with_cull(*cull)
+                .with_depth(DepthState::new(DepthTest::Always, false));
             tile.draw(mesh, vs, &CountFs, &state);
         }
     })

@@ -254,13 +254,9 @@ impl FixelCore {
         let vs = TransformVs {
             mvp: s1_mvp(k, W, H).expect("S1 matrix"),
         };
-        let state = RenderState {
-            cull: CullMode::Back,
-            depth: DepthState {
-                test: DepthTest::Always,
-                write: false,
-            },
-        };
+        let state = RenderState::DEFAULT
+            .with_cull(CullMode::Back)
+            .with_depth(DepthState::new(DepthTest::Always, false));
         let mut counts = FrameBuffer::<Rgb888>::new(W, H);
         r.render(&mut counts, |t| t.draw(&mesh, &vs, &CountFs, &state))
             .expect("S1 renders");

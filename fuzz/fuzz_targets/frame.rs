@@ -86,13 +86,11 @@ fn matrix(m: &Matrix) -> Result<Mat4, MatrixError> {
 }
 
 fn state(d: &Draw) -> RenderState {
-    RenderState {
-        cull: [CullMode::None, CullMode::Back, CullMode::Front][d.cull as usize % 3],
-        depth: DepthState {
-            test: [DepthTest::Less, DepthTest::LessEqual, DepthTest::Always][d.test as usize % 3],
-            write: d.write,
-        },
-    }
+    let cull = [CullMode::None, CullMode::Back, CullMode::Front][d.cull as usize % 3];
+    let test = [DepthTest::Less, DepthTest::LessEqual, DepthTest::Always][d.test as usize % 3];
+    RenderState::DEFAULT
+        .with_cull(cull)
+        .with_depth(DepthState::new(test, d.write))
 }
 
 fn render<D: DepthFormat>(

@@ -49,13 +49,7 @@ fn render(
     let ids: Vec<Vec3> = (0..3).map(|i| Vec3::from_bits(i, 0, 0)).collect();
     let tris = [[0u32, 1, 2]];
     let mesh = Mesh::new(&ids, Indices::U32(&tris)).unwrap();
-    let state = RenderState {
-        cull,
-        depth: DepthState {
-            test: DepthTest::Always,
-            write: false,
-        },
-    };
+    let state = RenderState::DEFAULT.with_cull(cull).with_depth(DepthState::new(DepthTest::Always, false));
     let mut target = StrictTarget::<Probe>::new(vp.width(), vp.height());
     r.render(&mut target, |t| {
         t.draw(&mesh, &VTable(table), &Record, &state)

@@ -25,12 +25,60 @@ use crate::pipeline::{
 };
 
 /// Per-draw state: face culling and the depth test.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+///
+/// Built from [`RenderState::DEFAULT`] (back faces culled, [`DepthState::DEFAULT`]) with the
+/// `with_` methods, in `const` context too:
+///
+/// ```
+/// use fixel::pipeline::{CullMode, DepthState, DepthTest, RenderState};
+/// const GLASS: RenderState = RenderState::DEFAULT
+///     .with_cull(CullMode::None)
+///     .with_depth(DepthState::DEFAULT.with_write(false));
+/// assert_eq!(GLASS.cull(), CullMode::None);
+/// assert_eq!((GLASS.depth().test(), GLASS.depth().write()), (DepthTest::Less, false));
+/// assert_eq!(RenderState::default(), RenderState::DEFAULT);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RenderState {
-    /// Which faces to discard.
-    pub cull: CullMode,
-    /// Depth test and write.
-    pub depth: DepthState,
+    pub(crate) cull: CullMode,
+    pub(crate) depth: DepthState,
+}
+
+impl RenderState {
+    /// Back faces culled ([`CullMode::Back`]), depth tested with [`DepthTest::Less`] and
+    /// written.
+    pub const DEFAULT: RenderState = RenderState {
+        cull: CullMode::Back,
+        depth: DepthState::DEFAULT,
+    };
+
+    /// This state with cull mode `cull`.
+    #[must_use]
+    pub const fn with_cull(self, cull: CullMode) -> RenderState {
+        RenderState { cull, ..self }
+    }
+
+    /// This state with depth test and write `depth`.
+    #[must_use]
+    pub const fn with_depth(self, depth: DepthState) -> RenderState {
+        RenderState { depth, ..self }
+    }
+
+    /// Which faces are discarded.
+    pub const fn cull(&self) -> CullMode {
+        self.cull
+    }
+
+    /// The depth test and write.
+    pub const fn depth(&self) -> DepthState {
+        self.depth
+    }
+}
+
+impl Default for RenderState {
+    fn default() -> Self {
+        RenderState::DEFAULT
+    }
 }
 
 /// Why caller storage for a draw's per-frame data was refused.

@@ -198,20 +198,57 @@ pub enum DepthTest {
 }
 
 /// Depth test and write mask for a draw.
+///
+/// ```
+/// use fixel::pipeline::{DepthState, DepthTest};
+/// // Transparent surfaces: tested against the opaque ones, but not written.
+/// let glass = DepthState::DEFAULT.with_write(false);
+/// assert_eq!(glass, DepthState::new(DepthTest::Less, false));
+/// let overlay = DepthState::new(DepthTest::Always, false);
+/// assert_eq!((overlay.test(), overlay.write()), (DepthTest::Always, false));
+/// assert_eq!(DepthState::default(), DepthState::DEFAULT);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DepthState {
+    pub(crate) test: DepthTest,
+    pub(crate) write: bool,
+}
+
+impl DepthState {
+    /// [`DepthTest::Less`], passing fragments write their depth.
+    pub const DEFAULT: DepthState = DepthState::new(DepthTest::Less, true);
+
+    /// Comparison `test`; passing fragments write their depth when `write` is true.
+    pub const fn new(test: DepthTest, write: bool) -> DepthState {
+        DepthState { test, write }
+    }
+
+    /// This state with comparison `test`.
+    #[must_use]
+    pub const fn with_test(self, test: DepthTest) -> DepthState {
+        DepthState { test, ..self }
+    }
+
+    /// This state with depth writes on (`true`) or off.
+    #[must_use]
+    pub const fn with_write(self, write: bool) -> DepthState {
+        DepthState { write, ..self }
+    }
+
     /// The comparison.
-    pub test: DepthTest,
+    pub const fn test(&self) -> DepthTest {
+        self.test
+    }
+
     /// Whether passing fragments write their depth.
-    pub write: bool,
+    pub const fn write(&self) -> bool {
+        self.write
+    }
 }
 
 impl Default for DepthState {
     fn default() -> Self {
-        DepthState {
-            test: DepthTest::Less,
-            write: true,
-        }
+        DepthState::DEFAULT
     }
 }
 

@@ -64,7 +64,7 @@ impl_blend!(Rgb555, Bgr555, Rgb565, Bgr565, Rgb666, Bgr666, Rgb888, Bgr888);
 ///
 /// Draw transparent triangles after the opaque ones, back to front through a [`SortedMesh`](crate::order::SortedMesh),
 /// with the depth test on and depth writes off
-/// (`DepthState { test: DepthTest::Less, write: false }`): opaque surfaces in front hide them,
+/// (`DepthState::new(DepthTest::Less, false)`): opaque surfaces in front hide them,
 /// and they never hide each other.
 ///
 /// ```

@@ -207,10 +207,7 @@ where
         transforms,
         lighting: scene.lighting,
     };
-    let state = RenderState {
-        cull: CullMode::Back,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::Back);
     renderer
         .render(target, |band| band.draw(&MESH, &vs, &scene.fs, &state))
         .map_err(FrameError::Display)

@@ -259,10 +259,7 @@ fn quad_frame(
     let band = Size::new(S2_WIDTH, S2_BAND_HEIGHT);
     let (color, depth) = (&mut *bufs.color, &mut *bufs.depth);
     let mut r = Renderer::<Rgb565, Depth16>::new(s2_viewport()?, band, color, depth).ok()?;
-    let state = RenderState {
-        cull: CullMode::None,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
     let mut sink = sink::CountingSink::default();
     let t0 = cx.clock.now();
     let done = match variant {

@@ -60,7 +60,7 @@
 //! let vs = PhongVs { transforms };
 //! let fs = PerspectiveFs::<_, Exact>::new(PhongFs { lighting });
 //! let mut fb = fixel::host::FrameBuffer::<Rgb888>::new(64, 64);
-//! let state = RenderState { cull: CullMode::Back, ..RenderState::default() };
+//! let state = RenderState::DEFAULT.with_cull(CullMode::Back);
 //! renderer.render(&mut fb, |tile| tile.draw(&sphere, &vs, &fs, &state)).unwrap();
 //! // The light comes from the upper right front: that side is bright, the lower left dark.
 //! let (lit, dark) = (fb.get(40, 22).unwrap(), fb.get(16, 46).unwrap());

@@ -137,13 +137,9 @@ pub fn render_probe<const N: usize, D: DepthFormat>(
 
 /// Depth test Always without writes: coverage only.
 pub fn always(cull: CullMode) -> RenderState {
-    RenderState {
-        cull,
-        depth: DepthState {
-            test: DepthTest::Always,
-            write: false,
-        },
-    }
+    RenderState::DEFAULT
+        .with_cull(cull)
+        .with_depth(DepthState::new(DepthTest::Always, false))
 }
 
 // ---------------------------------------------------------------------------------------------

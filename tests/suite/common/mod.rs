@@ -124,13 +124,9 @@ impl VertexShader<0> for ClipTable<'_> {
 
 /// Depth test off (always pass, no write), so coverage is all that is measured.
 pub fn coverage_state(cull: CullMode) -> RenderState {
-    RenderState {
-        cull,
-        depth: DepthState {
-            test: DepthTest::Always,
-            write: false,
-        },
-    }
+    RenderState::DEFAULT
+        .with_cull(cull)
+        .with_depth(DepthState::new(DepthTest::Always, false))
 }
 
 /// Renders `src` in white on black through a [`StrictTarget`] (which fails on overdraw,

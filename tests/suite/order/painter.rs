@@ -72,10 +72,7 @@ fn s1_frames(cull: CullMode) -> (Vec<Rgb888>, Vec<Rgb888>, Vec<Vec<Rgb888>>) {
     };
     let mut cache = vec![PostVertex::<3>::EMPTY; mesh.vertex_count()];
     let shaded = ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).unwrap();
-    let state = RenderState {
-        cull,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(cull);
     let (zbuf, _) = render::<Depth16>(S1, S1, |t| t.draw_source(&shaded, &GouraudFs, &state));
     let (unsorted, _) = render::<NoDepth>(S1, S1, |t| t.draw_source(&shaded, &GouraudFs, &state));
     let sorted = KEYS
@@ -197,10 +194,7 @@ impl Scene {
         };
         let mut cache = vec![PostVertex::<3>::EMPTY; mesh.vertex_count()];
         let shaded = ShadedMesh::shade(&vp, &mesh, &vs, &mut cache).unwrap();
-        let state = RenderState {
-            cull: CullMode::None,
-            ..RenderState::default()
-        };
+        let state = RenderState::DEFAULT.with_cull(CullMode::None);
         let (zbuf, _) = render::<Depth16>(SCREEN, SCREEN, |t| {
             t.draw_source(&shaded, &GouraudFs, &state)
         });

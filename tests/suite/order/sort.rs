@@ -233,10 +233,7 @@ fn clipped_triangles_are_kept_with_clamped_depth() {
         assert_eq!(s.entries()[0].key(), want, "{key:?}");
     }
     let s = SortedMesh::sort(&vp, &src, CullMode::Back, DepthKey::Centroid, &mut entries).unwrap();
-    let state = RenderState {
-        cull: CullMode::None,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
     let fs = ConstantColor(Rgb888::WHITE);
     let (zbuf, _, zs) = render(SCREEN, 64, |t| t.draw_source(&src, &fs, &state));
     let n = SCREEN.0 as usize * 16;
@@ -412,13 +409,9 @@ fn sorted_binned_mesh_draws_the_same_image_with_fewer_visits() {
 // ---- Transparency ------------------------------------------------------------------------------
 
 /// Depth test on, depth writes off: the state for transparent draws.
-const GLASS: RenderState = RenderState {
-    cull: CullMode::None,
-    depth: DepthState {
-        test: DepthTest::Less,
-        write: false,
-    },
-};
+const GLASS: RenderState = RenderState::DEFAULT
+    .with_cull(CullMode::None)
+    .with_depth(DepthState::new(DepthTest::Less, false));
 
 const BACKGROUND: Rgb888 = Rgb888::new(200, 40, 10);
 
@@ -578,13 +571,9 @@ fn overlapping_panes_blend_far_first_in_either_mesh_order() {
     assert_eq!(frame([far, near], false), far_first);
 }
 
-const OPAQUE: RenderState = RenderState {
-    cull: CullMode::None,
-    depth: DepthState {
-        test: DepthTest::Less,
-        write: true,
-    },
-};
+const OPAQUE: RenderState = RenderState::DEFAULT
+    .with_cull(CullMode::None)
+    .with_depth(DepthState::new(DepthTest::Less, true));
 
 /// Depth test on for transparent draws: a pane behind an opaque quad is hidden there, and
 /// blends elsewhere.

@@ -29,10 +29,7 @@ fn render(
 
 #[test]
 fn s1_given_in_clip_space_draws_the_pixels_of_the_mesh_path() {
-    let state = RenderState {
-        cull: CullMode::Back,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::Back);
     let mesh = sphere_mesh().unwrap();
     for k in [0, 37, 150] {
         let vs = GouraudVs {

@@ -99,10 +99,7 @@ fn cull_mode_through_the_mesh_path() {
         let mut r = Renderer::<Rgb888, Depth16>::new(vp, Size::new(64, 64), &mut color, &mut depth)
             .unwrap();
         let mut fb = FrameBuffer::<Rgb888>::new(64, 64);
-        let state = RenderState {
-            cull: mode,
-            ..RenderState::default()
-        };
+        let state = RenderState::DEFAULT.with_cull(mode);
         let vs = TransformVs {
             mvp: Mat4::IDENTITY,
         };
@@ -174,10 +171,7 @@ fn s1_front_and_back_faces_split_the_sphere() {
         )
         .unwrap();
         let mut fb = FrameBuffer::<Rgb888>::new(320, 240);
-        let state = RenderState {
-            cull: mode,
-            ..RenderState::default()
-        };
+        let state = RenderState::DEFAULT.with_cull(mode);
         r.render(&mut fb, |t| {
             t.draw(&mesh, &vs, &ConstantColor(Rgb888::WHITE), &state)
         })

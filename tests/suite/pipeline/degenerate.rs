@@ -278,10 +278,7 @@ fn vertices_the_shader_cannot_represent_reject_the_triangle() {
     let mut r =
         Renderer::<Rgb888, Depth16>::new(vp, Size::new(32, 32), &mut color, &mut depth).unwrap();
     let mut st = StrictTarget::<Rgb888>::new(32, 32);
-    let state = RenderState {
-        cull: CullMode::None,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
     let fs = ConstantColor(Rgb888::WHITE);
     r.render(&mut st, |t| {
         t.draw(&mesh, &TransformVs { mvp }, &fs, &state)

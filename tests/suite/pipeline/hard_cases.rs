@@ -366,10 +366,7 @@ fn vertex_exactly_on_the_near_plane_is_not_clipped() {
         (64, 48),
         &vs,
         &[[0, 1, 2]],
-        &RenderState {
-            cull: CullMode::None,
-            ..Default::default()
-        },
+        &RenderState::DEFAULT.with_cull(CullMode::None),
     );
     assert_eq!(f.stats.triangles_clipped, 0);
     // The pixel centre nearest the vertex on the near plane stores 854 (of 65535), the only

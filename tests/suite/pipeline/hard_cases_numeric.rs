@@ -65,10 +65,7 @@ fn nearer_wins(z: f64, d: f64) -> f64 {
         (96, 64),
         &verts,
         &tris,
-        &RenderState {
-            cull: CullMode::None,
-            ..Default::default()
-        },
+        &RenderState::DEFAULT.with_cull(CullMode::None),
     );
     assert!(f.px.iter().all(|p| p.hit), "the planes cover the screen");
     f.px.iter().filter(|p| p.v[0] == 1 << 16).count() as f64 / scr.pixels() as f64
@@ -115,10 +112,7 @@ where
     D::Stored: Into<u64>,
 {
     let pieces = pipeline_pieces(scr, tri);
-    let state = RenderState {
-        cull: CullMode::None,
-        ..Default::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
     let f = render_probe::<N, D>(scr, (scr.w, scr.h), &tri, &[[0, 1, 2]], &state);
     let want = pieces_cover(scr, &pieces, CullMode::None);
     assert_eq!(

@@ -150,7 +150,7 @@ proptest! {
         prop_assume!(snapped_polygon_is_simple(scr, &tri.map(|t| t.0)));
         let pieces = pipeline_pieces(scr, tri);
         prop_assert!(pieces_cover(scr, &pieces, CullMode::None).iter().all(|&h| h <= 1));
-        let state = RenderState { cull: CullMode::None, ..Default::default() };
+        let state = RenderState::DEFAULT.with_cull(CullMode::None);
         let f16 = render_probe::<3, Depth16>(scr, (scr.w, scr.h), &tri, &[[0, 1, 2]], &state);
         let f32_ = render_probe::<3, Depth32>(scr, (scr.w, scr.h), &tri, &[[0, 1, 2]], &state);
         prop_assert_eq!(f16.hits(), pieces_cover(scr, &pieces, CullMode::None));
@@ -176,7 +176,7 @@ proptest! {
         let verts: Vec<(Clip, [i32; 3])> = vs.iter().map(|v| vertex(scr, v, 0)).collect();
         let n = verts.len() as u32;
         let tris: Vec<[u32; 3]> = (0..n).map(|i| [i, (i + 1) % n, (i * 7 + 2) % n]).collect();
-        let state = RenderState { cull, ..Default::default() };
+        let state = RenderState::DEFAULT.with_cull(cull);
         let full = render_probe::<3, Depth16>(scr, (scr.w, scr.h), &verts, &tris, &state);
         let full32 = render_probe::<3, Depth32>(scr, (scr.w, scr.h), &verts, &tris, &state);
         for t in tiles {

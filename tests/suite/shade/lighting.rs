@@ -192,10 +192,7 @@ where
     let mut r =
         Renderer::<Rgb888, Depth16>::new(vp, Size::new(w, h), &mut color, &mut depth).unwrap();
     let mut fb = FrameBuffer::<Rgb888>::new(w, h);
-    let state = RenderState {
-        cull,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(cull);
     r.render(&mut fb, |tile| tile.draw(mesh, vs, fs, &state))
         .unwrap();
     (fb, *r.stats())

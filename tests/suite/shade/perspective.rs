@@ -94,10 +94,7 @@ fn render<M: PerspectiveMode>() -> FrameBuffer<Rgb888> {
     let mut r =
         Renderer::<Rgb888, Depth16>::new(vp, Size::new(W, 16), &mut color, &mut depth).unwrap();
     let mut fb = FrameBuffer::new(W, H);
-    let state = RenderState {
-        cull: CullMode::None,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
     r.render(&mut fb, |t| t.draw(&mesh, &vs, &fs, &state))
         .unwrap();
     fb
@@ -114,10 +111,7 @@ fn coverage() -> Vec<bool> {
     let mut r =
         Renderer::<Rgb888, Depth16>::new(vp, Size::new(W, H), &mut color, &mut depth).unwrap();
     let mut fb = FrameBuffer::new(W, H);
-    let state = RenderState {
-        cull: CullMode::None,
-        ..RenderState::default()
-    };
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
     r.render(&mut fb, |t| {
         t.draw(&mesh, &vs, &ConstantColor(Rgb888::WHITE), &state)
     })
