@@ -281,7 +281,7 @@ fn clipped<const N: usize, D, Src, F, C>(
         let _ = xy.push((p.x, p.y));
         let _ = screen.push(p);
     }
-    for [a, b, c] in crate::pipeline::clip::triangulate(&xy) {
+    for &[a, b, c] in &crate::pipeline::clip::triangulate(&xy) {
         let (Some(a), Some(b), Some(c)) = (
             screen.get(a as usize),
             screen.get(b as usize),

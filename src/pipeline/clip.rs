@@ -34,8 +34,59 @@ use heapless::Vec;
 /// Largest polygon the clipper can produce: a triangle cut by the seven clip planes.
 pub const MAX_POLYGON: usize = 3 + 7;
 
-/// A clipped polygon.
-pub type Polygon<const N: usize> = Vec<ClipVertex<N>, MAX_POLYGON>;
+/// A clipped polygon: at most [`MAX_POLYGON`] vertices in order, or none. It reads as a
+/// slice of [`ClipVertex`]es (`len`, `iter`, indexing).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Polygon<const N: usize>(Vec<ClipVertex<N>, MAX_POLYGON>);
+
+impl<const N: usize> Polygon<N> {
+    /// The vertices.
+    pub fn as_slice(&self) -> &[ClipVertex<N>] {
+        &self.0
+    }
+}
+
+impl<const N: usize> core::ops::Deref for Polygon<N> {
+    type Target = [ClipVertex<N>];
+    fn deref(&self) -> &[ClipVertex<N>] {
+        &self.0
+    }
+}
+
+impl<'p, const N: usize> IntoIterator for &'p Polygon<N> {
+    type Item = &'p ClipVertex<N>;
+    type IntoIter = core::slice::Iter<'p, ClipVertex<N>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+/// The triangles of a polygon from [`triangulate`]: at most `MAX_POLYGON - 2` index triples
+/// into its vertices. It reads as a slice of triples.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Triangulation(Vec<[u8; 3], { MAX_POLYGON - 2 }>);
+
+impl Triangulation {
+    /// The index triples.
+    pub fn as_slice(&self) -> &[[u8; 3]] {
+        &self.0
+    }
+}
+
+impl core::ops::Deref for Triangulation {
+    type Target = [[u8; 3]];
+    fn deref(&self) -> &[[u8; 3]] {
+        &self.0
+    }
+}
+
+impl<'t> IntoIterator for &'t Triangulation {
+    type Item = &'t [u8; 3];
+    type IntoIter = core::slice::Iter<'t, [u8; 3]>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
 
 #[derive(Clone, Copy)]
 enum Plane {
@@ -166,12 +217,12 @@ pub fn clip_triangle<const N: usize>(
     planes: u16,
 ) -> Polygon<N> {
     let (kx, ky) = viewport.guard_band();
-    let mut poly: Polygon<N> = Vec::new();
+    let mut poly: Vec<ClipVertex<N>, MAX_POLYGON> = Vec::new();
     for v in tri {
         // Capacity is MAX_POLYGON >= 3.
         let _ = poly.push(v);
     }
-    let mut next: Polygon<N> = Vec::new();
+    let mut next: Vec<ClipVertex<N>, MAX_POLYGON> = Vec::new();
     for (bit, plane) in PLANES {
         if planes & bit == 0 || poly.is_empty() {
             continue;
@@ -214,7 +265,7 @@ pub fn clip_triangle<const N: usize>(
         }
         v.position = crate::math::Vec4::from_bits(p[0], p[1], p[2], p[3]);
     }
-    poly
+    Polygon(poly)
 }
 
 /// Triangulates a clipped polygon after snapping.
@@ -231,11 +282,11 @@ pub fn clip_triangle<const N: usize>(
 /// vertex moved across a nearly collinear edge, which takes vertices within a sub-pixel unit of
 /// another edge) has no exact answer; when no ear is left the rest falls back to the fan, whose
 /// pieces can then overlap by less than one sub-pixel unit's width.
-pub fn triangulate(xy: &[(i32, i32)]) -> Vec<[u8; 3], { MAX_POLYGON - 2 }> {
+pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
     let mut out = Vec::new();
     let n = xy.len().min(MAX_POLYGON);
     if n < 3 {
-        return out;
+        return Triangulation(out);
     }
     let cross = |o: usize, a: usize, b: usize| -> i64 {
         let (ox, oy) = (xy[o].0 as i64, xy[o].1 as i64);
@@ -287,7 +338,7 @@ pub fn triangulate(xy: &[(i32, i32)]) -> Vec<[u8; 3], { MAX_POLYGON - 2 }> {
     for k in 1..idx.len() - 1 {
         let _ = out.push([idx[0], idx[k], idx[k + 1]]);
     }
-    out
+    Triangulation(out)
 }
 
 #[cfg(test)]
