@@ -20,8 +20,9 @@
 //! | host (`std`) | `host` | frame buffers, PNG, assets, the `f64` reference renderer and error metrics |
 //!
 //! The benchmark scenes of `docs/scenes.md` are the `scenes` module, behind the `scenes`
-//! feature: they are fixtures for tests, benchmarks and firmware images, not part of the
-//! rendering API.
+//! feature: fixtures for the benchmarks and firmware images, not API. Nothing else in the crate
+//! (with or without `std`) uses them; programs build their meshes with [`mesh::generate`] and
+//! their cameras with [`math::Mat4F`].
 //!
 //! ## The pipeline
 //!
@@ -49,23 +50,38 @@
 //!
 //! ## Example
 //!
+//! A cube generated at compile time, seen through a perspective camera, drawn white in 64x16
+//! bands:
+//!
 //! ```
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
+//! use fixel::math::Mat4F;
+//! use fixel::mesh::generate::{Cube, MeshArrays, Shape};
+//! use fixel::mesh::{Indices, Mesh};
 //! use fixel::pipeline::{Depth16, RenderState, Renderer, SubPixelBits, Viewport};
 //! use fixel::shade::{ConstantColor, TransformVs};
 //! use fixel::host::FrameBuffer;
+//!
+//! static CUBE: MeshArrays<24, 12> = match MeshArrays::generate(&Shape::Cube(Cube::DEFAULT)) {
+//!     Ok(m) => m,
+//!     Err(_) => panic!("a valid cube"),
+//! };
+//! let cube = Mesh::new(&CUBE.positions, Indices::U16(&CUBE.indices)).unwrap();
+//! let projection = Mat4F::perspective(1.0, 64.0 / 48.0, 0.1, 10.0).unwrap();
+//! let camera = Mat4F::look_at([1.5, 1.2, 2.5], [0.0; 3], [0.0, 1.0, 0.0]).unwrap();
+//! let mvp = projection.mul(&camera).to_fixed().unwrap();
 //!
 //! let vp = Viewport::new(64, 48, SubPixelBits::DEFAULT).unwrap();
 //! let mut color = [Rgb888::BLACK; 64 * 16];
 //! let mut depth = [0u16; 64 * 16];
 //! let mut renderer = Renderer::<Rgb888, Depth16>::new(vp, Size::new(64, 16), &mut color, &mut depth).unwrap();
-//! let sphere = fixel::scenes::sphere_mesh().unwrap();
-//! let mvp = fixel::scenes::s1_mvp(0, 64, 48).unwrap();
 //! let mut fb = FrameBuffer::<Rgb888>::new(64, 48);
 //! renderer
-//!     .render(&mut fb, |tile| tile.draw(&sphere, &TransformVs { mvp }, &ConstantColor(Rgb888::WHITE), &RenderState::default()))
+//!     .render(&mut fb, |tile| tile.draw(&cube, &TransformVs { mvp }, &ConstantColor(Rgb888::WHITE), &RenderState::DEFAULT))
 //!     .unwrap();
-//! assert!(renderer.stats().fragments_passed > 1000);
+//! assert_eq!(fb.get(32, 24), Some(Rgb888::WHITE));
+//! assert_eq!(fb.get(0, 0), Some(Rgb888::BLACK));
+//! assert_eq!(renderer.stats().tiles_flushed, 3); // three 64x16 bands
 //! ```
 #![no_std]
 #![forbid(unsafe_code)]
