@@ -34,7 +34,7 @@ pub mod vertex;
 pub mod viewport;
 
 pub use assemble::{DrawError, RenderState};
-pub use bin::{BinnedMesh, TriangleBin};
+pub use bin::{BinnedMesh, CompactBinnedMesh, TriangleBin};
 pub use clip_space::{ClipSpaceError, ClipSpaceMesh};
 pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
 pub use double_band::{Blocking, DoubleBandRenderer, TileTransfer, TransferError};
@@ -42,5 +42,7 @@ pub use raster::CullMode;
 pub use shader::{ClipVertex, FragmentShader, VertexShader};
 pub use stats::Stats;
 pub use tile::{ConfigError, RenderError, Renderer, Tile};
-pub use vertex::{OnTheFly, PostVertex, ShadedMesh, TriangleOrder, VertexSource};
+pub use vertex::{
+    CachedOnTheFly, OnTheFly, PostVertex, ShadedMesh, TriangleOrder, VertexCache, VertexSource,
+};
 pub use viewport::{SubPixelBits, Viewport, ViewportError};

@@ -24,12 +24,23 @@
 //! defaults forward to the inner source too. Adapters stack (a `SortedMesh` over a
 //! `BinnedMesh` over a `ShadedMesh`), and the forwarding is `#[inline(always)]`, so an adapter
 //! costs nothing per vertex.
+//!
+//! # Caching a few vertices
+//!
+//! [`CachedOnTheFly`] sits between the two sources: it shades on the fly, but keeps the last
+//! `K` vertices it shaded in a direct-mapped [`VertexCache`] (vertex `i` in slot `i mod K`,
+//! `4 + size_of::<PostVertex<N>>()` bytes per slot: 20 with no varyings). A mesh whose triangles
+//! are ordered so that neighbours share vertices (rings or strips, like the S1 sphere) then
+//! shades most vertices once per pass over its triangles instead of once per triangle, in RAM
+//! that does not grow with the mesh. A cached vertex is the same value the shader computes
+//! again, so the output is the same bits.
 
 use crate::mesh::Mesh;
 use crate::pipeline::raster::CullMode;
 use crate::pipeline::shader::{ClipVertex, VertexShader};
 use crate::pipeline::viewport::{Outcode, ScreenVertex, Viewport};
 use crate::pipeline::DrawError;
+use core::cell::Cell;
 use core::ops::Range;
 
 /// A vertex after the vertex stage, as primitive assembly needs it in the common case: the
@@ -379,5 +390,139 @@ impl<S: VertexShader<N>, const N: usize> VertexSource<N> for ShadedMesh<'_, '_, 
                 f([&a, &b, &c])
             }
         }
+    }
+}
+
+/// Storage of [`CachedOnTheFly`]: `K` slots (a power of two), each a vertex index and its
+/// post-transform vertex, `4 + size_of::<PostVertex<N>>()` bytes (20 with no varyings, so
+/// 1,280 bytes for `K = 64`).
+///
+/// Interior mutability ([`Cell`]): a vertex source is read through `&self`.
+pub struct VertexCache<const N: usize, const K: usize> {
+    /// The vertex index in each slot; `u32::MAX` for an empty slot (no mesh has that many
+    /// vertices: they are addressed by `u32` indices below it).
+    tags: [Cell<u32>; K],
+    slots: [Cell<PostVertex<N>>; K],
+}
+
+impl<const N: usize, const K: usize> VertexCache<N, K> {
+    const POWER_OF_TWO: () = assert!(K.is_power_of_two(), "K must be a power of two");
+
+    /// An empty cache.
+    pub const fn new() -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::POWER_OF_TWO;
+        VertexCache {
+            tags: [const { Cell::new(u32::MAX) }; K],
+            slots: [const { Cell::new(PostVertex::<N>::EMPTY) }; K],
+        }
+    }
+
+    /// Empties every slot.
+    fn clear(&mut self) {
+        for t in &mut self.tags {
+            *t.get_mut() = u32::MAX;
+        }
+    }
+}
+
+impl<const N: usize, const K: usize> Default for VertexCache<N, K> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize, const K: usize> core::fmt::Debug for VertexCache<N, K> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("VertexCache")
+            .field("slots", &K)
+            .finish_non_exhaustive()
+    }
+}
+
+/// [`OnTheFly`] with a [`VertexCache`] of the last `K` vertices shaded (module docs, "Caching
+/// a few vertices"): the same vertices, so the same bits, in `K` slots of RAM instead of one
+/// per mesh vertex.
+///
+/// ```
+/// use fixel::pipeline::{CachedOnTheFly, OnTheFly, SubPixelBits, VertexCache, VertexSource, Viewport};
+/// use fixel::shade::TransformVs;
+/// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
+/// let mesh = fixel::scenes::sphere_mesh().unwrap();
+/// let vs = TransformVs { mvp: fixel::scenes::s1_mvp(0, 240, 240).unwrap() };
+/// let mut cache = VertexCache::<0, 64>::new();
+/// let cached = CachedOnTheFly::new(&mesh, &vs, &mut cache);
+/// let plain = OnTheFly { mesh: &mesh, shader: &vs };
+/// for t in 0..1984 {
+///     let idx = VertexSource::<0>::triangle(&cached, t).unwrap();
+///     for i in idx {
+///         assert_eq!(cached.vertex(&vp, i), plain.vertex(&vp, i));
+///     }
+/// }
+/// // The sphere's triangles go ring by ring: most fetches hit.
+/// assert!(cached.misses() < 1100, "{}", cached.misses());
+/// ```
+pub struct CachedOnTheFly<'c, 'm, 'a, S, const N: usize, const K: usize> {
+    src: OnTheFly<'m, 'a, S>,
+    cache: &'c VertexCache<N, K>,
+    misses: Cell<u32>,
+}
+
+impl<S, const N: usize, const K: usize> core::fmt::Debug for CachedOnTheFly<'_, '_, '_, S, N, K> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("CachedOnTheFly")
+            .field("mesh", self.src.mesh)
+            .field("slots", &K)
+            .field("misses", &self.misses.get())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'c, 'm, 'a, S, const N: usize, const K: usize> CachedOnTheFly<'c, 'm, 'a, S, N, K> {
+    /// `mesh` shaded by `shader`, through `cache` (emptied here: its vertices may be another
+    /// shader's).
+    pub fn new(mesh: &'m Mesh<'a>, shader: &'m S, cache: &'c mut VertexCache<N, K>) -> Self {
+        cache.clear();
+        CachedOnTheFly {
+            src: OnTheFly { mesh, shader },
+            cache,
+            misses: Cell::new(0),
+        }
+    }
+
+    /// Vertices shaded so far (fetches that missed the cache), saturating.
+    pub fn misses(&self) -> u32 {
+        self.misses.get()
+    }
+}
+
+impl<S: VertexShader<N>, const N: usize, const K: usize> VertexSource<N>
+    for CachedOnTheFly<'_, '_, '_, S, N, K>
+{
+    fn triangle_count(&self) -> usize {
+        self.src.mesh.triangle_count()
+    }
+    #[inline]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.src.mesh.triangle(t)
+    }
+    #[inline(always)]
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        let k = i as usize & (K - 1);
+        let (Some(tag), Some(slot)) = (self.cache.tags.get(k), self.cache.slots.get(k)) else {
+            return self.src.vertex(vp, i);
+        };
+        if tag.get() == i {
+            return slot.get();
+        }
+        let v = self.src.vertex(vp, i);
+        tag.set(i);
+        slot.set(v);
+        self.misses.set(self.misses.get().saturating_add(1));
+        v
+    }
+    #[inline]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.src.clip_vertex(i)
     }
 }

@@ -21,9 +21,10 @@
 //! mps2-an386, 16 MHz on the micro:bit), so one tick is 40 resp. 62.5 instructions; [`clock`]
 //! converts and checks the ratio at start-up against a loop of known length. Stages: "flush" is
 //! the time inside `fill_contiguous` (this harness's sink, not the library); "geometry" is the
-//! per-frame vertex pass of [`Geometry::Cached`] (matrix, `ShadedMesh::shade`, triangle bins),
-//! `n/a` for [`Geometry::PerBand`], which shades vertices per triangle and band; "raster" is
-//! the rest of the frame (band clears, triangle setup, rasterization).
+//! per-frame vertex pass: for [`Geometry::Cached`] matrix, `ShadedMesh::shade` and triangle
+//! bins, for [`Geometry::PerBand`] matrix and the one-byte triangle bins (`CompactBinnedMesh`,
+//! shading through a 64-vertex cache); "raster" is the rest of the frame (band clears,
+//! triangle setup, rasterization, and for [`Geometry::PerBand`] the vertices shaded again).
 //!
 //! Stack: while a frame renders, the harness keeps only [`FrameSink`] and the statistics live
 //! above the library's frames (see `one_frame`); paths, report lines and formatting run before
@@ -43,7 +44,8 @@ use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::prelude::RgbColor;
 use fixel::math::{Mat4, Vec3};
 use fixel::mesh::{Indices, Mesh};
-use fixel::pipeline::{BinnedMesh, OnTheFly, TriangleBin, VertexSource};
+use fixel::pipeline::{BinnedMesh, TriangleBin, VertexSource};
+use fixel::pipeline::{CachedOnTheFly, CompactBinnedMesh, VertexCache};
 use fixel::pipeline::{
     CullMode, Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
 };
@@ -63,8 +65,12 @@ pub use sink::{FlushError, FrameSink, FrameSummary};
 pub const WIDTH: u32 = S2_WIDTH;
 /// Screen height of S2 in pixels.
 pub const HEIGHT: u32 = S2_HEIGHT;
-/// Pixels in one 240x16 band: the size of each of the two band buffers.
+/// Pixels in one 240x16 band (the S2 band): the size of each of the two band buffers of an
+/// image that renders S2's bands as they are (the Cortex-M4). An image may use other band
+/// heights ([`run`]'s `PIXELS`): the frames are the same bits for every tile shape.
 pub const BAND_PIXELS: usize = (S2_WIDTH as usize) * (S2_BAND_HEIGHT as usize);
+/// Slots of the vertex cache of [`Geometry::PerBand`] (20 bytes each with no varyings).
+pub const PER_BAND_CACHE: usize = 64;
 /// The S2 frames measured on the Cortex-M targets (`docs/scenes.md`).
 pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
 
@@ -96,9 +102,11 @@ impl Variant {
 /// How an image gets its post-transform vertices.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Geometry {
-    /// `render_s2_flat/gouraud` without a cache: every vertex is shaded again for every
-    /// triangle and band that uses it, so no RAM per vertex (the Cortex-M0 image). There is no
-    /// separate geometry stage to time.
+    /// No RAM per vertex (the Cortex-M0 image): vertices are shaded on the fly through a
+    /// cache of [`PER_BAND_CACHE`] vertices (`CachedOnTheFly`), and a per-frame pass bins the
+    /// triangles in one byte each (`CompactBinnedMesh`, back faces culled there), timed as
+    /// "geometry". Each band then visits only its triangles and shades again the vertices
+    /// that are not in the cache.
     PerBand,
     /// A per-frame pass shades the 994 vertices into a cache on the stack (16 or 28 bytes
     /// each) and bins the triangles by rows; the bands then read both. Timed as "geometry".
@@ -120,15 +128,17 @@ pub struct Board {
 /// Renders every frame of every variant, prints the report and exits QEMU.
 ///
 /// `CHUNK` is the size in bytes of the stack buffer the sink collects pixels in before each
-/// semihosting write (even, at least 2). `CACHED` selects [`Geometry::Cached`] (else
+/// semihosting write (even, at least 2). `PIXELS` is the size of each band buffer, a whole
+/// number of 240-pixel rows (the bands are `240 x PIXELS / 240`). `CACHED` selects [`Geometry::Cached`] (else
 /// [`Geometry::PerBand`]); it is a const parameter so that an image contains only the path it
 /// runs, and its stack analysis sees only that path.
-pub fn run<const CHUNK: usize, const CACHED: bool>(board: &Board) -> ! {
+pub fn run<const CHUNK: usize, const CACHED: bool, const PIXELS: usize>(board: &Board) -> ! {
+    const { assert!(PIXELS >= WIDTH as usize && PIXELS % WIDTH as usize == 0) };
     // The band buffers are locals of this never-returning function: they live at the top of the
     // stack, so the stack high-water mark below includes them. Everything else runs in
     // out-of-line callees, so that this frame holds little besides the buffers.
-    let mut color = [Rgb565::BLACK; BAND_PIXELS];
-    let mut depth = [0u16; BAND_PIXELS];
+    let mut color = [Rgb565::BLACK; PIXELS];
+    let mut depth = [0u16; PIXELS];
     let painted = stack::paint();
     let ok = all_frames::<CHUNK, CACHED>(board, &mut color, &mut depth);
     finish(
@@ -153,7 +163,7 @@ fn all_frames<const CHUNK: usize, const CACHED: bool>(
     } else {
         Geometry::PerBand
     };
-    banner(board, geometry);
+    banner(board, geometry, color.len());
     let mut ok = clock.calibrate();
     let cx = Context {
         board,
@@ -256,7 +266,7 @@ fn quad_frame(
     let mesh = Mesh::new(&QUAD_POSITIONS, Indices::U16(quad))
         .and_then(|m| m.with_colors(&QUAD_COLORS))
         .ok()?;
-    let band = Size::new(S2_WIDTH, S2_BAND_HEIGHT);
+    let band = Size::new(S2_WIDTH, bufs.rows());
     let (color, depth) = (&mut *bufs.color, &mut *bufs.depth);
     let mut r = Renderer::<Rgb565, Depth16>::new(s2_viewport()?, band, color, depth).ok()?;
     let state = RenderState::DEFAULT.with_cull(CullMode::None);
@@ -299,14 +309,14 @@ fn quad_frame(
 }
 
 #[inline(never)]
-fn banner(board: &Board, geometry: Geometry) {
+fn banner(board: &Board, geometry: Geometry, band_pixels: usize) {
     hprintln!(
         "fixel-fw {} on {}: S2 {}x{}, band {} px, RAM {} bytes, systick {} Hz, geometry {:?}",
         board.name,
         board.machine,
         WIDTH,
         HEIGHT,
-        BAND_PIXELS,
+        band_pixels,
         stack::ram_bytes(),
         board.systick_hz,
         geometry
@@ -394,6 +404,13 @@ struct Bands<'a> {
     depth: &'a mut [u16],
 }
 
+impl Bands<'_> {
+    /// Rows of one band.
+    fn rows(&self) -> u32 {
+        (self.color.len() / WIDTH as usize) as u32
+    }
+}
+
 /// What every frame needs from [`run`].
 struct Context<'a> {
     board: &'a Board,
@@ -430,9 +447,11 @@ fn s2_viewport() -> Option<Viewport> {
     Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelBits::DEFAULT).ok()
 }
 
-/// [`Geometry::PerBand`]: every band shades the vertices its triangles need again.
+/// [`Geometry::PerBand`]: per frame, the one-byte bins through a vertex cache; every band
+/// shades again the vertices of its triangles that are not in the cache.
 ///
-/// The stack is the budget here (16 KB in all on the Cortex-M0, 15 KB of it band buffers), so
+/// The stack is the budget here (16 KB in all on the Cortex-M0, the band buffers, the bins
+/// and the vertex cache most of it), so
 /// a frame runs in two levels: this loop holds the vertex shader, and calls [`set_mvp`] (whose
 /// soft-float temporaries are then not stacked on the renderer's) and [`report`] (whose
 /// formatting is not either); [`per_band_frame`] holds the mesh, the sink and the renderer;
@@ -468,8 +487,9 @@ where
     ok
 }
 
-/// One frame of [`per_band`]. The mesh is validated here, outside the timed part (a program
-/// does that once; here it keeps the mesh off the outer frame).
+/// One frame of [`per_band`]: the bins (timed as geometry, with the matrix), then the bands.
+/// The mesh is validated here, outside the timed part (a program does that once; here it
+/// keeps the mesh off the outer frame); the vertex cache and the bins are on this frame.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn per_band_frame<const CHUNK: usize, const N: usize, VS, FS>(
@@ -484,14 +504,20 @@ where
     VS: VertexShader<N>,
     FS: FragmentShader<N, Rgb565>,
 {
-    let Ok(mesh) = sphere_mesh() else {
+    let (Ok(mesh), Some(vp)) = (sphere_mesh(), s2_viewport()) else {
         return Outcome::default();
     };
-    let src = OnTheFly {
-        mesh: &mesh,
-        shader: vs,
+    let mut cache = VertexCache::<N, PER_BAND_CACHE>::new();
+    let mut bins = [0u8; SPHERE_TRIANGLES];
+    let clock = cx.clock;
+    let t0 = clock.now();
+    let src = CachedOnTheFly::new(&mesh, vs, &mut cache);
+    let Ok(binned) = CompactBinnedMesh::bin(&vp, &src, CullMode::Back, &mut bins) else {
+        return Outcome::default();
     };
-    bands::<CHUNK, N, _, _>(cx, file, before, &src, fs, bufs, u32::MAX)
+    let geometry = clock.now() - t0 + before as u64;
+    let g = clock.insns(geometry) as u32;
+    bands::<CHUNK, N, _, _>(cx, file, geometry as u32, &binned, fs, bufs, g)
 }
 
 /// [`Geometry::Cached`]: per frame, `ShadedMesh::shade` into a cache and `BinnedMesh::bin`
@@ -558,7 +584,7 @@ where
 {
     let clock = cx.clock;
     let mut sink = FrameSink::<CHUNK>::new(clock, file);
-    let band = Size::new(S2_WIDTH, S2_BAND_HEIGHT);
+    let band = Size::new(S2_WIDTH, bufs.rows());
     let (color, depth) = (&mut *bufs.color, &mut *bufs.depth);
     let Some(mut r) =
         s2_viewport().and_then(|vp| Renderer::<Rgb565, Depth16>::new(vp, band, color, depth).ok())

@@ -8,16 +8,18 @@ use fixel_fw_common::{Board, Variant};
 static BOARD: Board = Board {
     name: "m0",
     machine: "microbit",
-    // Flat only: the Gouraud variant's deeper setup frame does not fit beside the 15 KB of
-    // band buffers in the 16 KB of RAM (measured with FIXEL_FW_M0_RAM_KB=32 firmware/run.sh).
+    // Flat only (the frames measured on the Cortex-M0).
     variants: &[Variant::Flat],
     systick_hz: 16_000_000, // HCLK of QEMU's nRF51
 };
 
 #[entry]
 fn main() -> ! {
-    // A small write buffer: the two band buffers already take 15 KB of the 16 KB.
-    fixel_fw_common::run::<64, false>(&BOARD)
+    // 240x8 bands (7,680 bytes for both buffers) leave room in the 16 KB for the one-byte
+    // triangle bins (1,984 bytes) and the 64-vertex cache (1,280 bytes); a small write buffer.
+    // Bands of 240x12 overflow the stack; 240x10 bands take more instructions than 240x8
+    // (their rows straddle the bins' 8-row buckets).
+    fixel_fw_common::run::<64, false, { 240 * 8 }>(&BOARD)
 }
 
 #[exception]

@@ -21,7 +21,7 @@ static BOARD: Board = Board {
 #[entry]
 fn main() -> ! {
     // One 240-pixel row per semihosting write.
-    fixel_fw_common::run::<480, true>(&BOARD)
+    fixel_fw_common::run::<480, true, { fixel_fw_common::BAND_PIXELS }>(&BOARD)
 }
 
 #[exception]

@@ -126,6 +126,84 @@ fn shaded_mesh_cache_renders_the_same_bytes_as_on_the_fly_shading() {
     }
 }
 
+/// One-byte bins over a 64-vertex cache draw the same bytes as shading every vertex of every
+/// triangle on the fly: for every tile shape, with the bins' cull mode and with the others
+/// (which visit every triangle the bins did not rule out for all cull modes).
+#[test]
+fn compact_bins_over_a_vertex_cache_render_the_same_bytes_as_on_the_fly_shading() {
+    use fixel::pipeline::{CachedOnTheFly, CompactBinnedMesh, VertexCache};
+    use fixel::scenes::{s1_mvp, sphere_mesh, SPHERE_TRIANGLES};
+    use fixel::shade::{ConstantColor, TransformVs};
+    let (w, h) = (320, 240);
+    let vp = Viewport::new(w, h, SubPixelBits::DEFAULT).unwrap();
+    let mesh = sphere_mesh().unwrap();
+    let vs = TransformVs {
+        mvp: s1_mvp(0, w, h).unwrap(),
+    };
+    let fs = ConstantColor(Rgb888::new(255, 128, 0));
+    let culls = [CullMode::Back, CullMode::None, CullMode::Front];
+    for draw_cull in culls {
+        let state = RenderState::default().with_cull(draw_cull);
+        let mut fb = FrameBuffer::<Rgb888>::new(w, h);
+        let (mut color, mut depth) = (
+            vec![Rgb888::default(); (w * h) as usize],
+            vec![0u16; (w * h) as usize],
+        );
+        let mut r =
+            Renderer::<Rgb888, Depth16>::new(vp, Size::new(w, h), &mut color, &mut depth).unwrap();
+        r.render(&mut fb, |t| t.draw(&mesh, &vs, &fs, &state))
+            .unwrap();
+        let passed = r.stats().fragments_passed;
+        assert!(passed > 0);
+        for bin_cull in culls {
+            for (tw, th) in [(320, 240), (240, 8), (320, 16), (7, 13), (320, 1)] {
+                let mut cache = VertexCache::<0, 64>::new();
+                let src = CachedOnTheFly::new(&mesh, &vs, &mut cache);
+                let mut bins = vec![0u8; SPHERE_TRIANGLES];
+                let binned = CompactBinnedMesh::bin(&vp, &src, bin_cull, &mut bins).unwrap();
+                let n = (tw * th) as usize;
+                let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
+                let mut r =
+                    Renderer::<Rgb888, Depth16>::new(vp, Size::new(tw, th), &mut color, &mut depth)
+                        .unwrap();
+                let mut st = StrictTarget::<Rgb888>::new(w, h);
+                r.render(&mut st, |t| t.draw_source(&binned, &fs, &state))
+                    .unwrap();
+                let what = format!("draw {draw_cull:?}, bins {bin_cull:?}, {tw}x{th}");
+                assert!(st.frame == fb, "{what}");
+                assert!(st.complete(), "{what}");
+                assert_eq!(r.stats().fragments_passed, passed, "{what}");
+            }
+        }
+    }
+}
+
+/// The bins' storage must hold one byte per triangle.
+#[test]
+fn compact_bins_refuse_short_storage() {
+    use fixel::pipeline::{CompactBinnedMesh, DrawError, OnTheFly};
+    use fixel::scenes::{s1_mvp, sphere_mesh};
+    use fixel::shade::TransformVs;
+    let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
+    let mesh = sphere_mesh().unwrap();
+    let vs = TransformVs {
+        mvp: s1_mvp(0, 240, 240).unwrap(),
+    };
+    let src = OnTheFly {
+        mesh: &mesh,
+        shader: &vs,
+    };
+    let mut bins = [0u8; 100];
+    let e = CompactBinnedMesh::bin::<0>(&vp, &src, CullMode::Back, &mut bins).err();
+    assert_eq!(
+        e,
+        Some(DrawError::CacheTooSmall {
+            needed: 1984,
+            capacity: 100
+        })
+    );
+}
+
 #[test]
 fn tile_flush_uses_fill_solid_only_for_empty_tiles() {
     // A small triangle in the top-left corner: with 16x16 tiles only tile (0, 0) is drawn.
