@@ -1,7 +1,7 @@
 //! The row loop and the pixel loops (module docs of [`crate::pipeline::raster`]: "Spans",
 //! "Pixel kernels").
 
-use super::edge::{clip_span, edge, EdgeInt};
+use super::edge::{clip_span, clip_span_stepped, edge, EdgeInt};
 use super::setup::Triangle;
 use crate::math::Scalar;
 use crate::pipeline::depth::{self, DepthCompare};
@@ -312,13 +312,21 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
     let mut tested = 0u32;
     let mut passed = 0u32;
     let mut row = (ys - tile.y0) as usize * stride + (xs - tile.x0) as usize;
+    // Each edge's boundary on the previous row, where the next row's search starts
+    // (`clip_span_stepped`).
+    let (mut g0, mut g1, mut g2) = (0, 0, 0);
     for _ in ys..ye {
         let (mut lo, mut hi) = (0, n);
-        if clip_span(e0, ex0, n, &mut lo, &mut hi)
-            && clip_span(e1, ex1, n, &mut lo, &mut hi)
-            && clip_span(e2, ex2, n, &mut lo, &mut hi)
-            && lo < hi
-        {
+        let covered = if E::STEPPED {
+            clip_span_stepped(e0, ex0, n, &mut g0, &mut lo, &mut hi)
+                && clip_span_stepped(e1, ex1, n, &mut g1, &mut lo, &mut hi)
+                && clip_span_stepped(e2, ex2, n, &mut g2, &mut lo, &mut hi)
+        } else {
+            clip_span(e0, ex0, n, &mut lo, &mut hi)
+                && clip_span(e1, ex1, n, &mut lo, &mut hi)
+                && clip_span(e2, ex2, n, &mut lo, &mut hi)
+        };
+        if covered && lo < hi {
             tested += (hi - lo) as u32;
             let z = D::mul_add(zr, t.zx, lo);
             let mut v = vr;
