@@ -135,6 +135,36 @@ echo
 echo "| image | variant | frame 0 | frame 50 | frame 100 | frame 150 | flush (f0) | total (f0) | geometry (f0) | shaded px (f0) | insns/shaded px (f0) | raster insns/shaded px (f0) |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 printf '%s' "$INS_ROWS"
+# Speed targets of frame 0 (instructions excluding the flush): absolute, or relative to the
+# image's screen-linear Gouraud frame.
+TARGETS="m4 flat 1400000
+m4 gouraud 2500000
+m4 gouraud-every16 x1.25
+m4 gouraud-exact x1.6
+m0 flat 12000000"
+echo
+echo "Targets for frame 0 (instructions excluding the flush; x: times the image's gouraud frame 0)."
+echo
+echo "| image | variant | frame 0 | target | met |"
+echo "|---|---|---:|---:|---|"
+awk -F'|' -v targets="$TARGETS" '
+  { gsub(/ /, "", $2); gsub(/ /, "", $3); gsub(/ /, "", $4); f0[$2 " " $3] = $4 }
+  END {
+    n = split(targets, t, "\n")
+    for (i = 1; i <= n; i++) {
+      split(t[i], w, " ")
+      key = w[1] " " w[2]
+      if (!(key in f0)) continue
+      goal = w[3]
+      shown = goal
+      if (substr(goal, 1, 1) == "x") {
+        base = f0[w[1] " gouraud"]
+        goal = substr(goal, 2) * base
+        shown = sprintf("%s (%d)", w[3], goal)
+      }
+      printf "| %s | %s | %s | %s | %s |\n", w[1], w[2], f0[key], shown, (f0[key] + 0 <= goal + 0) ? "met" : "**not met**"
+    }
+  }' <<<"$INS_ROWS"
 if [ -n "$LOOP_ROWS" ]; then
   echo
   echo "Pixel loops: a full-screen quad and its left half (same bands, triangles and rows), rendered like S2 into a counting sink; the difference of their instruction counts over the difference of their pixels is the cost per pixel of the raster inner loops alone."
