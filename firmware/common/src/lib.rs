@@ -133,7 +133,7 @@ pub struct Board {
 /// [`Geometry::PerBand`]); it is a const parameter so that an image contains only the path it
 /// runs, and its stack analysis sees only that path.
 pub fn run<const CHUNK: usize, const CACHED: bool, const PIXELS: usize>(board: &Board) -> ! {
-    const { assert!(PIXELS >= WIDTH as usize && PIXELS % WIDTH as usize == 0) };
+    const { assert!(PIXELS >= WIDTH as usize && PIXELS.is_multiple_of(WIDTH as usize)) };
     // The band buffers are locals of this never-returning function: they live at the top of the
     // stack, so the stack high-water mark below includes them. Everything else runs in
     // out-of-line callees, so that this frame holds little besides the buffers.
