@@ -54,6 +54,7 @@
 //! bands:
 //!
 //! ```
+//! # #[cfg(feature = "std")] {
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 //! use fixel::math::Mat4F;
 //! use fixel::mesh::generate::{Cube, MeshArrays, Shape};
@@ -82,8 +83,10 @@
 //! assert_eq!(fb.get(32, 24), Some(Rgb888::WHITE));
 //! assert_eq!(fb.get(0, 0), Some(Rgb888::BLACK));
 //! assert_eq!(renderer.stats().tiles_flushed, 3); // three 64x16 bands
+//! # }
 //! ```
 #![no_std]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 #![deny(missing_debug_implementations)]
@@ -98,14 +101,16 @@ pub mod order;
 pub mod pipeline;
 pub mod scene;
 #[cfg(feature = "scenes")]
+#[cfg_attr(docsrs, doc(cfg(feature = "scenes")))]
 pub mod scenes;
 pub mod shade;
 
 #[cfg(feature = "std")]
+#[cfg_attr(docsrs, doc(cfg(feature = "std")))]
 pub mod host;
 
-/// The README's code blocks, compiled and run as doc tests.
-#[cfg(doctest)]
+/// The README's code blocks, compiled and run as doc tests (they use `host` and `scenes`).
+#[cfg(all(doctest, feature = "std", feature = "scenes"))]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 

@@ -165,6 +165,7 @@ pub struct SortStats {
 /// z-buffer wherever the order is right, with no depth RAM at all.
 ///
 /// ```
+/// # #[cfg(all(feature = "std", feature = "scenes"))] {
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
 /// use fixel::pipeline::{CullMode, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport};
 /// use fixel::shade::{ConstantColor, TransformVs};
@@ -191,6 +192,7 @@ pub struct SortStats {
 /// let fs = ConstantColor(Rgb565::WHITE);
 /// r.render(&mut fb, |tile| tile.draw_source(&sorted, &fs, &RenderState::default())).unwrap();
 /// assert_eq!(r.stats().triangles_in, 6 * s.sorted); // every band visits every entry
+/// # }
 /// ```
 pub struct SortedMesh<'s, 'e, Src> {
     src: &'s Src,

@@ -65,6 +65,7 @@ const BUCKETS: usize = 32;
 /// without bins.
 ///
 /// ```
+/// # #[cfg(feature = "scenes")] {
 /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
 /// use fixel::shade::TransformVs;
 /// use fixel::pipeline::{BinnedMesh, TriangleBin};
@@ -77,6 +78,7 @@ const BUCKETS: usize = 32;
 /// let binned = BinnedMesh::bin(&vp, &shaded, &mut bins).unwrap();
 /// // Back faces and the far side draw nothing: a 240x16 band visits a fraction of the mesh.
 /// # let _ = binned;
+/// # }
 /// ```
 pub struct BinnedMesh<'s, 'b, Src> {
     src: &'s Src,

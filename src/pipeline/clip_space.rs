@@ -16,6 +16,7 @@
 //! not, so no lane can overflow.
 //!
 //! ```
+//! # #[cfg(feature = "std")] {
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 //! use fixel::mesh::Indices;
 //! use fixel::pipeline::{ClipSpaceMesh, ClipVertex, Depth16, RenderState, Renderer, SubPixelBits, Viewport};
@@ -39,6 +40,7 @@
 //! assert_eq!(fb.get(16, 2), Some(Rgb888::BLACK)); // above the apex at y = 0.8
 //! assert!(fb.get(16, 20).unwrap().g() > 0);
 //! assert_eq!(r.stats().triangles_rasterized, 1);
+//! # }
 //! ```
 
 use crate::math::{FloatError, Scalar, Vec4, VARYING_LIMIT_BITS};

@@ -149,6 +149,7 @@ impl DepthFormat for Depth32 {
 /// depth lane is not stepped.
 ///
 /// ```
+/// # #[cfg(feature = "std")] {
 /// use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 /// use fixel::pipeline::{Renderer, SubPixelBits, Viewport};
 /// use fixel::pipeline::NoDepth;
@@ -160,6 +161,7 @@ impl DepthFormat for Depth32 {
 /// let mut fb = fixel::host::FrameBuffer::<Rgb888>::new(32, 32);
 /// r.render(&mut fb, |_| {}).unwrap();
 /// assert_eq!(r.stats().buffer_bytes, 32 * 8 * core::mem::size_of::<Rgb888>()); // colour only
+/// # }
 /// ```
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoDepth;

@@ -33,6 +33,7 @@
 //! Rgb565 with 16-bit depth 23,040 bytes, against 15,360 for the single-buffered renderer.
 //!
 //! ```
+//! # #[cfg(feature = "std")] {
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
 //! use embedded_graphics_core::primitives::Rectangle;
 //! use fixel::pipeline::{Blocking, Depth16, DoubleBandRenderer, SubPixelBits, Viewport};
@@ -49,6 +50,7 @@
 //! r.render(&mut display, |_tile| {}).unwrap();
 //! assert_eq!(r.stats().tiles_flushed, 4);
 //! assert_eq!(display.target().get(31, 31), Some(Rgb565::BLUE));
+//! # }
 //! ```
 
 use crate::pipeline::tile::{render_tile, tile_rect, validate};

@@ -316,6 +316,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
 /// `fill_solid` fills the clipped rows, `fill_contiguous` skips the colours outside the tile.
 ///
 /// ```
+/// # #[cfg(feature = "std")] {
 /// use embedded_graphics::mono_font::{ascii::FONT_6X10, MonoTextStyle};
 /// use embedded_graphics::prelude::*;
 /// use embedded_graphics::primitives::{PrimitiveStyle, Rectangle};
@@ -343,6 +344,7 @@ impl<'b, C: PixelColor + Default, D: DepthFormat> Renderer<'b, C, D> {
 /// assert_eq!(fb.get(11, 9), Some(Rgb565::RED));
 /// assert_eq!(fb.get(12, 9), Some(Rgb565::BLACK));
 /// assert!(fb.pixels()[16 * 48..24 * 48].contains(&Rgb565::WHITE));
+/// # }
 /// ```
 pub struct Tile<'t, C, D: DepthFormat> {
     view: TileView<'t, C, D::Stored>,

@@ -150,6 +150,7 @@ pub trait VertexSource<const N: usize> {
 /// [`VertexSource::skips`] speak of its own indices.
 ///
 /// ```
+/// # #[cfg(feature = "scenes")] {
 /// use core::ops::Range;
 /// use fixel::pipeline::CullMode;
 /// use fixel::shade::TransformVs;
@@ -179,6 +180,7 @@ pub trait VertexSource<const N: usize> {
 /// // A vertex source: the inner source's vertices, its own visit order.
 /// assert_eq!(VertexSource::<0>::triangle_count(&first), 1984);
 /// assert_eq!(VertexSource::<0>::triangle_range(&first, 0, 64, CullMode::Back), 0..100);
+/// # }
 /// ```
 pub trait TriangleOrder<const N: usize> {
     /// The source whose vertices (and, by default, triangles) this one draws.
@@ -309,6 +311,7 @@ impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N
     /// Shades every vertex of `mesh` once into `cache` (at least one entry per vertex).
     ///
     /// ```
+    /// # #[cfg(feature = "scenes")] {
     /// use fixel::pipeline::{PostVertex, ShadedMesh, SubPixelBits, Viewport};
     /// use fixel::shade::TransformVs;
     /// use fixel::pipeline::DrawError;
@@ -322,6 +325,7 @@ impl<'c, 'm, 'a, S: VertexShader<N>, const N: usize> ShadedMesh<'c, 'm, 'a, S, N
     ///     ShadedMesh::shade(&vp, &mesh, &vs, &mut small).err(),
     ///     Some(DrawError::CacheTooSmall { needed: 994, capacity: 10 })
     /// );
+    /// # }
     /// ```
     pub fn shade(
         vp: &Viewport,

@@ -171,6 +171,7 @@ impl Memory {
 /// parts are read through accessors; nothing in a plan can be changed after it is checked.
 ///
 /// ```
+/// # #[cfg(feature = "scenes")] {
 /// use fixel::scene::{Pass, Plan};
 /// let scene = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
 /// let plan = Plan::new(&scene.scene(), 2).unwrap();
@@ -178,6 +179,7 @@ impl Memory {
 /// assert_eq!(plan.memory().shadow_maps, 256 * 256 * 2);
 /// assert_eq!(plan.scene().objects.len(), 4);
 /// println!("{plan}");
+/// # }
 /// ```
 ///
 /// The plan cannot outlive the data of its scene:
@@ -235,6 +237,7 @@ impl<'a> Plan<'a> {
     /// errors, given buffers of the sizes it states.
     ///
     /// ```
+    /// # #[cfg(feature = "scenes")] {
     /// use fixel::math::Mat4F;
     /// use fixel::scene::{Plan, SceneError};
     /// let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
@@ -246,6 +249,7 @@ impl<'a> Plan<'a> {
     ///     Plan::new(&scene, 2).err(),
     ///     Some(SceneError::LaneRange { object: 1, what: "world position", reach: 601, limit: 512 })
     /// );
+    /// # }
     /// ```
     pub fn new(scene: &Scene<'a>, color_bytes: usize) -> Result<Plan<'a>, SceneError> {
         let s = &scene.settings;

@@ -1107,6 +1107,7 @@ pub(crate) fn check_views(plan: &Plan<'_>) -> Result<(), SceneError> {
 /// ([`SceneRenderError::BufferTooSmall`] otherwise, before anything is drawn).
 ///
 /// ```
+/// # #[cfg(all(feature = "std", feature = "scenes"))] {
 /// use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
 /// use fixel::host::FrameBuffer;
 /// use fixel::order::SortEntry;
@@ -1129,6 +1130,7 @@ pub(crate) fn check_views(plan: &Plan<'_>) -> Result<(), SceneError> {
 /// let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
 /// let stats = render(&plan, &mut buffers, &mut frame).unwrap();
 /// assert_eq!(stats.passes, 1);
+/// # }
 /// ```
 pub fn render<C, T>(
     plan: &Plan<'_>,
@@ -1422,11 +1424,13 @@ where
 /// object that casts or receives a shadow (the box `scene::render` draws the map in).
 ///
 /// ```
+/// # #[cfg(feature = "scenes")] {
 /// use fixel::scenes::s3;
 /// use fixel::scene::{shadow_light_space, Effects};
 /// let s3 = s3::scene(Effects::ALL).unwrap();
 /// let ls = shadow_light_space(&s3.scene(), [-1.0, -2.0, -1.0]).unwrap();
 /// assert!(ls.toward_light().y.to_num::<f32>() > 0.8);
+/// # }
 /// ```
 pub fn shadow_light_space(
     scene: &Scene<'_>,

@@ -347,6 +347,7 @@ impl<'a> CubeMap<'a, format::Rgb565> {
     /// `T = size²` texels (what `fixel::scenes::sky::fill_sky`, feature `scenes`, fills).
     ///
     /// ```
+    /// # #[cfg(feature = "scenes")] {
     /// use fixel::scenes::sky::{fill_sky, SkyFaces, SKY_SIZE};
     /// use fixel::shade::cubemap::CubeMap;
     /// use fixel::math::Vec3;
@@ -357,6 +358,7 @@ impl<'a> CubeMap<'a, format::Rgb565> {
     /// // Straight at the sun, and straight up (the top colour, through Rgb565).
     /// assert_eq!(sky.nearest(Vec3::from_f32(1.0, 0.0, 0.0).unwrap()), Rgba8::opaque(255, 231, 82));
     /// assert_eq!(sky.nearest(Vec3::from_f32(0.0, 1.0, 0.0).unwrap()), Rgba8::opaque(173, 198, 255));
+    /// # }
     /// ```
     pub const fn rgb565<const T: usize>(
         faces: &'a [[u16; T]; 6],

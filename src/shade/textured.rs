@@ -51,6 +51,7 @@
 //! these shaders are opaque (they never discard).
 //!
 //! ```
+//! # #[cfg(feature = "std")] {
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb565, RgbColor}};
 //! use fixel::math::{Mat4, Scalar, Vec3};
 //! use fixel::mesh::{Indices, Mesh};
@@ -92,6 +93,7 @@
 //! assert_eq!(fb.get(6, 1), Some(Rgb565::GREEN));
 //! assert_eq!(fb.get(1, 6), Some(Rgb565::BLUE));
 //! assert_eq!(fb.get(6, 6), Some(Rgb565::WHITE));
+//! # }
 //! ```
 
 use crate::math::{Mat4, Scalar};

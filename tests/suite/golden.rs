@@ -1,8 +1,9 @@
 //! Golden images: S1 frame 0 (320x240, Rgb888, Depth16, full frame) flat and Gouraud, pinned by
 //! an FNV-1a 64 hash of the packed RGB bytes *and* by PNGs committed in `tests/golden/`;
 //! S2 frame 0 (240x240 Rgb565, 240x16 bands) flat and Gouraud, pinned by hashes of the
-//! little-endian Rgb565 bytes in flush order (the convention of `firmware::qemu`); S3 (320x240
-//! Rgb888 through `render_scene`) for every effect set, pinned by the hash of its RGB bytes.
+//! little-endian Rgb565 bytes in flush order (the convention of the firmware test,
+//! `tests-repo/tests/firmware.rs`); S3 (320x240 Rgb888 through `render_scene`) for every effect
+//! set, pinned by the hash of its RGB bytes.
 //!
 //! A change that moves one pixel fails these tests. If the change is intended, regenerate with
 //! `FIXEL_BLESS=1 cargo test --test suite golden`, look at the new PNGs, and update

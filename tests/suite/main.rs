@@ -1,8 +1,10 @@
 //! fixel's integration tests, one test crate organised by the library's layers (`src/lib.rs`,
 //! "Layers"): the crate and its scene layer are linked and monomorphised once for all of them.
 //!
-//! Run one part with a name filter, e.g. `cargo test --test suite pipeline::clipping` or
-//! `cargo test --test suite firmware`.
+//! Run one part with a name filter, e.g. `cargo test --test suite pipeline::clipping` (the suite
+//! requires the features `std` and `scenes`, which the workspace enables). The tests that need
+//! files the published crate does not ship, the firmware images under QEMU among them, are the
+//! package `fixel-tests-repo` (`tests-repo/`).
 //!
 //! - [`common`]: the shared helpers (a clip-space vertex source, render helpers through
 //!   `StrictTarget`, the brute-force i128 reference rasterizer, a deterministic RNG) and
@@ -17,7 +19,6 @@
 //! - `accuracy`: the error logic of `examples/accuracy.rs` and the targets of
 //!   `results/accuracy.md` (the example's modules, included by path).
 //! - `golden`: golden hashes and images of S1, S2 and every S3 effect set.
-//! - `firmware`: both firmware images under QEMU against the host, byte for byte.
 //! - `layers`: imports point down the layers.
 
 mod common;
@@ -89,8 +90,4 @@ mod accuracy {
 
     mod metrics;
     mod targets;
-}
-
-mod firmware {
-    mod qemu;
 }

@@ -36,6 +36,7 @@
 //! texel as base colour and a specular-map value.
 //!
 //! ```
+//! # #[cfg(all(feature = "std", feature = "scenes"))] {
 //! use embedded_graphics_core::{geometry::Size, pixelcolor::{Rgb888, RgbColor}};
 //! use fixel::shade::light::{Intensity, Light, Lighting, Lights, Material, PhongFs, PhongVs, Transforms};
 //! use fixel::shade::perspective::{Exact, PerspectiveFs};
@@ -66,6 +67,7 @@
 //! let (lit, dark) = (fb.get(40, 22).unwrap(), fb.get(16, 46).unwrap());
 //! assert!(lit.r() > 150, "{lit:?}");
 //! assert_eq!(dark, Rgb888::new(30, 9, 6)); // ambient only: (200, 60, 40) · 0.15
+//! # }
 //! ```
 
 pub mod lighting;

@@ -134,8 +134,9 @@ fn check_image(image: &Image) {
 
 // ---- tools ----
 
+/// The firmware workspace, `firmware/` at the root of the repository (this package is `tests-repo/`).
 fn firmware_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware")
 }
 
 fn cargo() -> OsString {
