@@ -292,7 +292,7 @@ fn cortex_m4_section(rows: &[Row]) -> String {
          flush; the pixel loop is the per-pixel cost of the raster inner loop alone (a \
          full-screen quad minus its half). Error: the same shader on S1 on the host, over the 20 \
          frames (the table above). Bit-identity with the host is asserted by \
-         `tests/suite/firmware/qemu.rs`.\n\n\
+         `tests-repo/tests/firmware.rs`.\n\n\
          | variant | frame 0 instructions | raster instructions per shaded pixel | pixel loop per pixel | host error (S1) |\n\
          |---|---:|---:|---:|---|"
     );

@@ -3,7 +3,7 @@
 //! Diagnostic: `FIXEL_FW_M0_RAM_KB=<n>` links for n KB of RAM instead of the micro:bit's 16, so
 //! that a build that does not fit can still run (QEMU's nRF51 takes
 //! `-global nrf51-soc.sram-size=<bytes>`; qemu-run.sh and run.sh pass it) and report how much
-//! it needs. The test (tests/suite/firmware/qemu.rs) always builds without it.
+//! it needs. The test (tests-repo/tests/firmware.rs) always builds without it.
 use std::{env, fs, path::PathBuf};
 
 fn main() {

@@ -11,7 +11,7 @@
 //! - folds the same bytes into an FNV-1a 64 hash,
 //! - times itself (the "flush" stage).
 //!
-//! Output, one line per frame (parsed by `run.sh` and `tests/suite/firmware/qemu.rs`):
+//! Output, one line per frame (parsed by `run.sh` and `tests-repo/tests/firmware.rs`):
 //! `frame 0 gouraud hash 0x… insns N flush N geometry N|n/a raster N shaded N tiles N raster/px X render/px X`
 //! followed by `stack high-water N bytes …`. The process exits through semihosting with status 0
 //! when every frame rendered and met the contract, 1 otherwise (also on panic or HardFault).
