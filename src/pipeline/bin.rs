@@ -250,6 +250,7 @@ const fn compact_bucket_shift(height: u32) -> u32 {
 /// than the bins' visits every triangle and skips only those that draw nothing.
 ///
 /// ```
+/// # #[cfg(feature = "scenes")] {
 /// use fixel::pipeline::{CachedOnTheFly, CompactBinnedMesh, CullMode, SubPixelBits, VertexCache, Viewport};
 /// use fixel::shade::TransformVs;
 /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
@@ -261,6 +262,7 @@ const fn compact_bucket_shift(height: u32) -> u32 {
 /// let binned = CompactBinnedMesh::bin(&vp, &src, CullMode::Back, &mut bins).unwrap();
 /// // Back faces are culled here, once per frame: 432 of the 1,984 triangles are left.
 /// assert_eq!(binned.drawn(), 432);
+/// # }
 /// ```
 pub struct CompactBinnedMesh<'s, 'b, Src> {
     src: &'s Src,

@@ -449,6 +449,7 @@ impl<const N: usize, const K: usize> core::fmt::Debug for VertexCache<N, K> {
 /// per mesh vertex.
 ///
 /// ```
+/// # #[cfg(feature = "scenes")] {
 /// use fixel::pipeline::{CachedOnTheFly, OnTheFly, SubPixelBits, VertexCache, VertexSource, Viewport};
 /// use fixel::shade::TransformVs;
 /// let vp = Viewport::new(240, 240, SubPixelBits::DEFAULT).unwrap();
@@ -465,6 +466,7 @@ impl<const N: usize, const K: usize> core::fmt::Debug for VertexCache<N, K> {
 /// }
 /// // The sphere's triangles go ring by ring: most fetches hit.
 /// assert!(cached.misses() < 1100, "{}", cached.misses());
+/// # }
 /// ```
 pub struct CachedOnTheFly<'c, 'm, 'a, S, const N: usize, const K: usize> {
     src: OnTheFly<'m, 'a, S>,

@@ -20,8 +20,10 @@
 //!   `results/accuracy.md` (the example's modules, included by path).
 //! - `golden`: golden hashes and images of S1, S2 and every S3 effect set.
 //! - `layers`: imports point down the layers.
+//! - `doc_features`: the doc examples that use `host` or `scenes` are compiled only with them.
 
 mod common;
+mod doc_features;
 mod golden;
 mod layers;
 
