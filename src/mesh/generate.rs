@@ -142,7 +142,7 @@ impl core::error::Error for ShapeError {}
 
 /// `sin x` and `cos x`: reduction to `[-π/4, π/4]` and Taylor series to `x^17` / `x^16`
 /// (truncation below `(π/4)^19/19! < 1e-17`; error below `1e-15` for `|x| < 7`, tested).
-const fn sin_cos(x: f64) -> (f64, f64) {
+pub(crate) const fn sin_cos(x: f64) -> (f64, f64) {
     let k = x * core::f64::consts::FRAC_2_PI;
     let kf = if k >= 0.0 {
         (k + 0.5) as i64

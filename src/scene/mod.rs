@@ -51,9 +51,11 @@
 //! types for different stages, so they have different names: code that uses both needs no
 //! aliases.
 
+pub mod features;
 mod plan;
 mod render;
 
+pub use features::{Everything, Features, Profile};
 pub use plan::*;
 pub use render::*;
 
@@ -487,6 +489,12 @@ pub enum SceneError {
         /// Which buffer.
         what: &'static str,
     },
+    /// The plan uses renderer features the profile it is rendered with was not compiled with
+    /// ([`features`]).
+    NotCompiled {
+        /// The features missing from the profile.
+        missing: Features,
+    },
 }
 
 impl core::fmt::Display for SceneError {
@@ -530,6 +538,10 @@ impl core::fmt::Display for SceneError {
                     "the {what} needs more bytes than this target can address"
                 )
             }
+            SceneError::NotCompiled { missing } => write!(
+                f,
+                "the scene needs renderer features this renderer was not compiled with: {missing}"
+            ),
         }
     }
 }
@@ -706,7 +718,7 @@ mod tests {
 
     #[test]
     fn error_messages() {
-        let cases: [(SceneError, &str); 11] = [
+        let cases: [(SceneError, &str); 12] = [
             (
                 SceneError::TooManyObjects {
                     count: 17,
@@ -766,6 +778,13 @@ mod tests {
                     what: "colour tile",
                 },
                 "the colour tile needs more bytes than this target can address",
+            ),
+            (
+                SceneError::NotCompiled {
+                    missing: super::Features::SHADOWS.union(super::Features::SHADOW_PCF2X2),
+                },
+                "the scene needs renderer features this renderer was not compiled with: \
+                 SHADOWS | SHADOW_PCF2X2",
             ),
         ];
         for (e, want) in cases {

@@ -4,6 +4,7 @@ use super::{
     DepthMode, Opacity, PerspectiveChoice, Reflection, Scene, SceneError, Shading, MAX_LIGHTS,
     MAX_OBJECTS,
 };
+use super::features::Features;
 use core::fmt;
 
 /// At most this many passes: a shadow pass per light, an environment pass per object, the
@@ -134,6 +135,15 @@ pub struct DrawPlan {
     pub opacity: Opacity,
     /// The varyings it interpolates.
     pub lanes: Lanes,
+}
+
+impl DrawPlan {
+    /// Whether the draw runs the general shader (`SurfaceVs`/`SurfaceFs` in the perspective
+    /// wrapper); the others are the constant-colour shader and the screen-linear colour paths.
+    pub fn uses_general_shader(&self) -> bool {
+        let l = &self.lanes;
+        !(l.total() == 0 || (l.color == 3 && l.w == 0))
+    }
 }
 
 /// Bytes of every buffer a frame needs; all caller-provided ([`super::SceneBuffers`]).
@@ -454,6 +464,85 @@ impl<'a> Plan<'a> {
     pub fn sort_entries(&self) -> usize {
         self.sort_entries
     }
+
+    /// The renderer features this frame uses ([`super::features`]): a profile must contain
+    /// them for [`super::render_with`] to draw it.
+    ///
+    /// ```
+    /// use fixel::scene::{Effects, Features, Plan};
+    /// let s3 = fixel::scenes::s3::scene(Effects::NONE).unwrap();
+    /// let f = Plan::new(&s3.scene(), 2).unwrap().features();
+    /// assert!(f.contains(Features::GOURAUD.union(Features::Z16)));
+    /// assert!(!f.intersects(Features::SHADOWS.union(Features::PHONG)));
+    /// ```
+    pub fn features(&self) -> Features {
+        let s = &self.scene.settings;
+        let mut f = match s.depth {
+            super::DepthMode::Z16 => Features::Z16,
+            super::DepthMode::Z32 => Features::Z32,
+            super::DepthMode::Painter => Features::PAINTER,
+        };
+        let filter = match s.filter {
+            super::FilterMode::Nearest => Features::NEAREST,
+            super::FilterMode::Bilinear => Features::BILINEAR,
+        };
+        for p in &self.passes {
+            match p {
+                Pass::Shadow { .. } => f = f.union(Features::SHADOWS),
+                Pass::Environment { .. } => {
+                    // The faces are drawn into a 16-bit depth band.
+                    f = f.union(Features::DYNAMIC_REFLECTION).union(Features::Z16)
+                }
+                _ => {}
+            }
+        }
+        for d in &self.draws {
+            let Some(o) = self.scene.objects.get(d.object) else {
+                continue;
+            };
+            let m = &o.material;
+            let l = &d.lanes;
+            f = f.union(match d.lighting {
+                LightingKind::Unlit if l.color == 3 => Features::VERTEX_COLORS,
+                LightingKind::Unlit => Features::UNLIT,
+                LightingKind::Flat => Features::FLAT,
+                LightingKind::Gouraud => Features::GOURAUD,
+                LightingKind::Phong => Features::PHONG,
+                LightingKind::Reflect => match m.reflection {
+                    Reflection::Dynamic => Features::DYNAMIC_REFLECTION.union(filter),
+                    _ => Features::STATIC_REFLECTION.union(filter),
+                },
+            });
+            if d.textured {
+                if let Some(t) = &m.texture {
+                    f = f.union(filter).union(texture_feature(&t.texture));
+                    for w in [t.wrap_u, t.wrap_v] {
+                        f = f.union(match w {
+                            super::WrapMode::Repeat => Features::REPEAT,
+                            super::WrapMode::Clamp => Features::CLAMP,
+                            super::WrapMode::Mirror => Features::MIRROR,
+                        });
+                    }
+                }
+            }
+            if d.shadow_light.is_some() {
+                f = f.union(Features::SHADOWS).union(match s.shadow_filter {
+                    super::ShadowFilterMode::None => Features::SHADOW_SINGLE,
+                    super::ShadowFilterMode::Pcf2x2 => Features::SHADOW_PCF2X2,
+                    super::ShadowFilterMode::Pcf3x3 => Features::SHADOW_PCF3X3,
+                });
+            }
+            f = f.union(match d.opacity {
+                Opacity::Opaque => Features::NONE,
+                Opacity::Cutout => Features::CUTOUT,
+                Opacity::Blend => Features::BLEND,
+            });
+            if d.uses_general_shader() {
+                f = f.union(perspective_feature(s.perspective, s.precision));
+            }
+        }
+        f
+    }
 }
 
 /// Largest raw Q16.16 magnitude of a lane the general shader corrects with `headroom` bits
@@ -726,5 +815,32 @@ impl fmt::Display for Plan<'_> {
         writeln!(f, "  environment   {:>8} bytes", m.environment)?;
         writeln!(f, "  sort entries  {:>8} bytes", m.sort)?;
         write!(f, "  total         {:>8} bytes", m.total())
+    }
+}
+
+/// The feature of a texture's format.
+pub(crate) fn texture_feature(t: &super::SceneTexture<'_>) -> Features {
+    use super::SceneTexture as T;
+    match t {
+        T::Rgb565(_) => Features::TEXTURE_RGB565,
+        T::Rgb888(_) => Features::TEXTURE_RGB888,
+        T::Gray8(_) => Features::TEXTURE_GRAY8,
+        T::Rgba8888(_) => Features::TEXTURE_RGBA8888,
+        T::Argb4444(_) => Features::TEXTURE_ARGB4444,
+        T::Palette8(_) => Features::TEXTURE_PALETTE8,
+    }
+}
+
+/// The feature of the general shader's perspective setting.
+pub(crate) fn perspective_feature(
+    p: PerspectiveChoice,
+    precision: super::AttributePrecision,
+) -> Features {
+    match (p, precision) {
+        (PerspectiveChoice::Affine, _) => Features::AFFINE,
+        (PerspectiveChoice::Every16, _) => Features::EVERY16,
+        (PerspectiveChoice::Every8, _) => Features::EVERY8,
+        (PerspectiveChoice::Exact, super::AttributePrecision::Q21) => Features::EXACT,
+        (PerspectiveChoice::Exact, super::AttributePrecision::Q16) => Features::EXACT_Q16,
     }
 }

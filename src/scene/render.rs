@@ -59,6 +59,7 @@
 //! frame of `T` tiles sorts `T` times. Objects themselves are ordered back to front by the eye
 //! distance of their centre, so objects that interleave in depth are drawn in one order.
 
+use super::features::{has, Everything, Features, Profile};
 use super::{
     AttributePrecision, DepthMode, DrawPlan, FilterMode, LightingKind, Object, Opacity, Pass,
     PerspectiveChoice, Plan, Reflection, Scene, SceneError, SceneTexture, WrapMode,
@@ -84,6 +85,7 @@ use crate::shade::shadow::{LightSpace, ShadowMap};
 use crate::shade::texture::{format, Bilinear, Nearest, Rgba8, Texture};
 use crate::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use core::fmt;
+use core::marker::PhantomData;
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::raw::{RawData, RawU16};
@@ -269,6 +271,104 @@ fn scene_lights(scene: &Scene<'_>) -> Result<Lights<K>, SceneError> {
 /// A dynamic or static environment as the fragment shader samples it.
 type EnvMap<'s> = CubeMap<'s, format::Rgb565>;
 
+const TEXTURES: Features = Features::TEXTURE_RGB565
+    .union(Features::TEXTURE_RGB888)
+    .union(Features::TEXTURE_GRAY8)
+    .union(Features::TEXTURE_RGBA8888)
+    .union(Features::TEXTURE_ARGB4444)
+    .union(Features::TEXTURE_PALETTE8);
+const REFLECTIONS: Features = Features::STATIC_REFLECTION.union(Features::DYNAMIC_REFLECTION);
+const PHONG_REFLECT: Features = Features::PHONG.union(REFLECTIONS);
+const FLAT_GOURAUD: Features = Features::FLAT.union(Features::GOURAUD);
+const CUTOUT_BLEND: Features = Features::CUTOUT.union(Features::BLEND);
+const SORTED: Features = Features::BLEND.union(Features::PAINTER);
+
+/// Whether `P` has any feature of `f` (a constant after monomorphisation).
+#[inline(always)]
+const fn any<P: Profile>(f: Features) -> bool {
+    P::FEATURES.intersects(f)
+}
+
+
+/// [`SceneTexture::sample_q8`] with the formats, filters and wraps of profile `P` only.
+#[inline(always)]
+fn sample_q8<P: Profile>(
+    t: &SceneTexture<'_>,
+    filter: FilterMode,
+    wrap_u: WrapMode,
+    wrap_v: WrapMode,
+    u: Scalar,
+    v: Scalar,
+) -> [u16; 4] {
+    macro_rules! by_format {
+        ($t:expr) => {
+            sample_format_q8::<P, _>($t, filter, wrap_u, wrap_v, u, v)
+        };
+    }
+    match t {
+        SceneTexture::Rgb565(t) if has::<P>(Features::TEXTURE_RGB565) => by_format!(t),
+        SceneTexture::Rgb888(t) if has::<P>(Features::TEXTURE_RGB888) => by_format!(t),
+        SceneTexture::Gray8(t) if has::<P>(Features::TEXTURE_GRAY8) => by_format!(t),
+        SceneTexture::Rgba8888(t) if has::<P>(Features::TEXTURE_RGBA8888) => by_format!(t),
+        SceneTexture::Argb4444(t) if has::<P>(Features::TEXTURE_ARGB4444) => by_format!(t),
+        SceneTexture::Palette8(t) if has::<P>(Features::TEXTURE_PALETTE8) => by_format!(t),
+        // Not compiled: `render_with` refused the plan.
+        _ => [255 << 8; 4],
+    }
+}
+
+/// One texture's sample with the filters and wraps of profile `P` only.
+#[inline(always)]
+fn sample_format_q8<P: Profile, F: crate::shade::texture::TexelFormat>(
+    t: &Texture<'_, F>,
+    filter: FilterMode,
+    wrap_u: WrapMode,
+    wrap_v: WrapMode,
+    u: Scalar,
+    v: Scalar,
+) -> [u16; 4] {
+    use crate::shade::texture::{ClampToEdge, MirroredRepeat, Repeat};
+    const R: Features = Features::REPEAT;
+    const C: Features = Features::CLAMP;
+    const M: Features = Features::MIRROR;
+    macro_rules! wraps {
+        (|$wu:ident, $wv:ident| $body:expr) => {{
+            macro_rules! arm {
+                ($a:ty, $b:ty) => {{
+                    type $wu = $a;
+                    type $wv = $b;
+                    $body
+                }};
+            }
+            use WrapMode::{Clamp, Mirror, Repeat as Rep};
+            match (wrap_u, wrap_v) {
+                (Rep, Rep) if has::<P>(R) => arm!(Repeat, Repeat),
+                (Rep, Clamp) if has::<P>(R.union(C)) => arm!(Repeat, ClampToEdge),
+                (Rep, Mirror) if has::<P>(R.union(M)) => arm!(Repeat, MirroredRepeat),
+                (Clamp, Rep) if has::<P>(C.union(R)) => arm!(ClampToEdge, Repeat),
+                (Clamp, Clamp) if has::<P>(C) => arm!(ClampToEdge, ClampToEdge),
+                (Clamp, Mirror) if has::<P>(C.union(M)) => arm!(ClampToEdge, MirroredRepeat),
+                (Mirror, Rep) if has::<P>(M.union(R)) => arm!(MirroredRepeat, Repeat),
+                (Mirror, Clamp) if has::<P>(M.union(C)) => arm!(MirroredRepeat, ClampToEdge),
+                (Mirror, Mirror) if has::<P>(M) => arm!(MirroredRepeat, MirroredRepeat),
+                // Not compiled: `render_with` refused the plan.
+                _ => [255 << 8; 4],
+            }
+        }};
+    }
+    match filter {
+        FilterMode::Nearest if has::<P>(Features::NEAREST) => wraps!(|WU, WV| {
+            let c = t.sample::<Nearest, WU, WV>(u, v);
+            [c.r, c.g, c.b, c.a].map(|x| (x as u16) << 8)
+        }),
+        FilterMode::Bilinear if has::<P>(Features::BILINEAR) => {
+            wraps!(|WU, WV| t.bilinear_q8::<WU, WV>(u, v))
+        }
+        // Not compiled: `render_with` refused the plan.
+        _ => [255 << 8; 4],
+    }
+}
+
 /// Everything the general shaders of one draw need (per draw, per view).
 #[derive(Clone, Copy)]
 pub(crate) struct Surface<'s> {
@@ -312,13 +412,22 @@ impl ShadowLookup<'_> {
 
     /// Visibility `0..=255` at light-space lanes `ls` for a surface with `n·l` (Q16.16).
     #[inline]
-    fn visibility(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
+    fn visibility<P: Profile>(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
         use crate::shade::shadow::{Pcf2x2, Pcf3x3, SingleTap};
+        use super::ShadowFilterMode as M;
         let ls = ls.map(Scalar::from_bits);
         (match self.filter {
-            super::ShadowFilterMode::None => self.map.visibility::<SingleTap>(&ls, n_dot_l),
-            super::ShadowFilterMode::Pcf2x2 => self.map.visibility::<Pcf2x2>(&ls, n_dot_l),
-            super::ShadowFilterMode::Pcf3x3 => self.map.visibility::<Pcf3x3>(&ls, n_dot_l),
+            M::None if has::<P>(Features::SHADOW_SINGLE) => {
+                self.map.visibility::<SingleTap>(&ls, n_dot_l)
+            }
+            M::Pcf2x2 if has::<P>(Features::SHADOW_PCF2X2) => {
+                self.map.visibility::<Pcf2x2>(&ls, n_dot_l)
+            }
+            M::Pcf3x3 if has::<P>(Features::SHADOW_PCF3X3) => {
+                self.map.visibility::<Pcf3x3>(&ls, n_dot_l)
+            }
+            // Not compiled: `render_with` refused the plan.
+            _ => 255,
         }) as u32
     }
 
@@ -357,12 +466,12 @@ impl Surface<'_> {
     /// a fragment. A texel is kept to 8 fraction bits ([`SceneTexture::sample_q8`]) through
     /// the material colour and the lighting, so the fragment's colour is rounded once.
     #[inline(always)]
-    fn base_at(&self, v: &[i32]) -> ([u32; 3], u8) {
+    fn base_at<P: Profile>(&self, v: &[i32]) -> ([u32; 3], u8) {
         match self.texture {
-            Some((t, wu, wv)) => {
+            Some((t, wu, wv)) if any::<P>(TEXTURES) => {
                 let u = Scalar::from_bits(lane(v, self.uv));
                 let w = Scalar::from_bits(lane(v, self.uv + 1));
-                let tx = t.sample_q8(self.filter, wu, wv, u, w);
+                let tx = sample_q8::<P>(&t, self.filter, wu, wv, u, w);
                 let m = [self.base.r(), self.base.g(), self.base.b()];
                 let base: [u32; 3] = core::array::from_fn(|c| {
                     if m[c] == 255 {
@@ -376,7 +485,7 @@ impl Surface<'_> {
                 let alpha = (tx[3] as u32 * self.alpha as u32 + 255 * 128) / (255 * 256);
                 (base, alpha as u8)
             }
-            None => (
+            _ => (
                 [self.base.r(), self.base.g(), self.base.b()].map(|c| (c as u32) << 8),
                 self.alpha,
             ),
@@ -385,19 +494,19 @@ impl Surface<'_> {
 
     /// The lit colour at a fragment and its alpha.
     #[inline(always)]
-    fn color_at(&self, v: &[i32]) -> (Rgb888, u8) {
-        let (b, alpha) = self.base_at(v);
+    fn color_at<P: Profile>(&self, v: &[i32]) -> (Rgb888, u8) {
+        let (b, alpha) = self.base_at::<P>(v);
         let round8 = |q: u32| ((q + 128) >> 8).min(255) as u8;
         let base8 = || Rgb888::new(round8(b[0]), round8(b[1]), round8(b[2]));
         let vis = match &self.shadow {
-            Some(sh) => {
+            Some(sh) if has::<P>(Features::SHADOWS) => {
                 let n_dot_l = match self.kind {
-                    LightingKind::Phong => {
+                    LightingKind::Phong if has::<P>(Features::PHONG) => {
                         sh.n_dot_l(normalize([lane(v, 0), lane(v, 1), lane(v, 2)]))
                     }
                     _ => Scalar::from_bits(lane(v, self.n_dot_l)),
                 };
-                sh.visibility(
+                sh.visibility::<P>(
                     [
                         lane(v, self.light_space),
                         lane(v, self.light_space + 1),
@@ -406,15 +515,15 @@ impl Surface<'_> {
                     n_dot_l,
                 )
             }
-            None => 255,
+            _ => 255,
         };
         let out = match self.kind {
-            LightingKind::Unlit if self.vertex_colors => {
+            LightingKind::Unlit if self.vertex_colors && has::<P>(Features::VERTEX_COLORS) => {
                 let ch = |k: usize| ((lane(v, k) + (1 << 15)) >> 16).clamp(0, 255) as u8;
                 return (Rgb888::new(ch(0), ch(1), ch(2)), alpha);
             }
-            LightingKind::Unlit => return (base8(), alpha),
-            LightingKind::Flat | LightingKind::Gouraud => {
+            LightingKind::Unlit if has::<P>(Features::UNLIT) => return (base8(), alpha),
+            LightingKind::Flat | LightingKind::Gouraud if any::<P>(FLAT_GOURAUD) => {
                 // Lanes 0..3: white-base light (Q16.16 colour units, ambient included);
                 // 3..6: specular light.
                 let amb = 255 * self.ambient; // Q16.16 colour units
@@ -429,7 +538,7 @@ impl Surface<'_> {
                 }
                 o
             }
-            LightingKind::Phong => {
+            LightingKind::Phong if has::<P>(Features::PHONG) => {
                 let n = normalize([lane(v, 0), lane(v, 1), lane(v, 2)]);
                 let p = [lane(v, 3), lane(v, 4), lane(v, 5)];
                 let full = self.lighting.evaluate_q8(b.map(|c| c as u16), 255, n, p);
@@ -441,24 +550,28 @@ impl Surface<'_> {
                 }
                 o
             }
-            LightingKind::Reflect => {
+            LightingKind::Reflect if any::<P>(REFLECTIONS) => {
                 let r = reflect(
                     [lane(v, 0), lane(v, 1), lane(v, 2)],
                     [lane(v, 3), lane(v, 4), lane(v, 5)],
                     self.eye,
                 );
-                let c = match &self.env {
-                    Some(env) => match self.filter {
-                        FilterMode::Nearest => env.sample::<Nearest>(r),
-                        FilterMode::Bilinear => env.sample::<Bilinear>(r),
-                    },
-                    None => {
+                let c = match (&self.env, self.filter) {
+                    (Some(env), FilterMode::Nearest) if has::<P>(Features::NEAREST) => {
+                        env.sample::<Nearest>(r)
+                    }
+                    (Some(env), FilterMode::Bilinear) if has::<P>(Features::BILINEAR) => {
+                        env.sample::<Bilinear>(r)
+                    }
+                    _ => {
                         let c = base8();
                         Rgba8::opaque(c.r(), c.g(), c.b())
                     }
                 };
                 return (rgb(c), alpha);
             }
+            // Not compiled: `render_with` refused the plan.
+            _ => return (base8(), alpha),
         };
         let ch = |q: i64| ((q + (1 << 15)) >> 16).clamp(0, 255) as u8;
         (Rgb888::new(ch(out[0]), ch(out[1]), ch(out[2])), alpha)
@@ -492,9 +605,9 @@ impl Unit3Ext {
 }
 
 /// The general vertex shader of [`Surface`] draws.
-pub(crate) struct SurfaceVs<'s, const N: usize>(&'s Surface<'s>);
+pub(crate) struct SurfaceVs<'s, P, const N: usize>(&'s Surface<'s>, PhantomData<P>);
 
-impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
+impl<P: Profile, const N: usize> VertexShader<N> for SurfaceVs<'_, P, N> {
     #[inline]
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<N>> {
         let s = self.0;
@@ -503,7 +616,7 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
         let p = s.transforms.world_position(v.position)?;
         match s.kind {
             LightingKind::Unlit => {
-                if s.vertex_colors {
+                if s.vertex_colors && has::<P>(Features::VERTEX_COLORS) {
                     // Q16.16 colour units (< 2^24, the perspective headroom's bound).
                     let c = v.color?;
                     for (k, c) in [c.r(), c.g(), c.b()].into_iter().enumerate() {
@@ -511,12 +624,12 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
                     }
                 }
             }
-            LightingKind::Flat => {
+            LightingKind::Flat if has::<P>(Features::FLAT) => {
                 for (k, c) in p.iter().enumerate() {
                     set(&mut lanes, k, *c);
                 }
             }
-            LightingKind::Gouraud => {
+            LightingKind::Gouraud if has::<P>(Features::GOURAUD) => {
                 let n = s.transforms.world_normal(v.normal?);
                 let (d, sp) = s.lighting.evaluate_split(n, p);
                 for k in 0..3 {
@@ -524,7 +637,7 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
                     set(&mut lanes, 3 + k, sp[k] as i32);
                 }
             }
-            LightingKind::Phong | LightingKind::Reflect => {
+            LightingKind::Phong | LightingKind::Reflect if any::<P>(PHONG_REFLECT) => {
                 let n = s.transforms.world_normal(v.normal?).to_vec3();
                 let n = [n.x, n.y, n.z].map(|c| c.to_bits());
                 for k in 0..3 {
@@ -532,13 +645,15 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
                     set(&mut lanes, 3 + k, p[k]);
                 }
             }
+            // Not compiled: `render_with` refused the plan.
+            _ => {}
         }
-        if s.texture.is_some() {
+        if s.texture.is_some() && any::<P>(TEXTURES) {
             let uv = v.uv?;
             set(&mut lanes, s.uv, uv[0].to_bits());
             set(&mut lanes, s.uv + 1, uv[1].to_bits());
         }
-        if let Some(sh) = &s.shadow {
+        if let Some(sh) = s.shadow.as_ref().filter(|_| has::<P>(Features::SHADOWS)) {
             let ls = sh.light_space(&s.transforms.model(), v.position)?;
             for (k, c) in ls.iter().enumerate() {
                 set(&mut lanes, s.light_space + k, *c);
@@ -560,16 +675,20 @@ impl<const N: usize> VertexShader<N> for SurfaceVs<'_, N> {
 
 /// The general fragment shader of [`Surface`] draws; `OPAQUE` draws never discard and never
 /// read the tile.
-pub(crate) struct SurfaceFs<'s, const N: usize, const OPAQUE: bool>(&'s Surface<'s>);
+pub(crate) struct SurfaceFs<'s, P, const N: usize, const OPAQUE: bool>(
+    &'s Surface<'s>,
+    PhantomData<P>,
+);
 
-impl<const N: usize, const OPAQUE: bool> SurfaceFs<'_, N, OPAQUE> {
+impl<P, const N: usize, const OPAQUE: bool> SurfaceFs<'_, P, N, OPAQUE> {
     #[inline(always)]
     fn lanes(v: &[Scalar; N]) -> [i32; N] {
         v.map(|s| s.to_bits())
     }
 }
 
-impl<const N: usize, const OPAQUE: bool, C> FragmentShader<N, C> for SurfaceFs<'_, N, OPAQUE>
+impl<P: Profile, const N: usize, const OPAQUE: bool, C> FragmentShader<N, C>
+    for SurfaceFs<'_, P, N, OPAQUE>
 where
     C: From<Rgb888> + Blend,
 {
@@ -580,7 +699,7 @@ where
     #[inline]
     fn prepare(&self, lanes: &mut [[i32; N]; 3]) {
         let s = self.0;
-        if s.kind == LightingKind::Flat {
+        if s.kind == LightingKind::Flat && has::<P>(Features::FLAT) {
             // Light the face once: the white-base and specular light at its centroid, written
             // to all three vertices.
             let p = lanes.map(|l| [lane(&l, 0), lane(&l, 1), lane(&l, 2)]);
@@ -591,7 +710,10 @@ where
             };
             let c = [third(0), third(1), third(2)];
             let (d, sp) = s.lighting.evaluate_split(n, c);
-            let nl = s.shadow.map(|sh| sh.n_dot_l(n).to_bits());
+            let nl = s
+                .shadow
+                .filter(|_| has::<P>(Features::SHADOWS))
+                .map(|sh| sh.n_dot_l(n).to_bits());
             for l in lanes.iter_mut() {
                 for k in 0..3 {
                     set(l, k, d[k] as i32);
@@ -602,15 +724,15 @@ where
                 }
             }
         }
-        if let Some((_, wu, wv)) = s.texture {
-            rebase(wu, lanes, s.uv);
-            rebase(wv, lanes, s.uv + 1);
+        if let Some((_, wu, wv)) = s.texture.filter(|_| any::<P>(TEXTURES)) {
+            rebase::<P, N>(wu, lanes, s.uv);
+            rebase::<P, N>(wv, lanes, s.uv + 1);
         }
     }
 
     #[inline]
     fn shade(&self, v: &[Scalar; N]) -> Option<C> {
-        let (c, a) = self.0.color_at(&Self::lanes(v));
+        let (c, a) = self.0.color_at::<P>(&Self::lanes(v));
         if !OPAQUE && self.0.cutout && a < 128 {
             return None;
         }
@@ -619,11 +741,11 @@ where
 
     #[inline]
     fn shade_over(&self, v: &[Scalar; N], dst: &C) -> Option<C> {
-        let (c, a) = self.0.color_at(&Self::lanes(v));
+        let (c, a) = self.0.color_at::<P>(&Self::lanes(v));
         if self.0.cutout && a < 128 {
             return None;
         }
-        if self.0.blend {
+        if self.0.blend && has::<P>(Features::BLEND) {
             Some(C::from(c).blend_over(*dst, a))
         } else {
             Some(C::from(c))
@@ -633,15 +755,19 @@ where
 
 /// Rebases texture-coordinate lane `l` by whole periods (see [`crate::shade::texture`]).
 #[inline]
-fn rebase<const N: usize>(w: WrapMode, lanes: &mut [[i32; N]; 3], l: usize) {
+fn rebase<P: Profile, const N: usize>(w: WrapMode, lanes: &mut [[i32; N]; 3], l: usize) {
     use crate::shade::texture::{rebase_lane, ClampToEdge, MirroredRepeat, Repeat};
     if l >= N {
         return;
     }
     match w {
-        WrapMode::Repeat => rebase_lane::<Repeat, N>(lanes, l),
-        WrapMode::Clamp => rebase_lane::<ClampToEdge, N>(lanes, l),
-        WrapMode::Mirror => rebase_lane::<MirroredRepeat, N>(lanes, l),
+        WrapMode::Repeat if has::<P>(Features::REPEAT) => rebase_lane::<Repeat, N>(lanes, l),
+        WrapMode::Clamp if has::<P>(Features::CLAMP) => rebase_lane::<ClampToEdge, N>(lanes, l),
+        WrapMode::Mirror if has::<P>(Features::MIRROR) => {
+            rebase_lane::<MirroredRepeat, N>(lanes, l)
+        }
+        // Not compiled: `render_with` refused the plan.
+        _ => {}
     }
 }
 
@@ -660,8 +786,6 @@ struct PreparedDraw<'s> {
     object: &'s Object<'s>,
     surface: Surface<'s>,
     state: RenderState,
-    /// Eye distance of the object's centre along the view direction, for object ordering.
-    depth: f32,
 }
 
 fn flip(c: CullMode) -> CullMode {
@@ -750,23 +874,24 @@ fn prepare<'s>(
         _ => DepthState::default(),
     };
     let cull = if view.mirror { flip(o.cull) } else { o.cull };
-    let c = object_centre(o);
-    let e = view.eye;
-    let dist = (c[0] - e[0]) * (c[0] - e[0])
-        + (c[1] - e[1]) * (c[1] - e[1])
-        + (c[2] - e[2]) * (c[2] - e[2]);
     Ok(PreparedDraw {
         plan: *plan,
         object: o,
         surface,
         state: RenderState { cull, depth },
-        depth: dist,
     })
+}
+
+/// The squared eye distance of an object's centre, for object ordering.
+fn eye_distance(o: &Object<'_>, view: &View) -> f32 {
+    let c = object_centre(o);
+    let e = view.eye;
+    (c[0] - e[0]) * (c[0] - e[0]) + (c[1] - e[1]) * (c[1] - e[1]) + (c[2] - e[2]) * (c[2] - e[2])
 }
 
 /// Draws `mesh` with `vs`/`fs` into `tile`, through a per-tile back-to-front sort when
 /// `sort` is given; returns the sort entries used.
-fn go<const N: usize, C, D, VS, FS>(
+fn go<P: Profile, const N: usize, C, D, VS, FS>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     mesh: &crate::mesh::Mesh<'_>,
@@ -782,20 +907,20 @@ where
 {
     let src = OnTheFly { mesh, shader: vs };
     match sort {
-        None => {
-            tile.draw_source(&src, fs, state);
-            Ok(0)
-        }
-        Some(entries) => {
+        Some(entries) if any::<P>(SORTED) => {
             let sorted = SortedMesh::sort(vp, &src, state.cull, DepthKey::Centroid, entries)?;
             tile.draw_source(&sorted, fs, state);
             Ok(sorted.stats().sorted)
+        }
+        _ => {
+            tile.draw_source(&src, fs, state);
+            Ok(0)
         }
     }
 }
 
 /// The general shader with perspective mode `M` and headroom `H`.
-fn general<const N: usize, M, const H: u32, C, D>(
+fn general<P: Profile, const N: usize, M, const H: u32, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     d: &PreparedDraw<'_>,
@@ -806,18 +931,18 @@ where
     D: DepthFormat,
     C: From<Rgb888> + Blend,
 {
-    let vs = SurfaceVs::<N>(&d.surface);
+    let vs = SurfaceVs::<P, N>(&d.surface, PhantomData);
     let mesh = &d.object.mesh;
-    if d.plan.opacity == Opacity::Opaque {
-        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<N, true>(&d.surface));
-        go::<N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+    if d.plan.opacity == Opacity::Opaque || !any::<P>(CUTOUT_BLEND) {
+        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, true>(&d.surface, PhantomData));
+        go::<P, N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
     } else {
-        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<N, false>(&d.surface));
-        go::<N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, false>(&d.surface, PhantomData));
+        go::<P, N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
     }
 }
 
-fn general_n<const N: usize, C, D>(
+fn general_n<P: Profile, const N: usize, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     d: &PreparedDraw<'_>,
@@ -830,17 +955,30 @@ where
 {
     use AttributePrecision::{Q16, Q21};
     const Q: u32 = HEADROOM;
+    use PerspectiveChoice as Pc;
     match persp {
-        (PerspectiveChoice::Affine, _) => general::<N, Affine, Q, C, D>(tile, vp, d, sort),
-        (PerspectiveChoice::Every16, _) => general::<N, Subdivided<4>, Q, C, D>(tile, vp, d, sort),
-        (PerspectiveChoice::Every8, _) => general::<N, Subdivided<3>, Q, C, D>(tile, vp, d, sort),
-        (PerspectiveChoice::Exact, Q21) => general::<N, Exact, Q, C, D>(tile, vp, d, sort),
-        (PerspectiveChoice::Exact, Q16) => general::<N, Exact, 0, C, D>(tile, vp, d, sort),
+        (Pc::Affine, _) if has::<P>(Features::AFFINE) => {
+            general::<P, N, Affine, Q, C, D>(tile, vp, d, sort)
+        }
+        (Pc::Every16, _) if has::<P>(Features::EVERY16) => {
+            general::<P, N, Subdivided<4>, Q, C, D>(tile, vp, d, sort)
+        }
+        (Pc::Every8, _) if has::<P>(Features::EVERY8) => {
+            general::<P, N, Subdivided<3>, Q, C, D>(tile, vp, d, sort)
+        }
+        (Pc::Exact, Q21) if has::<P>(Features::EXACT) => {
+            general::<P, N, Exact, Q, C, D>(tile, vp, d, sort)
+        }
+        (Pc::Exact, Q16) if has::<P>(Features::EXACT_Q16) => {
+            general::<P, N, Exact, 0, C, D>(tile, vp, d, sort)
+        }
+        // Not compiled: `render_with` refused the plan.
+        _ => Ok(0),
     }
 }
 
 /// Draws one prepared object into a tile with the shaders its plan calls for.
-fn draw_object<C, D>(
+fn draw_object<P: Profile, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     d: &PreparedDraw<'_>,
@@ -855,101 +993,146 @@ where
     let mesh = &d.object.mesh;
     let l = &d.plan.lanes;
     if l.total() == 0 {
+        if !has::<P>(Features::UNLIT) {
+            return Ok(0);
+        }
         let vs = TransformVs {
             mvp: s.transforms.mvp(),
         };
         let fs = ConstantColor(C::from(s.base));
-        return go::<0, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort);
+        return go::<P, 0, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort);
     }
     if l.color == 3 && l.w == 0 {
         return match d.plan.lighting {
-            LightingKind::Flat => {
+            LightingKind::Flat if has::<P>(Features::FLAT) => {
                 let vs = FlatLitVs {
                     transforms: s.transforms,
                 };
                 let fs = FlatLitFs::new(s.lighting);
-                go::<3, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
             }
-            LightingKind::Gouraud => {
+            LightingKind::Gouraud if has::<P>(Features::GOURAUD) => {
                 let vs = GouraudLitVs {
                     transforms: s.transforms,
                     lighting: s.lighting,
                 };
-                go::<3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
             }
-            _ => {
+            LightingKind::Unlit if has::<P>(Features::VERTEX_COLORS) => {
                 let vs = GouraudVs {
                     mvp: s.transforms.mvp(),
                 };
-                go::<3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
             }
+            // Not compiled: `render_with` refused the plan.
+            _ => Ok(0),
         };
     }
     // Two lane classes keep the number of compiled pixel loops small (each is compiled for
     // every perspective mode, opacity, depth format, depth test and edge width): up to 7
     // lanes step as 7, more as 13; the unused lanes are zero and cost one add per pixel each.
     if l.total() <= 7 {
-        general_n::<7, C, D>(tile, vp, d, persp, sort)
+        general_n::<P, 7, C, D>(tile, vp, d, persp, sort)
     } else {
-        general_n::<13, C, D>(tile, vp, d, persp, sort)
+        general_n::<P, 13, C, D>(tile, vp, d, persp, sort)
     }
 }
 
-/// The draws of one view, ready: opaque ones first, then transparent ones back to front.
-struct Draws<'s> {
-    list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }>,
+/// The draws of one view, in drawing order: opaque ones first, then transparent ones back to
+/// front. Each draw's shader state ([`PreparedDraw`], about 1.3 KB with the lights) is made
+/// when the draw runs, once per tile, so that one is alive at a time: a scene of 16 objects
+/// keeps 16 indices here, not 16 prepared draws (the stack of a microcontroller).
+struct Draws<'s, 'c> {
+    scene: &'c Scene<'s>,
+    plan: &'c Plan<'s>,
+    view: View,
+    lights: &'c Lights<K>,
+    shadow: Option<ShadowLookup<'s>>,
+    envs: &'c [(usize, EnvMap<'s>)],
+    /// Indices into the plan's draws, in drawing order.
+    order: heapless::Vec<u8, { super::MAX_OBJECTS }>,
 }
 
-fn prepare_all<'s>(
-    scene: &Scene<'s>,
-    plan: &Plan<'s>,
+impl<'s> Draws<'s, '_> {
+    /// Draw `i` of the plan, ready for this view (`None` if it cannot be prepared: checked by
+    /// [`prepare_all`] before any pixel is drawn).
+    fn prepared(&self, i: u8) -> Option<PreparedDraw<'s>> {
+        let d = self.plan.draws().get(i as usize)?;
+        let o = self.scene.objects.get(d.object)?;
+        let env = self.envs.iter().find(|e| e.0 == d.object).map(|e| e.1);
+        prepare(
+            self.scene,
+            o,
+            d,
+            &self.view,
+            self.lights,
+            self.shadow,
+            env,
+        )
+        .ok()
+    }
+}
+
+fn prepare_all<'s, 'c>(
+    scene: &'c Scene<'s>,
+    plan: &'c Plan<'s>,
     view: &View,
-    lights: &Lights<K>,
+    lights: &'c Lights<K>,
     shadow: Option<ShadowLookup<'s>>,
-    envs: &[(usize, EnvMap<'s>)],
+    envs: &'c [(usize, EnvMap<'s>)],
     skip: Option<usize>,
-) -> Result<Draws<'s>, SceneError> {
-    let mut list: heapless::Vec<PreparedDraw<'s>, { super::MAX_OBJECTS }> = heapless::Vec::new();
+) -> Result<Draws<'s, 'c>, SceneError> {
+    let painter = scene.settings.depth == DepthMode::Painter;
+    // (blended, ordered by distance, distance, object, draw index)
+    let mut keys: heapless::Vec<(bool, bool, f32, usize, u8), { super::MAX_OBJECTS }> =
+        heapless::Vec::new();
     // A plan has one draw per object, in scene order.
-    for (d, o) in plan.draws().iter().zip(scene.objects) {
+    for (i, (d, o)) in plan.draws().iter().zip(scene.objects).enumerate() {
         if Some(d.object) == skip {
             continue;
         }
+        // Every value the draw converts is checked here, once per view.
         let env = envs.iter().find(|e| e.0 == d.object).map(|e| e.1);
-        let p = prepare(scene, o, d, view, lights, shadow, env)?;
-        // At most MAX_OBJECTS draws: there is room.
-        let _ = list.push(p);
+        prepare(scene, o, d, view, lights, shadow, env)?;
+        let blend = d.opacity == Opacity::Blend;
+        let by_distance = blend || painter;
+        let dist = if by_distance {
+            eye_distance(o, view)
+        } else {
+            0.0
+        };
+        // At most MAX_OBJECTS (16) draws: there is room, and the index fits a byte.
+        let _ = keys.push((blend, by_distance, dist, d.object, i as u8));
     }
-    let painter = scene.settings.depth == DepthMode::Painter;
     // Opaque first (in scene order, or far to near in painter's mode), then blended far to
     // near. A stable order: ties keep scene order.
-    list.sort_unstable_by(|a, b| {
-        let ka = (
-            a.plan.opacity == Opacity::Blend,
-            a.plan.opacity == Opacity::Blend || painter,
-        );
-        let kb = (
-            b.plan.opacity == Opacity::Blend,
-            b.plan.opacity == Opacity::Blend || painter,
-        );
-        ka.0.cmp(&kb.0)
+    keys.sort_unstable_by(|a, b| {
+        a.0.cmp(&b.0)
             .then_with(|| {
-                if ka.1 && kb.1 {
-                    b.depth.total_cmp(&a.depth)
+                if a.1 && b.1 {
+                    b.2.total_cmp(&a.2)
                 } else {
                     core::cmp::Ordering::Equal
                 }
             })
-            .then(a.plan.object.cmp(&b.plan.object))
+            .then(a.3.cmp(&b.3))
     });
-    Ok(Draws { list })
+    Ok(Draws {
+        scene,
+        plan,
+        view: *view,
+        lights,
+        shadow,
+        envs,
+        order: keys.iter().map(|k| k.4).collect(),
+    })
 }
 
 /// Draws a view's objects into one tile.
-fn draw_all<C, D>(
+fn draw_all<P: Profile, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
-    draws: &Draws<'_>,
+    draws: &Draws<'_, '_>,
     persp: (PerspectiveChoice, AttributePrecision),
     painter: bool,
     sort: &mut [SortEntry],
@@ -959,10 +1142,13 @@ where
     D: DepthFormat,
     C: From<Rgb888> + Blend,
 {
-    for d in &draws.list {
+    for &i in &draws.order {
+        let Some(d) = draws.prepared(i) else {
+            continue;
+        };
         let sorted_draw = painter || d.plan.opacity == Opacity::Blend;
         let s = if sorted_draw { Some(&mut *sort) } else { None };
-        *sorted = sorted.saturating_add(draw_object(tile, vp, d, persp, s)?);
+        *sorted = sorted.saturating_add(draw_object::<P, C, D>(tile, vp, &d, persp, s)?);
     }
     Ok(())
 }
@@ -1141,6 +1327,67 @@ where
     C: PixelColor + Default + From<Rgb888> + Blend,
     T: DrawTarget<Color = C>,
 {
+    render_with::<Everything, C, T>(plan, buffers, target)
+}
+
+/// [`render`] with the renderer code of profile `P` only ([`super::features`]): the pixel
+/// loops, shaders and passes of features outside `P::FEATURES` are not compiled. A plan that
+/// uses such a feature ([`Plan::features`]) is refused before anything is drawn, with
+/// [`SceneError::NotCompiled`] naming the missing features; otherwise the frame is the same,
+/// pixel for pixel, as [`render`]'s.
+///
+/// ```
+/// use embedded_graphics_core::pixelcolor::Rgb888;
+/// use fixel::host::FrameBuffer;
+/// use fixel::order::SortEntry;
+/// use fixel::scene::{render_with, Effects, Features, Plan, Profile, SceneBuffers};
+/// use fixel::scene::{SceneError, SceneRenderError};
+/// /// S3 with every effect off: lit Gouraud surfaces, a 16-bit depth buffer.
+/// struct PlainLit;
+/// impl Profile for PlainLit {
+///     const FEATURES: Features = Features::GOURAUD.union(Features::Z16);
+/// }
+/// let s3 = fixel::scenes::s3::scene(Effects::NONE).unwrap();
+/// let plan = Plan::new(&s3.scene(), 4).unwrap();
+/// let n = plan.tile_pixels();
+/// let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
+/// let mut buffers = SceneBuffers {
+///     color: &mut color,
+///     depth16: &mut depth,
+///     depth32: &mut [],
+///     shadow: &mut [],
+///     environment: &mut [],
+///     environment_band: &mut [],
+///     environment_depth: &mut [],
+///     sort: &mut [],
+/// };
+/// let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
+/// render_with::<PlainLit, _, _>(&plan, &mut buffers, &mut frame).unwrap();
+///
+/// // With shadows on, the plan needs what `PlainLit` does not have.
+/// let s3 = fixel::scenes::s3::scene(Effects { shadows: true, ..Effects::NONE }).unwrap();
+/// let plan = Plan::new(&s3.scene(), 4).unwrap();
+/// let err = render_with::<PlainLit, _, _>(&plan, &mut buffers, &mut frame).unwrap_err();
+/// assert!(matches!(
+///     err,
+///     SceneRenderError::Scene(SceneError::NotCompiled { missing })
+///         if missing.contains(Features::SHADOWS)
+/// ));
+/// ```
+pub fn render_with<P, C, T>(
+    plan: &Plan<'_>,
+    buffers: &mut SceneBuffers<'_, C>,
+    target: &mut T,
+) -> Result<SceneStats, SceneRenderError<T::Error>>
+where
+    P: Profile,
+    C: PixelColor + Default + From<Rgb888> + Blend,
+    T: DrawTarget<Color = C>,
+{
+    let missing = plan.features().without(P::FEATURES);
+    if !missing.is_empty() {
+        return Err(SceneError::NotCompiled { missing }.into());
+    }
     let scene = plan.scene();
     let s = &scene.settings;
     let need = |what: &'static str, needed: usize, given: usize| {
@@ -1200,6 +1447,7 @@ where
         .passes()
         .iter()
         .find(|p| matches!(p, Pass::Shadow { .. }))
+        .filter(|_| has::<P>(Features::SHADOWS))
     {
         let source = scene.lights.get(light).map(|l| l.source);
         if let Some(super::SceneLightSource::Directional { direction }) = source {
@@ -1234,7 +1482,11 @@ where
     let mut env_offset = 0usize;
     let mut env_objects: heapless::Vec<(usize, u32, usize), { super::MAX_OBJECTS }> =
         heapless::Vec::new();
-    for p in plan.passes() {
+    for p in plan
+        .passes()
+        .iter()
+        .filter(|_| has::<P>(Features::DYNAMIC_REFLECTION))
+    {
         if let Pass::Environment { object, size } = *p {
             let Some(o) = scene.objects.get(object) else {
                 continue;
@@ -1273,7 +1525,7 @@ where
                 let mut sorted = 0u32;
                 let persp = (s.perspective, s.precision);
                 r.try_render(&mut target, |tile| {
-                    draw_all(
+                    draw_all::<P, Rgb565, Depth16>(
                         tile,
                         &fvp,
                         &draws,
@@ -1333,7 +1585,7 @@ where
     let mut sorted = 0u32;
     let sort = &mut *buffers.sort;
     let frame = match s.depth {
-        DepthMode::Z16 => main_pass::<C, T, Depth16>(
+        DepthMode::Z16 if has::<P>(Features::Z16) => main_pass::<P, C, T, Depth16>(
             vp,
             tile,
             &mut *buffers.color,
@@ -1346,7 +1598,7 @@ where
             sort,
             &mut sorted,
         ),
-        DepthMode::Z32 => main_pass::<C, T, Depth32>(
+        DepthMode::Z32 if has::<P>(Features::Z32) => main_pass::<P, C, T, Depth32>(
             vp,
             tile,
             &mut *buffers.color,
@@ -1359,11 +1611,11 @@ where
             sort,
             &mut sorted,
         ),
-        DepthMode::Painter => {
+        DepthMode::Painter if has::<P>(Features::PAINTER) => {
             // `()` is zero-sized: this "depth buffer" of any length takes no memory.
             let mut units = [(); 1 << 24];
             let n = plan.tile_pixels().min(1 << 24);
-            main_pass::<C, T, NoDepth>(
+            main_pass::<P, C, T, NoDepth>(
                 vp,
                 tile,
                 &mut *buffers.color,
@@ -1377,6 +1629,8 @@ where
                 &mut sorted,
             )
         }
+        // Not compiled: refused above.
+        _ => return Err(SceneError::NotCompiled { missing: P::FEATURES }.into()),
     }?;
     stats.frame = frame;
     stats.sort_entries = stats.sort_entries.saturating_add(sorted);
@@ -1389,14 +1643,14 @@ where
 }
 
 #[allow(clippy::too_many_arguments)]
-fn main_pass<C, T, D>(
+fn main_pass<P: Profile, C, T, D>(
     vp: Viewport,
     tile: Size,
     color: &mut [C],
     depth: &mut [D::Stored],
     scene: &Scene<'_>,
     target: &mut T,
-    draws: &Draws<'_>,
+    draws: &Draws<'_, '_>,
     persp: (PerspectiveChoice, AttributePrecision),
     painter: bool,
     sort: &mut [SortEntry],
@@ -1410,7 +1664,7 @@ where
     let mut r = Renderer::<C, D>::new(vp, tile, color, depth).map_err(SceneRenderError::Config)?;
     r.set_clear_color(C::from(scene.clear));
     r.try_render(target, |t| {
-        draw_all(t, &vp, draws, persp, painter, &mut *sort, &mut *sorted)
+        draw_all::<P, C, D>(t, &vp, draws, persp, painter, &mut *sort, &mut *sorted)
     })
     .map_err(|e| match e {
         RenderError::Draw(d) => SceneRenderError::Draw(d),
@@ -1462,4 +1716,21 @@ fn shadow_bounds(scene: &Scene<'_>) -> ([f32; 3], [f32; 3]) {
         return ([-1.0; 3], [1.0; 3]);
     }
     (lo, hi)
+}
+#[cfg(test)]
+mod size_probe {
+    #[test]
+    fn sizes() {
+        extern crate std;
+        std::println!(
+            "PROBE plan {} draws {} prepared {} surface {} lighting {} scene {} object {}",
+            core::mem::size_of::<super::Plan<'_>>(),
+            core::mem::size_of::<super::Draws<'_>>(),
+            core::mem::size_of::<super::PreparedDraw<'_>>(),
+            core::mem::size_of::<super::Surface<'_>>(),
+            core::mem::size_of::<crate::shade::light::Lighting<{ super::K }>>(),
+            core::mem::size_of::<super::Scene<'_>>(),
+            core::mem::size_of::<super::Object<'_>>(),
+        );
+    }
 }

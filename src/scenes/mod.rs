@@ -13,6 +13,8 @@
 //!   channel `round(255·c)`.
 //! - **S2 `sphere-240`**: S1 at 240x240, Rgb565, 16-bit depth, 240x16 bands ([`render_s2_frame`]).
 //! - **S3 `effects`**: floor, torus, mirror ball, glass pane, one shadow-casting light ([`s3`]).
+//! - **S4 `effects-240`**: S3 at 240x240 in 240x16 bands, its camera orbiting, in seven
+//!   effect variants ([`s4`]).
 
 use crate::math::{Mat4, Mat4F, MatrixError, Vec3};
 use crate::mesh::generate::{normal_color, MeshArrays, Shape, Sphere};
@@ -28,6 +30,7 @@ use embedded_graphics_core::pixelcolor::Rgb565;
 use embedded_graphics_core::pixelcolor::Rgb888;
 
 pub mod s3;
+pub mod s4;
 pub mod sky;
 
 /// S1 vertex count.

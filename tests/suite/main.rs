@@ -62,6 +62,7 @@ mod order {
 mod scene {
     mod plan;
     mod s3;
+    pub mod s4;
 }
 
 mod host {
