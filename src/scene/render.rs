@@ -33,9 +33,9 @@
 //! | base colour `b` (texel × material) | 8 fraction bits (`255 << 8` = full) | `< 2^16` | [`crate::shade::texture::Texture::bilinear_q8`]; `tx·m < 2^24` before `/ 255` |
 //! | white-base diffuse lane `d` (flat, Gouraud) | Q16.16 colour units | `<= 510 << 16 < 2^25` | saturated at twice full white by [`Lighting::evaluate_split`], so that `b·d` saturates at the end, not in the light |
 //! | specular lane `s` | Q16.16 colour units | `<= 256 << 16 = 2^24` | its saturation saturates the colour anyway |
-//! | `lit = amb + vis·(d - amb)/255` | Q16.16, `i64` | `|·| < 2^25` | `vis <= 255`, `|d - amb| < 2^25` |
-//! | `b·lit / (255·2^8)` | `i64` | product `< 2^16·2^25 = 2^41` | |
-//! | `vis·s / 255` | `i64` | `< 2^32` | |
+//! | `lit = amb + vis·(d - amb)/255` | Q16.16, `i64` | `|·| < 2^25` | `vis <= 255`, `|d - amb| < 2^25`; `lit = d` when `vis = 255` (exact) |
+//! | `b·lit / (255·2^8)` | `u64` | product `< 2^16·2^25 = 2^41` | `floor(floor(n/2^8)/255)`, the `/255` by multiply-shift (`div255`, exact below `2^48`) |
+//! | `vis·s / 255` | `u64` | `< 2^32` | `s` itself when `vis = 255` |
 //! | Phong `evaluate_q8` | `u64` inside | `< 2^55` | [`crate::shade::light`] module docs |
 //! | ambient term `b·A >> 8` | `u64` | `< 2^16·2^17` | `A <= 2^16` raw |
 //! | vertex-colour lanes | Q16.16 colour units | `<= 255 << 16 < 2^24` | the perspective headroom's bound (`2^(30 - 5)`) |
@@ -72,7 +72,7 @@ use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
 use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
 use crate::pipeline::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
-use crate::pipeline::{DrawError, OnTheFly, RenderState};
+use crate::pipeline::{DrawError, OnTheFly, PostVertex, RenderState, VertexSource};
 use crate::pipeline::{RenderError, Renderer, Tile};
 use crate::shade::blend::Blend;
 use crate::shade::cubemap::{CubeMap, Face};
@@ -445,6 +445,28 @@ impl ShadowLookup<'_> {
     }
 }
 
+/// `floor(n / 255)` for `n < 2^48`, by a multiply and a shift (a 64-bit division is a library
+/// call on a Cortex-M). With `M = ceil(2^55 / 255)`: `2^55 mod 255 = 2^(55 mod 8) = 128`
+/// (`2^8 ≡ 1`), so `255·M - 2^55 = 127` and `n·M / 2^55 = n/255 + 127·n / (255·2^55)`; for
+/// `n = 255q + r` (`r <= 254`) that stays below `q + 1` while `127·n < 2^55`, that is
+/// `n < 2^48`. `n·M < 2^48 · 2^48` fits `u128`.
+#[inline(always)]
+fn div255(n: u64) -> u64 {
+    const M: u128 = (1u128 << 55).div_ceil(255);
+    ((n as u128 * M) >> 55) as u64
+}
+
+/// `n / 255` rounded toward zero (Rust's `/`), for `|n| < 2^48`.
+#[inline(always)]
+fn div255_signed(n: i64) -> i64 {
+    let q = div255(n.unsigned_abs()) as i64;
+    if n < 0 {
+        -q
+    } else {
+        q
+    }
+}
+
 #[inline(always)]
 fn lane(v: &[i32], i: usize) -> i32 {
     v.get(i).copied().unwrap_or(0)
@@ -531,10 +553,18 @@ impl Surface<'_> {
                 for (c, o) in o.iter_mut().enumerate() {
                     let d = lane(v, c) as i64;
                     let s = lane(v, 3 + c).max(0) as i64;
-                    let lit = amb as i64 + (vis as i64 * (d - amb as i64)) / 255;
+                    let lit = match vis {
+                        255 => d,
+                        _ => amb as i64 + div255_signed(vis as i64 * (d - amb as i64)),
+                    };
                     // base·lit/255 + vis·s/255, Q16.16 colour units (base has 8 fraction
                     // bits: < 2^16 · 2^24 = 2^40).
-                    *o = (b[c] as i64 * lit.max(0)) / (255 * 256) + (vis as i64 * s) / 255;
+                    let spec = match vis {
+                        255 => s,
+                        _ => div255(vis as u64 * s as u64) as i64,
+                    };
+                    // floor(n / (255·256)) = floor(floor(n / 256) / 255), n >= 0.
+                    *o = div255((b[c] as u64 * lit.max(0) as u64) >> 8) as i64 + spec;
                 }
                 o
             }
@@ -546,7 +576,10 @@ impl Surface<'_> {
                 for (c, o) in o.iter_mut().enumerate() {
                     // Q16.16 colour units: base (Q8, < 2^16) · ambient (<= 2^16) >> 8.
                     let amb = ((b[c] as u64 * self.ambient as u64) >> 8) as i64;
-                    *o = amb + (vis as i64 * (full[c] as i64 - amb)) / 255;
+                    *o = match vis {
+                        255 => full[c] as i64,
+                        _ => amb + div255_signed(vis as i64 * (full[c] as i64 - amb)),
+                    };
                 }
                 o
             }
@@ -891,10 +924,12 @@ fn eye_distance(o: &Object<'_>, view: &View) -> f32 {
 
 /// Draws `mesh` with `vs`/`fs` into `tile`, through a per-tile back-to-front sort when
 /// `sort` is given; returns the sort entries used.
+#[allow(clippy::too_many_arguments)]
 fn go<P: Profile, const N: usize, C, D, VS, FS>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     mesh: &crate::mesh::Mesh<'_>,
+    mvp: &Mat4,
     vs: &VS,
     fs: &FS,
     state: &RenderState,
@@ -905,7 +940,12 @@ where
     VS: VertexShader<N>,
     FS: FragmentShader<N, C>,
 {
-    let src = OnTheFly { mesh, shader: vs };
+    let src = TileCulled {
+        src: OnTheFly { mesh, shader: vs },
+        mesh,
+        mvp,
+        planes: TilePlanes::new(vp, tile.rect()),
+    };
     match sort {
         Some(entries) if any::<P>(SORTED) => {
             let sorted = SortedMesh::sort(vp, &src, state.cull, DepthKey::Centroid, entries)?;
@@ -916,6 +956,110 @@ where
             tile.draw_source(&src, fs, state);
             Ok(0)
         }
+    }
+}
+
+/// The half-spaces outside a tile, in clip space: a triangle whose three clip positions are all
+/// in one of them draws nothing in the tile.
+///
+/// Screen `x = (1 + x/w)·W/2` and `y = (1 - y/w)·H/2` (`crate::pipeline::viewport`). With the
+/// tile's columns `c0..c1` and rows `r0..r1` widened by a margin of one pixel (more than the
+/// half sub-pixel that snapping moves a vertex), a point is left of the tile when
+/// `W·x - (2(c0 - 1) - W)·w < 0`, right of it when `W·x - (2(c1 + 1) - W)·w > 0`, above when
+/// `H·y - (H - 2(r0 - 1))·w > 0` and below when `H·y - (H - 2(r1 + 1))·w < 0`. Each is a linear
+/// half-space of homogeneous space, so when three vertices are in one, so is every point of
+/// their triangle, whatever the signs of `w` (the clipped, visible part included): the test
+/// never drops a triangle that would draw a pixel in the tile. Bit budget: `|x|, |y|, |w| < 2^31`
+/// raw, the coefficients `|·| <= 3·4096 + 2 < 2^14`, so each product is below `2^45` and the
+/// difference below `2^46` in `i64`.
+#[derive(Clone, Copy)]
+struct TilePlanes {
+    /// `(a, b)`: the point is outside when `a·x - b·w` has the plane's sign.
+    left: (i64, i64),
+    right: (i64, i64),
+    top: (i64, i64),
+    bottom: (i64, i64),
+}
+
+impl TilePlanes {
+    fn new(vp: &Viewport, rect: Rectangle) -> TilePlanes {
+        let (w, h) = (vp.width() as i64, vp.height() as i64);
+        let (c0, r0) = (rect.top_left.x as i64, rect.top_left.y as i64);
+        let (c1, r1) = (c0 + rect.size.width as i64, r0 + rect.size.height as i64);
+        TilePlanes {
+            left: (w, 2 * (c0 - 1) - w),
+            right: (w, 2 * (c1 + 1) - w),
+            top: (h, h - 2 * (r0 - 1)),
+            bottom: (h, h - 2 * (r1 + 1)),
+        }
+    }
+
+    /// Whether the triangle of clip positions `p` is wholly outside the tile.
+    #[inline]
+    fn outside(&self, p: &[crate::math::Vec4; 3]) -> bool {
+        let f = |(a, b): (i64, i64), c: &crate::math::Vec4, y: bool| {
+            let v = if y { c.y } else { c.x };
+            a * v.to_bits() as i64 - b * c.w.to_bits() as i64
+        };
+        let all = |plane: (i64, i64), y: bool, neg: bool| {
+            p.iter().all(|c| {
+                let d = f(plane, c, y);
+                if neg {
+                    d < 0
+                } else {
+                    d > 0
+                }
+            })
+        };
+        all(self.left, false, true)
+            || all(self.right, false, false)
+            || all(self.top, true, false)
+            || all(self.bottom, true, true)
+    }
+}
+
+/// [`OnTheFly`] that skips ([`VertexSource::skips`]), before any vertex is shaded, the triangles whose clip positions
+/// (`mvp` times the model position: the same product every scene shader computes for the
+/// position) are all outside the tile ([`TilePlanes`]). A draw then shades the vertices of the
+/// triangles near each tile, not of every triangle in every tile: three position transforms
+/// per triangle and tile instead of three full vertex shaders.
+struct TileCulled<'m, 'a, 'p, S> {
+    src: OnTheFly<'m, 'a, S>,
+    mesh: &'m crate::mesh::Mesh<'a>,
+    mvp: &'p Mat4,
+    planes: TilePlanes,
+}
+
+impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, '_, S> {
+    fn triangle_count(&self) -> usize {
+        self.src.triangle_count()
+    }
+    #[inline]
+    fn triangle(&self, t: usize) -> Option<[u32; 3]> {
+        self.src.triangle(t)
+    }
+    /// The tile's rows and columns ([`TilePlanes`]); `y0..y1` are the tile's rows.
+    #[inline]
+    fn skips(&self, t: usize, _y0: i32, _y1: i32, _cull: CullMode) -> bool {
+        let Some(idx) = self.mesh.triangle(t) else {
+            return false;
+        };
+        let pos = |i: u32| {
+            let p = self.mesh.positions().get(i as usize)?;
+            self.mvp.transform_point(*p)
+        };
+        match (pos(idx[0]), pos(idx[1]), pos(idx[2])) {
+            (Some(a), Some(b), Some(c)) => self.planes.outside(&[a, b, c]),
+            _ => false,
+        }
+    }
+    #[inline(always)]
+    fn vertex(&self, vp: &Viewport, i: u32) -> PostVertex<N> {
+        self.src.vertex(vp, i)
+    }
+    #[inline]
+    fn clip_vertex(&self, i: u32) -> Option<ClipVertex<N>> {
+        self.src.clip_vertex(i)
     }
 }
 
@@ -933,12 +1077,13 @@ where
 {
     let vs = SurfaceVs::<P, N>(&d.surface, PhantomData);
     let mesh = &d.object.mesh;
+    let mvp = d.surface.transforms.mvp();
     if d.plan.opacity == Opacity::Opaque || !any::<P>(CUTOUT_BLEND) {
         let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, true>(&d.surface, PhantomData));
-        go::<P, N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+        go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
     } else {
         let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, false>(&d.surface, PhantomData));
-        go::<P, N, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+        go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
     }
 }
 
@@ -991,6 +1136,7 @@ where
 {
     let s = &d.surface;
     let mesh = &d.object.mesh;
+    let mvp = s.transforms.mvp();
     let l = &d.plan.lanes;
     if l.total() == 0 {
         if !has::<P>(Features::UNLIT) {
@@ -1000,7 +1146,7 @@ where
             mvp: s.transforms.mvp(),
         };
         let fs = ConstantColor(C::from(s.base));
-        return go::<P, 0, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort);
+        return go::<P, 0, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort);
     }
     if l.color == 3 && l.w == 0 {
         return match d.plan.lighting {
@@ -1009,20 +1155,20 @@ where
                     transforms: s.transforms,
                 };
                 let fs = FlatLitFs::new(s.lighting);
-                go::<P, 3, C, D, _, _>(tile, vp, mesh, &vs, &fs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
             }
             LightingKind::Gouraud if has::<P>(Features::GOURAUD) => {
                 let vs = GouraudLitVs {
                     transforms: s.transforms,
                     lighting: s.lighting,
                 };
-                go::<P, 3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &GouraudFs, &d.state, sort)
             }
             LightingKind::Unlit if has::<P>(Features::VERTEX_COLORS) => {
                 let vs = GouraudVs {
                     mvp: s.transforms.mvp(),
                 };
-                go::<P, 3, C, D, _, _>(tile, vp, mesh, &vs, &GouraudFs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &GouraudFs, &d.state, sort)
             }
             // Not compiled: `render_with` refused the plan.
             _ => Ok(0),
@@ -1717,20 +1863,35 @@ fn shadow_bounds(scene: &Scene<'_>) -> ([f32; 3], [f32; 3]) {
     }
     (lo, hi)
 }
+
 #[cfg(test)]
-mod size_probe {
+mod tests {
+    use super::{div255, div255_signed};
+
     #[test]
-    fn sizes() {
-        extern crate std;
-        std::println!(
-            "PROBE plan {} draws {} prepared {} surface {} lighting {} scene {} object {}",
-            core::mem::size_of::<super::Plan<'_>>(),
-            core::mem::size_of::<super::Draws<'_>>(),
-            core::mem::size_of::<super::PreparedDraw<'_>>(),
-            core::mem::size_of::<super::Surface<'_>>(),
-            core::mem::size_of::<crate::shade::light::Lighting<{ super::K }>>(),
-            core::mem::size_of::<super::Scene<'_>>(),
-            core::mem::size_of::<super::Object<'_>>(),
-        );
+    fn div255_is_exact_to_its_bound() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let edges = (0..600u64).chain([
+            255 * 1000 - 1,
+            (1 << 32) - 1,
+            1 << 41,
+            (1 << 48) - 1,
+            (1 << 48) - 255,
+            ((1u64 << 48) / 255) * 255,
+            ((1u64 << 48) / 255) * 255 - 1,
+        ]);
+        for n in edges {
+            assert_eq!(div255(n), n / 255, "{n}");
+        }
+        for _ in 0..200_000 {
+            // xorshift64
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let n = x >> 16; // below 2^48
+            assert_eq!(div255(n), n / 255, "{n}");
+            let m = (x >> 30) as i64 - (1 << 33);
+            assert_eq!(div255_signed(m), m / 255, "{m}");
+        }
     }
 }

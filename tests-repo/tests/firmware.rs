@@ -1,12 +1,15 @@
 //! The firmware images render exactly what the host renders.
 //!
-//! For each image (`firmware/m4`: Cortex-M4F on QEMU `mps2-an386`; `firmware/m0`: Cortex-M0 on
-//! QEMU `microbit`) this test builds the image in release (`cargo build --release -p fixel-fw-…
-//! --target …` in `firmware/`), runs it under `qemu-system-arm` with semihosting and a timeout,
-//! and compares every frame file it wrote (`target/fw-out/<image>-<variant>-<frame>.raw`, the
-//! little-endian Rgb565 bytes of every flushed tile in flush order) byte for byte with
-//! [`render_s2_frame`] on the host into a target that records the same bytes. It also checks the
-//! FNV-1a 64 hash and the shaded-pixel count the firmware printed.
+//! For each image (`firmware/m4`: S2 on a Cortex-M4F on QEMU `mps2-an386`; `firmware/m0`: S2 on
+//! a Cortex-M0 on QEMU `microbit`; `firmware/s4`: the seven S4 variants through the scene layer
+//! on the Cortex-M4F, in 64 KB of RAM) this test builds the image in release (`cargo build
+//! --release -p fixel-fw-… --target …` in `firmware/`), runs it under `qemu-system-arm` with
+//! semihosting and a timeout, and compares every frame file it wrote
+//! (`target/fw-out/<image>-<variant>-<frame>.raw`, the little-endian Rgb565 bytes of every
+//! flushed tile in flush order) byte for byte with the host's rendering of the same frame:
+//! [`render_s2_frame`] into a target that records the same bytes, or
+//! `fixel::host::render_scene_rgb565` for S4. It also checks the FNV-1a 64 hash and the
+//! shaded-pixel count the firmware printed.
 //!
 //! Missing tools are a failure, never a skip: the message says how to install them.
 //! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run.
@@ -24,6 +27,7 @@ use embedded_graphics_core::geometry::{OriginDimensions, Size};
 use embedded_graphics_core::pixelcolor::{IntoStorage, Rgb565};
 use embedded_graphics_core::primitives::Rectangle;
 use embedded_graphics_core::Pixel;
+use fixel::scenes::s4::{self, Variant};
 use fixel::scenes::{render_s2_frame, SphereShading, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH};
 
 const FRAMES: [u32; 4] = [0, 50, 100, 150];
@@ -33,7 +37,16 @@ struct Image {
     package: &'static str,
     target: &'static str,
     machine: &'static str,
-    variants: &'static [(&'static str, SphereShading)],
+    variants: &'static [(&'static str, HostFrame)],
+}
+
+/// What the host renders for a variant's frames.
+#[derive(Clone, Copy)]
+enum HostFrame {
+    /// S2 with this shading (`render_s2_frame`).
+    S2(SphereShading),
+    /// S4's variant through the scene layer (`host::render_scene_rgb565`).
+    S4(Variant),
 }
 
 const M4: Image = Image {
@@ -42,10 +55,28 @@ const M4: Image = Image {
     target: "thumbv7em-none-eabihf",
     machine: "mps2-an386",
     variants: &[
-        ("flat", SphereShading::Flat),
-        ("gouraud", SphereShading::Gouraud),
-        ("gouraud-every16", SphereShading::GouraudEvery16),
-        ("gouraud-exact", SphereShading::GouraudExact),
+        ("flat", HostFrame::S2(SphereShading::Flat)),
+        ("gouraud", HostFrame::S2(SphereShading::Gouraud)),
+        ("gouraud-every16", HostFrame::S2(SphereShading::GouraudEvery16)),
+        ("gouraud-exact", HostFrame::S2(SphereShading::GouraudExact)),
+    ],
+};
+
+/// S4 on the Cortex-M4F: all seven variants through the scene layer, in one image whose
+/// renderer is compiled for the union of their features (`firmware/s4`).
+const S4: Image = Image {
+    name: "m4",
+    package: "fixel-fw-s4",
+    target: "thumbv7em-none-eabihf",
+    machine: "mps2-an386",
+    variants: &[
+        ("s4-all", HostFrame::S4(Variant::All)),
+        ("s4-no-shadow", HostFrame::S4(Variant::NoShadow)),
+        ("s4-no-reflection", HostFrame::S4(Variant::NoReflection)),
+        ("s4-no-transparency", HostFrame::S4(Variant::NoTransparency)),
+        ("s4-no-texture", HostFrame::S4(Variant::NoTexture)),
+        ("s4-no-phong", HostFrame::S4(Variant::NoPhong)),
+        ("s4-none", HostFrame::S4(Variant::None)),
     ],
 };
 
@@ -56,7 +87,7 @@ const M0: Image = Image {
     package: "fixel-fw-m0",
     target: "thumbv6m-none-eabi",
     machine: "microbit",
-    variants: &[("flat", SphereShading::Flat)],
+    variants: &[("flat", HostFrame::S2(SphereShading::Flat))],
 };
 
 #[test]
@@ -69,12 +100,17 @@ fn m0_frames_are_bit_identical_to_host() {
     check_image(&M0);
 }
 
+#[test]
+fn s4_frames_on_the_m4_are_bit_identical_to_host() {
+    check_image(&S4);
+}
+
 fn check_image(image: &Image) {
     preflight(image);
     let elf = build(image);
     let workdir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("firmware_qemu")
-        .join(image.name);
+        .join(image.package);
     let out_dir = workdir.join("target/fw-out");
     let _ = std::fs::remove_dir_all(&out_dir);
     std::fs::create_dir_all(&out_dir).unwrap();
@@ -82,7 +118,7 @@ fn check_image(image: &Image) {
     let reports = parse_frames(&stdout);
 
     let mut failures = Vec::new();
-    for &(variant, shading) in image.variants {
+    for &(variant, host_frame) in image.variants {
         for frame in FRAMES {
             let file = out_dir.join(format!("{}-{variant}-{frame:04}.raw", image.name));
             let what = format!("{} {variant} frame {frame}", image.name);
@@ -97,7 +133,10 @@ fn check_image(image: &Image) {
                     continue;
                 }
             };
-            let (host, host_stats) = render_on_host(frame, shading);
+            let (host, host_stats) = match host_frame {
+                HostFrame::S2(shading) => render_on_host(frame, shading),
+                HostFrame::S4(v) => render_s4_on_host(frame, v),
+            };
             if firmware != host {
                 let host_file =
                     out_dir.join(format!("host-{}-{variant}-{frame:04}.raw", image.name));
@@ -223,6 +262,8 @@ fn build(image: &Image) -> PathBuf {
                 | "MAKEFLAGS"
                 | "MFLAGS"
                 | "FIXEL_FW_M0_RAM_KB"
+                | "FIXEL_FW_S4_RAM_KB"
+                | "FIXEL_S4_VARIANT"
         ) || k.starts_with("CARGO_BUILD_")
             || k.starts_with("CARGO_PROFILE_")
             || k.starts_with("CARGO_TARGET_")
@@ -400,6 +441,24 @@ impl DrawTarget for Recorder {
         );
         Ok(())
     }
+}
+
+/// S4's frame as the firmware streams it. Its 240x16 bands span the screen's width, so the
+/// bands in flush order are the frame's rows in order: the frame buffer's little-endian Rgb565
+/// bytes.
+fn render_s4_on_host(frame: u32, v: Variant) -> (Vec<u8>, fixel::pipeline::Stats) {
+    let s4 = s4::scene(v).unwrap();
+    let scene = s4.scene(frame);
+    assert_eq!(scene.settings.tile_width, scene.settings.width);
+    let out = fixel::host::render_scene_rgb565(&scene)
+        .unwrap_or_else(|e| panic!("host S4 {} frame {frame}: {e}", v.name()));
+    let bytes = out
+        .frame
+        .pixels()
+        .iter()
+        .flat_map(|c| c.into_storage().to_le_bytes())
+        .collect();
+    (bytes, out.stats.frame)
 }
 
 fn render_on_host(frame: u32, shading: SphereShading) -> (Vec<u8>, fixel::pipeline::Stats) {

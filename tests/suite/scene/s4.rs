@@ -101,3 +101,21 @@ fn a_profile_without_a_needed_feature_refuses_the_frame() {
         }
     }
 }
+
+#[test]
+fn every_tile_size_renders_the_same_frame() {
+    // Tiles skip the triangles outside them before shading: no tile size may change a pixel.
+    for v in [Variant::All, Variant::None] {
+        let s4 = s4::scene(v).unwrap();
+        for frame in [0, 50] {
+            let mut scene = s4.scene(frame);
+            let banded = bytes(&render_scene_rgb565(&scene).unwrap().frame);
+            for (w, h) in [(240, 240), (48, 40), (7, 240)] {
+                scene.settings.tile_width = w;
+                scene.settings.tile_height = h;
+                let other = bytes(&render_scene_rgb565(&scene).unwrap().frame);
+                assert!(banded == other, "{} frame {frame}: {w}x{h} tiles differ", v.name());
+            }
+        }
+    }
+}
