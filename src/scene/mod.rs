@@ -38,6 +38,15 @@
 //! opaque, their alpha test still cuts), no textures (the material colour instead of the texture), no
 //! Phong (Phong materials are shaded Gouraud). With every switch off S3 is a plain Gouraud scene.
 //!
+//! # Compiled features
+//!
+//! [`render`] contains every pixel loop any scene could call for. A firmware image that renders
+//! one known scene names the [`Features`] it uses in a [`Profile`] and calls [`render_with`]:
+//! the shaders, texture formats, filters, wrap modes, perspective modes, depth formats and
+//! passes outside the profile are not compiled into the image, and a plan that needs one is
+//! refused before drawing ([`SceneError::NotCompiled`]). [`Plan::features`] says what a plan
+//! needs; [`features`] has the design and its reasons. The same scene description serves both.
+//!
 //! # Scene types and the shading library's
 //!
 //! A scene describes its lights and materials as a scene file does: `f32` positions and

@@ -1,10 +1,10 @@
 //! The render plan: passes, per-draw varyings and buffer sizes, derived from a scene.
 
+use super::features::Features;
 use super::{
     DepthMode, Opacity, PerspectiveChoice, Reflection, Scene, SceneError, Shading, MAX_LIGHTS,
     MAX_OBJECTS,
 };
-use super::features::Features;
 use core::fmt;
 
 /// At most this many passes: a shadow pass per light, an environment pass per object, the
@@ -814,7 +814,8 @@ impl fmt::Display for Plan<'_> {
         writeln!(f, "  shadow maps   {:>8} bytes", m.shadow_maps)?;
         writeln!(f, "  environment   {:>8} bytes", m.environment)?;
         writeln!(f, "  sort entries  {:>8} bytes", m.sort)?;
-        write!(f, "  total         {:>8} bytes", m.total())
+        writeln!(f, "  total         {:>8} bytes", m.total())?;
+        write!(f, "renderer features: {}", self.features())
     }
 }
 

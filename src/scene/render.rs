@@ -289,7 +289,6 @@ const fn any<P: Profile>(f: Features) -> bool {
     P::FEATURES.intersects(f)
 }
 
-
 /// [`SceneTexture::sample_q8`] with the formats, filters and wraps of profile `P` only.
 #[inline(always)]
 fn sample_q8<P: Profile>(
@@ -413,8 +412,8 @@ impl ShadowLookup<'_> {
     /// Visibility `0..=255` at light-space lanes `ls` for a surface with `n·l` (Q16.16).
     #[inline]
     fn visibility<P: Profile>(&self, ls: [i32; 3], n_dot_l: Scalar) -> u32 {
-        use crate::shade::shadow::{Pcf2x2, Pcf3x3, SingleTap};
         use super::ShadowFilterMode as M;
+        use crate::shade::shadow::{Pcf2x2, Pcf3x3, SingleTap};
         let ls = ls.map(Scalar::from_bits);
         (match self.filter {
             M::None if has::<P>(Features::SHADOW_SINGLE) => {
@@ -1206,16 +1205,7 @@ impl<'s> Draws<'s, '_> {
         let d = self.plan.draws().get(i as usize)?;
         let o = self.scene.objects.get(d.object)?;
         let env = self.envs.iter().find(|e| e.0 == d.object).map(|e| e.1);
-        prepare(
-            self.scene,
-            o,
-            d,
-            &self.view,
-            self.lights,
-            self.shadow,
-            env,
-        )
-        .ok()
+        prepare(self.scene, o, d, &self.view, self.lights, self.shadow, env).ok()
     }
 }
 
@@ -1776,7 +1766,12 @@ where
             )
         }
         // Not compiled: refused above.
-        _ => return Err(SceneError::NotCompiled { missing: P::FEATURES }.into()),
+        _ => {
+            return Err(SceneError::NotCompiled {
+                missing: P::FEATURES,
+            }
+            .into())
+        }
     }?;
     stats.frame = frame;
     stats.sort_entries = stats.sort_entries.saturating_add(sorted);

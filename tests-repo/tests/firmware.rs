@@ -57,7 +57,10 @@ const M4: Image = Image {
     variants: &[
         ("flat", HostFrame::S2(SphereShading::Flat)),
         ("gouraud", HostFrame::S2(SphereShading::Gouraud)),
-        ("gouraud-every16", HostFrame::S2(SphereShading::GouraudEvery16)),
+        (
+            "gouraud-every16",
+            HostFrame::S2(SphereShading::GouraudEvery16),
+        ),
         ("gouraud-exact", HostFrame::S2(SphereShading::GouraudExact)),
     ],
 };

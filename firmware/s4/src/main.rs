@@ -34,10 +34,19 @@ use fixel_fw_common::{stack, Clock, FrameSink};
 
 /// Pixels of one 240x16 band.
 const BAND_PIXELS: usize = (WIDTH * BAND_HEIGHT) as usize;
-/// Texels of the shadow map.
-const SHADOW_TEXELS: usize = (SHADOW_MAP_SIZE * SHADOW_MAP_SIZE) as usize;
-/// Sort entries: the triangles of the largest blended object (the pane).
-const SORT_ENTRIES: usize = 2;
+/// Texels of the shadow map: none when the renderer has no shadows.
+const SHADOW_TEXELS: usize = if Selected::FEATURES.contains(Features::SHADOWS) {
+    (SHADOW_MAP_SIZE * SHADOW_MAP_SIZE) as usize
+} else {
+    0
+};
+/// Sort entries: the triangles of the largest blended object (the pane); none when the
+/// renderer has no blending.
+const SORT_ENTRIES: usize = if Selected::FEATURES.contains(Features::BLEND) {
+    2
+} else {
+    0
+};
 /// Bytes per semihosting write (one 240-pixel row).
 const CHUNK: usize = 480;
 /// SysTick input clock of QEMU's mps2 boards.
@@ -67,23 +76,20 @@ impl Profile for Union {
     };
 }
 
-/// `render_variants`: the selected variant with its own profile, or all with [`Union`].
+/// `Selected`, the image's renderer profile, and `VARIANTS`, what it renders: the selected
+/// variant with its own profile, or all seven with [`Union`].
 macro_rules! variants {
     ($($name:literal => $i:literal),* $(,)?) => {
         $(
             #[cfg(s4_variant = $name)]
-            fn render_variants(cx: &Context<'_>, bufs: &mut Buffers<'_>) -> bool {
-                variant_frames::<Only<$i>>(cx, Variant::ALL[$i], bufs)
-            }
+            type Selected = Only<$i>;
+            #[cfg(s4_variant = $name)]
+            const VARIANTS: &[Variant] = &[Variant::ALL[$i]];
         )*
         #[cfg(not(any($(s4_variant = $name),*)))]
-        fn render_variants(cx: &Context<'_>, bufs: &mut Buffers<'_>) -> bool {
-            let mut ok = true;
-            for v in Variant::ALL {
-                ok &= variant_frames::<Union>(cx, v, bufs);
-            }
-            ok
-        }
+        type Selected = Union;
+        #[cfg(not(any($(s4_variant = $name),*)))]
+        const VARIANTS: &[Variant] = &Variant::ALL;
     };
 }
 
@@ -157,7 +163,11 @@ fn all_frames(bufs: &mut Buffers<'_>) -> bool {
     );
     let ok = clock.calibrate();
     let cx = Context { clock: &clock };
-    ok & render_variants(&cx, bufs)
+    let mut all = ok;
+    for &v in VARIANTS {
+        all &= variant_frames::<Selected>(&cx, v, bufs);
+    }
+    all
 }
 
 /// The four frames of `variant` with renderer profile `P`.

@@ -81,7 +81,11 @@ fn a_variant_profile_draws_what_the_full_renderer_draws() {
         let scene = s4.scene(frame);
         let plan = Plan::new(&scene, 2).unwrap();
         let own = render_profile::<PlainLit>(&plan).unwrap();
-        assert_eq!(bytes(&own), host_frame(Variant::None, frame), "frame {frame}");
+        assert_eq!(
+            bytes(&own),
+            host_frame(Variant::None, frame),
+            "frame {frame}"
+        );
     }
 }
 
@@ -114,8 +118,26 @@ fn every_tile_size_renders_the_same_frame() {
                 scene.settings.tile_width = w;
                 scene.settings.tile_height = h;
                 let other = bytes(&render_scene_rgb565(&scene).unwrap().frame);
-                assert!(banded == other, "{} frame {frame}: {w}x{h} tiles differ", v.name());
+                assert!(
+                    banded == other,
+                    "{} frame {frame}: {w}x{h} tiles differ",
+                    v.name()
+                );
             }
         }
     }
+}
+
+#[test]
+fn the_plan_text_names_the_features_it_needs() {
+    let s3 = fixel::scenes::s3::scene(fixel::scene::Effects::ALL).unwrap();
+    let text = Plan::new(&s3.scene(), 4).unwrap().to_string();
+    assert!(
+        text.ends_with(
+            "renderer features: UNLIT | GOURAUD | PHONG | SHADOWS | SHADOW_PCF2X2 | \
+             STATIC_REFLECTION | BLEND | TEXTURE_RGB565 | TEXTURE_RGBA8888 | BILINEAR | REPEAT | \
+             CLAMP | EXACT | Z16"
+        ),
+        "{text}"
+    );
 }
