@@ -426,6 +426,7 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             "{}: the {what} needs more bytes than this machine can address",
             src.path.display()
         ),
+        other @ SceneError::NotCompiled { .. } => format!("{}: {other}", src.path.display()),
     };
     CliError::new(Exit::Settings, message)
 }

@@ -647,13 +647,11 @@ impl<P: Profile, const N: usize> VertexShader<N> for SurfaceVs<'_, P, N> {
         let mut lanes = [0i32; N];
         let p = s.transforms.world_position(v.position)?;
         match s.kind {
-            LightingKind::Unlit => {
-                if s.vertex_colors && has::<P>(Features::VERTEX_COLORS) {
-                    // Q16.16 colour units (< 2^24, the perspective headroom's bound).
-                    let c = v.color?;
-                    for (k, c) in [c.r(), c.g(), c.b()].into_iter().enumerate() {
-                        set(&mut lanes, k, (c as i32) << 16);
-                    }
+            LightingKind::Unlit if s.vertex_colors && has::<P>(Features::VERTEX_COLORS) => {
+                // Q16.16 colour units (< 2^24, the perspective headroom's bound).
+                let c = v.color?;
+                for (k, c) in [c.r(), c.g(), c.b()].into_iter().enumerate() {
+                    set(&mut lanes, k, (c as i32) << 16);
                 }
             }
             LightingKind::Flat if has::<P>(Features::FLAT) => {
