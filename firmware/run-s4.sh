@@ -2,7 +2,7 @@
 # S4 `effects-240` on the Cortex-M4F (QEMU mps2-an386, 64 KB of RAM): links one image per
 # variant, each with a scene renderer compiled for exactly the variant's features
 # (FIXEL_S4_VARIANT, see s4/build.rs), and the seven-variant image that
-# tests/suite/firmware/qemu.rs checks against the host; runs each under QEMU with a
+# tests-repo/tests/firmware.rs checks against the host; runs each under QEMU with a
 # deterministic instruction counter and prints Markdown tables: flash and RAM per variant,
 # instructions per frame, what each effect adds over the variant without it, and the targets.
 #
@@ -102,7 +102,7 @@ done
 echo
 echo "## S4 on the Cortex-M4F (\`firmware/run-s4.sh\`)"
 echo
-echo "One image per variant, each with the scene renderer compiled for exactly the variant's features (\`FIXEL_S4_VARIANT\`), 64 KB of RAM; every variant image printed the frame hashes of the seven-variant image that \`tests/suite/firmware/qemu.rs\` compares with the host. Instructions exclude the flush and include \`Plan::new\`. The symbols column sums the out-of-line symbols whose demangled names match the effect's code (\`llvm-nm\`; inlined code is counted in \`.text\` only)."
+echo "One image per variant, each with the scene renderer compiled for exactly the variant's features (\`FIXEL_S4_VARIANT\`), 64 KB of RAM; every variant image printed the frame hashes of the seven-variant image that \`tests-repo/tests/firmware.rs\` compares with the host. Instructions exclude the flush and include \`Plan::new\`. The symbols column sums the out-of-line symbols whose demangled names match the effect's code (\`llvm-nm\`; inlined code is counted in \`.text\` only)."
 echo
 echo "#### S4 on the Cortex-M4F: memory ($PROFILE)"
 echo

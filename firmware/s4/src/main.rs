@@ -9,7 +9,7 @@
 //! entries of the blended pane.
 //!
 //! Built plainly, the image renders all seven variants (frames 0, 50, 100, 150 each) with one
-//! renderer compiled for the union of their features; `tests/suite/firmware/qemu.rs` compares
+//! renderer compiled for the union of their features; `tests-repo/tests/firmware.rs` compares
 //! every frame with the host's. Built with `FIXEL_S4_VARIANT=<name>` (see `build.rs`) it
 //! renders that variant alone with a renderer compiled for exactly its features
 //! (`Variant::features`): `firmware/run.sh` links one such image per variant to report the
