@@ -469,11 +469,13 @@ impl<'a> Plan<'a> {
     /// them for [`super::render_with`] to draw it.
     ///
     /// ```
+    /// # #[cfg(feature = "scenes")] {
     /// use fixel::scene::{Effects, Features, Plan};
     /// let s3 = fixel::scenes::s3::scene(Effects::NONE).unwrap();
     /// let f = Plan::new(&s3.scene(), 2).unwrap().features();
     /// assert!(f.contains(Features::GOURAUD.union(Features::Z16)));
     /// assert!(!f.intersects(Features::SHADOWS.union(Features::PHONG)));
+    /// # }
     /// ```
     pub fn features(&self) -> Features {
         let s = &self.scene.settings;

@@ -1471,6 +1471,7 @@ where
 /// pixel for pixel, as [`render`]'s.
 ///
 /// ```
+/// # #[cfg(all(feature = "std", feature = "scenes"))] {
 /// use embedded_graphics_core::pixelcolor::Rgb888;
 /// use fixel::host::FrameBuffer;
 /// use fixel::order::SortEntry;
@@ -1507,6 +1508,7 @@ where
 ///     SceneRenderError::Scene(SceneError::NotCompiled { missing })
 ///         if missing.contains(Features::SHADOWS)
 /// ));
+/// # }
 /// ```
 pub fn render_with<P, C, T>(
     plan: &Plan<'_>,
