@@ -1477,10 +1477,15 @@ where
 /// use fixel::order::SortEntry;
 /// use fixel::scene::{render_with, Effects, Features, Plan, Profile, SceneBuffers};
 /// use fixel::scene::{SceneError, SceneRenderError};
-/// /// S3 with every effect off: lit Gouraud surfaces, a 16-bit depth buffer.
+/// /// S3 with every effect off: lit Gouraud surfaces, the unlit pane alpha-tested, exact
+/// /// perspective, a 16-bit depth buffer.
 /// struct PlainLit;
 /// impl Profile for PlainLit {
-///     const FEATURES: Features = Features::GOURAUD.union(Features::Z16);
+///     const FEATURES: Features = Features::GOURAUD
+///         .union(Features::UNLIT)
+///         .union(Features::CUTOUT)
+///         .union(Features::EXACT)
+///         .union(Features::Z16);
 /// }
 /// let s3 = fixel::scenes::s3::scene(Effects::NONE).unwrap();
 /// let plan = Plan::new(&s3.scene(), 4).unwrap();
