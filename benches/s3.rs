@@ -45,16 +45,12 @@ impl Buffers {
     }
 
     fn frame(&mut self, plan: &Plan<'_>, fb: &mut FrameBuffer<Rgb888>) {
-        let mut b = SceneBuffers {
-            color: &mut self.color,
-            depth16: &mut self.depth16,
-            depth32: &mut self.depth32,
-            shadow: &mut self.shadow,
-            environment: &mut self.environment,
-            environment_band: &mut self.band,
-            environment_depth: &mut self.band_depth,
-            sort: &mut self.sort,
-        };
+        let mut b = SceneBuffers::new(&mut self.color)
+            .with_depth16(&mut self.depth16)
+            .with_depth32(&mut self.depth32)
+            .with_shadow(&mut self.shadow)
+            .with_environment(&mut self.environment, &mut self.band, &mut self.band_depth)
+            .with_sort(&mut self.sort);
         render(plan, &mut b, fb).expect("render");
     }
 }
@@ -88,7 +84,8 @@ fn parts(c: &mut Criterion) {
     }
     let mut cases = Vec::new();
     for (shading, objects) in &torus {
-        let scene = Scene { objects, ..base };
+        let mut scene = base;
+        scene.objects = objects;
         cases.push((format!("torus-{shading:?}").to_lowercase(), scene));
     }
     let mut floor = full.objects[0];
@@ -103,9 +100,10 @@ fn parts(c: &mut Criterion) {
             ("nearest", FilterMode::Nearest),
             ("bilinear", FilterMode::Bilinear),
         ] {
-            let mut scene = Scene {
-                objects: &floors,
-                ..base
+            let mut scene = {
+                let mut scene = base;
+                scene.objects = &floors;
+                scene
             };
             scene.settings.perspective = p;
             scene.settings.filter = f;
@@ -119,46 +117,15 @@ fn effects(c: &mut Criterion) {
     let variants: Vec<(&str, Effects, bool)> = vec![
         ("all", Effects::ALL, false),
         ("all-dynamic-reflection", Effects::ALL, true),
-        (
-            "no-shadow",
-            Effects {
-                shadows: false,
-                ..Effects::ALL
-            },
-            false,
-        ),
-        (
-            "no-reflection",
-            Effects {
-                reflections: false,
-                ..Effects::ALL
-            },
-            false,
-        ),
+        ("no-shadow", Effects::ALL.with_shadows(false), false),
+        ("no-reflection", Effects::ALL.with_reflections(false), false),
         (
             "no-transparency",
-            Effects {
-                transparency: false,
-                ..Effects::ALL
-            },
+            Effects::ALL.with_transparency(false),
             false,
         ),
-        (
-            "no-texture",
-            Effects {
-                textures: false,
-                ..Effects::ALL
-            },
-            false,
-        ),
-        (
-            "no-phong",
-            Effects {
-                phong: false,
-                ..Effects::ALL
-            },
-            false,
-        ),
+        ("no-texture", Effects::ALL.with_textures(false), false),
+        ("no-phong", Effects::ALL.with_phong(false), false),
         ("none", Effects::NONE, false),
     ];
     let built: Vec<(&str, s3::S3)> = variants

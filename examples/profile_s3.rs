@@ -19,41 +19,11 @@ fn main() {
     let (fx, dynamic) = match name {
         "all" => (all, false),
         "dynamic" => (all, true),
-        "no-shadow" => (
-            Effects {
-                shadows: false,
-                ..all
-            },
-            false,
-        ),
-        "no-reflection" => (
-            Effects {
-                reflections: false,
-                ..all
-            },
-            false,
-        ),
-        "no-transparency" => (
-            Effects {
-                transparency: false,
-                ..all
-            },
-            false,
-        ),
-        "no-texture" => (
-            Effects {
-                textures: false,
-                ..all
-            },
-            false,
-        ),
-        "no-phong" => (
-            Effects {
-                phong: false,
-                ..all
-            },
-            false,
-        ),
+        "no-shadow" => (all.with_shadows(false), false),
+        "no-reflection" => (all.with_reflections(false), false),
+        "no-transparency" => (all.with_transparency(false), false),
+        "no-texture" => (all.with_textures(false), false),
+        "no-phong" => (all.with_phong(false), false),
         "none" => (Effects::NONE, false),
         other => {
             eprintln!("unknown variant {other}");

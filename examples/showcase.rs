@@ -12,7 +12,7 @@ use fixel::math::Mat4F;
 use fixel::pipeline::{
     CullMode, Depth16, Depth32, RenderState, Renderer, Stats, SubPixelBits, Viewport,
 };
-use fixel::scene::{Camera, DepthMode, Effects, FilterMode, PerspectiveChoice, Scene, Shading};
+use fixel::scene::{DepthMode, Effects, FilterMode, PerspectiveChoice, Scene, Shading};
 use fixel::scenes::s3;
 use fixel::scenes::{s1_mvp, sphere_mesh, SphereShading, S1_FLAT_COLOR};
 use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
@@ -182,9 +182,10 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
             let mut o = full.objects[1];
             o.material.shading = shading;
             let objects = [o];
-            scene_frame(&Scene {
-                objects: &objects,
-                ..base
+            scene_frame(&{
+                let mut scene = base;
+                scene.objects = &objects;
+                scene
             })
         })
         .collect();
@@ -199,11 +200,9 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     let mut floor = full.objects[0];
     floor.receives_shadow = false;
     let floors = [floor];
-    let grazing = Camera {
-        eye: [0.0, -0.8, 2.9],
-        target: [0.4, -1.0, -3.0],
-        ..base.camera
-    };
+    let mut grazing = base.camera;
+    grazing.eye = [0.0, -0.8, 2.9];
+    grazing.target = [0.4, -1.0, -3.0];
     let frames: Vec<_> = [
         PerspectiveChoice::Affine,
         PerspectiveChoice::Every16,
@@ -211,11 +210,9 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     ]
     .iter()
     .map(|&p| {
-        let mut scene = Scene {
-            objects: &floors,
-            camera: grazing,
-            ..base
-        };
+        let mut scene = base;
+        scene.objects = &floors;
+        scene.camera = grazing;
         scene.settings.perspective = p;
         scene_frame(&scene)
     })
@@ -228,19 +225,15 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     );
 
     // Magnified texels: nearest and bilinear.
-    let close = Camera {
-        eye: [0.3, -0.88, 0.5],
-        target: [0.25, -1.0, 0.0],
-        ..base.camera
-    };
+    let mut close = base.camera;
+    close.eye = [0.3, -0.88, 0.5];
+    close.target = [0.25, -1.0, 0.0];
     let frames: Vec<_> = [FilterMode::Nearest, FilterMode::Bilinear]
         .iter()
         .map(|&f| {
-            let mut scene = Scene {
-                objects: &floors,
-                camera: close,
-                ..base
-            };
+            let mut scene = base;
+            scene.objects = &floors;
+            scene.camera = close;
             scene.settings.filter = f;
             scene_frame(&scene)
         })
@@ -251,46 +244,23 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     let variants: [(&str, Effects, bool); 8] = [
         ("s3-all.png", Effects::ALL, false),
         ("s3-dynamic-reflection.png", Effects::ALL, true),
-        (
-            "s3-no-shadow.png",
-            Effects {
-                shadows: false,
-                ..Effects::ALL
-            },
-            false,
-        ),
+        ("s3-no-shadow.png", Effects::ALL.with_shadows(false), false),
         (
             "s3-no-reflection.png",
-            Effects {
-                reflections: false,
-                ..Effects::ALL
-            },
+            Effects::ALL.with_reflections(false),
             false,
         ),
         (
             "s3-no-transparency.png",
-            Effects {
-                transparency: false,
-                ..Effects::ALL
-            },
+            Effects::ALL.with_transparency(false),
             false,
         ),
         (
             "s3-no-texture.png",
-            Effects {
-                textures: false,
-                ..Effects::ALL
-            },
+            Effects::ALL.with_textures(false),
             false,
         ),
-        (
-            "s3-no-phong.png",
-            Effects {
-                phong: false,
-                ..Effects::ALL
-            },
-            false,
-        ),
+        ("s3-no-phong.png", Effects::ALL.with_phong(false), false),
         ("s3-none.png", Effects::NONE, false),
     ];
     for (name, fx, dynamic) in variants {
@@ -309,11 +279,7 @@ fn effects_showcase(dir: &Path, written: &mut Vec<PathBuf>) {
     // The painter's algorithm (no depth buffer) next to the z-buffer, on S3 without its
     // transparency: objects ordered by their centres, triangles within each by depth. The
     // torus overlaps itself in cycles, which no triangle order can draw right.
-    let s = s3::scene(Effects {
-        transparency: false,
-        ..Effects::ALL
-    })
-    .expect("s3");
+    let s = s3::scene(Effects::ALL.with_transparency(false)).expect("s3");
     let z = scene_frame(&s.scene());
     let mut painter = s.scene();
     painter.settings.depth = DepthMode::Painter;

@@ -15,8 +15,8 @@ use fixel::pipeline::CullMode;
 use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
     Camera, DepthMode, Effects, FilterMode, Object, Opacity, PerspectiveChoice, Reflection, Scene,
-    SceneError, SceneLight, SceneLightSource, SceneMaterial, SceneTexture, Settings, Shading,
-    ShadowFilterMode, TextureBinding, WrapMode,
+    SceneError, SceneLight, SceneMaterial, SceneTexture, Settings, Shading, ShadowFilterMode,
+    TextureBinding, WrapMode,
 };
 use fixel::shade::cubemap::CubeMap;
 use fixel::shade::texture::{format, Texture};
@@ -288,13 +288,12 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
         ShadowFilterName::Pcf3x3 => ShadowFilterMode::Pcf3x3,
     };
     s.environment_size = environment;
-    s.effects = Effects {
-        shadows: e.shadows && !o.no_shadows,
-        reflections: e.reflections && !o.no_reflections,
-        transparency: e.transparency && !o.no_transparency,
-        textures: e.textures && !o.no_textures,
-        phong: e.phong && !o.no_phong,
-    };
+    s.effects = Effects::NONE
+        .with_shadows(e.shadows && !o.no_shadows)
+        .with_reflections(e.reflections && !o.no_reflections)
+        .with_transparency(e.transparency && !o.no_transparency)
+        .with_textures(e.textures && !o.no_textures)
+        .with_phong(e.phong && !o.no_phong);
     Resolved {
         settings: s,
         format: o.format.or(r.format).unwrap_or_default(),
@@ -426,7 +425,7 @@ pub fn refusal(loaded: &Loaded, r: &Resolved, e: SceneError) -> CliError {
             "{}: the {what} needs more bytes than this machine can address",
             src.path.display()
         ),
-        other @ SceneError::NotCompiled { .. } => format!("{}: {other}", src.path.display()),
+        other => format!("{}: {other}", src.path.display()),
     };
     CliError::new(Exit::Settings, message)
 }
@@ -620,11 +619,10 @@ pub fn objects<'a>(
         let o = o.get_ref();
         let m = &o.material;
         let texture = match (&views.textures[i], &m.texture) {
-            (Some(t), Some(table)) => Some(TextureBinding {
-                texture: *t,
-                wrap_u: wrap(table.wrap_u.unwrap_or(table.wrap)),
-                wrap_v: wrap(table.wrap_v.unwrap_or(table.wrap)),
-            }),
+            (Some(t), Some(table)) => Some(TextureBinding::new(*t).with_wrap(
+                wrap(table.wrap_u.unwrap_or(table.wrap)),
+                wrap(table.wrap_v.unwrap_or(table.wrap)),
+            )),
             _ => None,
         };
         let reflection = match (m.reflection, &views.cubes[i]) {
@@ -633,37 +631,33 @@ pub fn objects<'a>(
             _ => Reflection::None,
         };
         let [r, g, b] = m.color.0;
-        out.push(Object {
-            mesh: views.meshes[i],
-            model: model(loaded, i, frame)?,
-            material: SceneMaterial {
-                shading: match m.shading {
-                    ShadingName::Unlit => Shading::Unlit,
-                    ShadingName::Flat => Shading::Flat,
-                    ShadingName::Gouraud => Shading::Gouraud,
-                    ShadingName::Phong => Shading::Phong,
-                },
-                color: Rgb888::new(r, g, b),
-                alpha: m.alpha,
-                texture,
-                specular: m.specular,
-                shininess: m.shininess.0,
-                opacity: match m.opacity {
-                    OpacityName::Opaque => Opacity::Opaque,
-                    OpacityName::Cutout => Opacity::Cutout,
-                    OpacityName::Blend => Opacity::Blend,
-                },
-                reflection,
-                vertex_colors: m.vertex_colors,
-            },
-            cull: match o.cull {
-                CullName::Back => CullMode::Back,
-                CullName::Front => CullMode::Front,
-                CullName::None => CullMode::None,
-            },
-            casts_shadow: o.casts_shadow,
-            receives_shadow: o.receives_shadow,
-        });
+        let shading = match m.shading {
+            ShadingName::Unlit => Shading::Unlit,
+            ShadingName::Flat => Shading::Flat,
+            ShadingName::Gouraud => Shading::Gouraud,
+            ShadingName::Phong => Shading::Phong,
+        };
+        let mut material = SceneMaterial::new(shading, Rgb888::new(r, g, b))
+            .with_alpha(m.alpha)
+            .with_specular(m.specular, m.shininess.0)
+            .with_opacity(match m.opacity {
+                OpacityName::Opaque => Opacity::Opaque,
+                OpacityName::Cutout => Opacity::Cutout,
+                OpacityName::Blend => Opacity::Blend,
+            })
+            .with_reflection(reflection)
+            .with_vertex_colors(m.vertex_colors);
+        material.texture = texture;
+        let cull = match o.cull {
+            CullName::Back => CullMode::Back,
+            CullName::Front => CullMode::Front,
+            CullName::None => CullMode::None,
+        };
+        out.push(
+            Object::new(views.meshes[i], model(loaded, i, frame)?, material)
+                .with_cull(cull)
+                .with_shadows(o.casts_shadow, o.receives_shadow),
+        );
     }
     Ok(out)
 }
@@ -719,16 +713,12 @@ pub fn lights(loaded: &Loaded) -> Vec<SceneLight> {
         .map(|l| {
             let l = l.get_ref();
             let [r, g, b] = l.color.0;
-            SceneLight {
-                source: match l.kind {
-                    LightKind::Directional(direction) => {
-                        SceneLightSource::Directional { direction }
-                    }
-                    LightKind::Point(position) => SceneLightSource::Point { position },
-                },
-                color: Rgb888::new(r, g, b),
-                casts_shadow: l.shadows,
+            let color = Rgb888::new(r, g, b);
+            match l.kind {
+                LightKind::Directional(direction) => SceneLight::directional(direction, color),
+                LightKind::Point(position) => SceneLight::point(position, color),
             }
+            .with_shadow(l.shadows)
         })
         .collect()
 }
@@ -744,19 +734,15 @@ pub fn scene<'a>(
     let c = &loaded.file.camera;
     let r = &loaded.file.render;
     let [cr, cg, cb] = r.clear.unwrap_or_default().0;
-    Scene {
-        objects,
-        lights,
-        ambient: r.ambient.map_or(0.0, |a| a.0 as f32),
-        camera: Camera {
-            eye: pose.eye,
-            target: pose.target,
-            up: c.up.f32(),
-            fov_y_degrees: c.fov.0,
-            near: c.near.0 as f32,
-            far: c.far.0 as f32,
-        },
-        clear: Rgb888::new(cr, cg, cb),
-        settings,
-    }
+    let camera = Camera::new(
+        pose.eye,
+        pose.target,
+        c.fov.0,
+        c.near.0 as f32,
+        c.far.0 as f32,
+    )
+    .with_up(c.up.f32());
+    Scene::new(objects, lights, camera, settings)
+        .with_ambient(r.ambient.map_or(0.0, |a| a.0 as f32))
+        .with_clear(Rgb888::new(cr, cg, cb))
 }

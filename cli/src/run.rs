@@ -250,9 +250,8 @@ fn describe(loaded: &Loaded, r: &Resolved, scene: &scene::Scene<'_>, plan: &Plan
         s.tile_height,
         plural(tiles as usize, "tile"),
         match s.depth {
-            DepthMode::Z16 => "z16",
-            DepthMode::Z32 => "z32",
-            DepthMode::Painter => "painter (sorted, no depth buffer)",
+            DepthMode::Painter => "painter (sorted, no depth buffer)".to_string(),
+            other => lower(other),
         },
         lower(s.perspective),
         s.subpixel.get(),
@@ -387,16 +386,16 @@ impl<C: Copy + Default> Buffers<C> {
     }
 
     fn scene_buffers(&mut self) -> SceneBuffers<'_, C> {
-        SceneBuffers {
-            color: &mut self.color,
-            depth16: &mut self.depth16,
-            depth32: &mut self.depth32,
-            shadow: &mut self.shadow,
-            environment: &mut self.environment,
-            environment_band: &mut self.environment_band,
-            environment_depth: &mut self.environment_depth,
-            sort: &mut self.sort,
-        }
+        SceneBuffers::new(&mut self.color)
+            .with_depth16(&mut self.depth16)
+            .with_depth32(&mut self.depth32)
+            .with_shadow(&mut self.shadow)
+            .with_environment(
+                &mut self.environment,
+                &mut self.environment_band,
+                &mut self.environment_depth,
+            )
+            .with_sort(&mut self.sort)
     }
 }
 

@@ -127,16 +127,11 @@ where
     let mut band = vec![Rgb565::default(); plan.environment_band_texels()];
     let mut env_depth = vec![0u16; plan.environment_band_texels()];
     let mut sort = vec![fixel::order::SortEntry::EMPTY; plan.sort_entries()];
-    let mut buffers = SceneBuffers {
-        color: &mut color,
-        depth16: &mut depth16,
-        depth32: &mut [],
-        shadow: &mut shadow,
-        environment: &mut environment,
-        environment_band: &mut band,
-        environment_depth: &mut env_depth,
-        sort: &mut sort,
-    };
+    let mut buffers = SceneBuffers::new(&mut color)
+        .with_depth16(&mut depth16)
+        .with_shadow(&mut shadow)
+        .with_environment(&mut environment, &mut band, &mut env_depth)
+        .with_sort(&mut sort);
     let mut fb = FrameBuffer::<C>::new(320, 240);
     fixel::scene::render(&plan, &mut buffers, &mut fb).unwrap();
     fb.to_rgb8()

@@ -10,8 +10,7 @@ use fixel::order::SortEntry;
 use fixel::pipeline::SubPixelBits;
 use fixel::scene::{
     render, AttributePrecision, Camera, DepthMode, FilterMode, Object, Opacity, PerspectiveChoice,
-    Plan, Reflection, Scene, SceneBuffers, SceneLight, SceneMaterial, Settings, Shading,
-    ShadowFilterMode,
+    Plan, Scene, SceneBuffers, SceneLight, SceneMaterial, Settings, Shading, ShadowFilterMode,
 };
 
 /// A scene that owns its object and light lists.
@@ -27,14 +26,9 @@ pub struct Owned {
 
 impl Owned {
     pub fn scene(&self) -> Scene<'_> {
-        Scene {
-            objects: &self.objects,
-            lights: &self.lights,
-            ambient: self.ambient,
-            camera: self.camera,
-            clear: self.clear,
-            settings: self.settings,
-        }
+        Scene::new(&self.objects, &self.lights, self.camera, self.settings)
+            .with_ambient(self.ambient)
+            .with_clear(self.clear)
     }
 
     /// S3 as measured: every effect on, the static sky.
@@ -97,6 +91,10 @@ impl Knob {
             Knob::Shadow(ShadowFilterMode::None) => "1 tap".into(),
             Knob::Shadow(ShadowFilterMode::Pcf2x2) => "PCF 2x2".into(),
             Knob::Shadow(ShadowFilterMode::Pcf3x3) => "PCF 3x3".into(),
+            Knob::Depth(other) => format!("{other:?}"),
+            Knob::Perspective(other) => format!("{other:?}"),
+            Knob::Precision(other) => format!("{other:?}"),
+            Knob::Shadow(other) => format!("{other:?}"),
         }
     }
 
@@ -168,16 +166,16 @@ impl Buffers {
     }
 
     pub fn view(&mut self) -> SceneBuffers<'_, Rgb888> {
-        SceneBuffers {
-            color: &mut self.color,
-            depth16: &mut self.depth16,
-            depth32: &mut self.depth32,
-            shadow: &mut self.shadow,
-            environment: &mut self.environment,
-            environment_band: &mut self.environment_band,
-            environment_depth: &mut self.environment_depth,
-            sort: &mut self.sort,
-        }
+        SceneBuffers::new(&mut self.color)
+            .with_depth16(&mut self.depth16)
+            .with_depth32(&mut self.depth32)
+            .with_shadow(&mut self.shadow)
+            .with_environment(
+                &mut self.environment,
+                &mut self.environment_band,
+                &mut self.environment_depth,
+            )
+            .with_sort(&mut self.sort)
     }
 }
 
@@ -276,12 +274,7 @@ pub fn visible_objects(o: &Owned, covered: &[bool]) -> Result<Vec<Option<u32>>, 
             continue;
         }
         let mut obj = *obj;
-        obj.material = SceneMaterial {
-            shading: Shading::Unlit,
-            color: key(i),
-            reflection: Reflection::None,
-            ..SceneMaterial::default()
-        };
+        obj.material = SceneMaterial::new(Shading::Unlit, key(i));
         kept.push((i, obj));
     }
     ids.objects = kept.iter().map(|k| k.1).collect();

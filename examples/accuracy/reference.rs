@@ -118,22 +118,27 @@ fn tex_of<F: TexelFormat>(t: &Texture<'_, F>) -> TexF {
     }
 }
 
-fn scene_tex(t: &SceneTexture<'_>) -> TexF {
-    match t {
+fn scene_tex(t: &SceneTexture<'_>) -> Result<TexF, String> {
+    Ok(match t {
         SceneTexture::Rgb565(t) => tex_of(t),
         SceneTexture::Rgb888(t) => tex_of(t),
         SceneTexture::Gray8(t) => tex_of(t),
         SceneTexture::Rgba8888(t) => tex_of(t),
         SceneTexture::Argb4444(t) => tex_of(t),
         SceneTexture::Palette8(t) => tex_of(t),
-    }
+        other => {
+            return Err(format!(
+                "{other:?}: a texture format the reference does not read"
+            ))
+        }
+    })
 }
 
 fn wrap(w: WrapMode) -> Result<Wrap, String> {
     match w {
         WrapMode::Repeat => Ok(Wrap::Repeat),
         WrapMode::Clamp => Ok(Wrap::Clamp),
-        WrapMode::Mirror => Err("mirrored repeat is not supported by the reference".into()),
+        other => Err(format!("{other:?}: not supported by the reference")),
     }
 }
 
@@ -310,10 +315,10 @@ fn look(o: &Object<'_>) -> Result<Look, String> {
                 .map(|f| tex_of(c.face(*f)))
                 .collect(),
         }),
-        Reflection::Dynamic => return Err("dynamic reflections are not supported".into()),
+        other => return Err(format!("{other:?} reflections are not supported")),
     };
     let texture = match m.texture {
-        Some(b) => Some((scene_tex(&b.texture), wrap(b.wrap_u)?, wrap(b.wrap_v)?)),
+        Some(b) => Some((scene_tex(&b.texture)?, wrap(b.wrap_u)?, wrap(b.wrap_v)?)),
         None => None,
     };
     let lit = (m.shading != Shading::Unlit).then(|| LitMaterial {
@@ -349,7 +354,30 @@ struct MapModel {
     /// Rows 0 and 1 of the light's orthographic matrix (`ndc = row·(p, 1)`), as `f64`.
     rows: [[f64; 4]; 2],
     size: f64,
-    filter: ShadowFilterMode,
+    filter: Taps,
+}
+
+/// The shadow filters the reference models.
+#[derive(Clone, Copy)]
+enum Taps {
+    One,
+    Pcf2x2,
+    Pcf3x3,
+}
+
+impl Taps {
+    fn of(filter: ShadowFilterMode) -> Result<Taps, String> {
+        Ok(match filter {
+            ShadowFilterMode::None => Taps::One,
+            ShadowFilterMode::Pcf2x2 => Taps::Pcf2x2,
+            ShadowFilterMode::Pcf3x3 => Taps::Pcf3x3,
+            other => {
+                return Err(format!(
+                    "{other:?}: a shadow filter the reference does not model"
+                ))
+            }
+        })
+    }
 }
 
 impl MapModel {
@@ -394,8 +422,8 @@ impl MapModel {
             }
         };
         match self.filter {
-            ShadowFilterMode::None => lit(tx.floor(), ty.floor()),
-            ShadowFilterMode::Pcf2x2 => {
+            Taps::One => lit(tx.floor(), ty.floor()),
+            Taps::Pcf2x2 => {
                 let (x, y) = (tx - 0.5, ty - 0.5);
                 let (i, j) = (x.floor(), y.floor());
                 let (fx, fy) = (x - i, y - j);
@@ -404,7 +432,7 @@ impl MapModel {
                     + (1.0 - fx) * fy * lit(i, j + 1.0)
                     + fx * fy * lit(i + 1.0, j + 1.0)
             }
-            ShadowFilterMode::Pcf3x3 => {
+            Taps::Pcf3x3 => {
                 let (i, j) = (tx.floor(), ty.floor());
                 let mut n = 0.0;
                 for dj in -1..=1 {
@@ -490,9 +518,7 @@ pub fn render(scene: &Scene<'_>, shadows: ShadowTruth) -> Result<SceneTruth, Str
                 }
                 lights.push(d);
             }
-            SceneLightSource::Point { .. } => {
-                return Err("point lights are not supported by the reference".into())
-            }
+            other => return Err(format!("{other:?}: only directional lights are supported")),
         }
     }
     let prepared: Vec<Prepared> = scene
@@ -516,7 +542,7 @@ pub fn render(scene: &Scene<'_>, shadows: ShadowTruth) -> Result<SceneTruth, Str
             Some(MapModel {
                 rows: [m[0], m[1]],
                 size: f64::from(s.shadow_map_size),
-                filter,
+                filter: Taps::of(filter)?,
             })
         }
         _ => None,

@@ -14,9 +14,7 @@ use fixel::pipeline::{
     SubPixelBits, Viewport,
 };
 use fixel::prelude::*;
-use fixel::scene::{
-    Camera, Object, SceneLight, SceneLightSource, SceneMaterial, Settings, Shading,
-};
+use fixel::scene::{Camera, Object, SceneLight, SceneMaterial, Settings, Shading};
 use fixel::scenes::{
     s1_mvp, s1_mvp_f32, sphere_mesh, S1_FLAT_COLOR, S1_FRAMES, SPHERE_COLORS, SPHERE_INDICES,
     SPHERE_POSITIONS,
@@ -59,59 +57,27 @@ pub fn model(frame: u32) -> Mat4F {
 pub fn scene(v: Variant, frame: u32) -> Owned {
     let mesh = sphere_mesh().expect("S1 mesh");
     let (mesh, material) = match v {
-        Variant::Flat => (
-            mesh,
-            SceneMaterial {
-                shading: Shading::Unlit,
-                color: S1_FLAT_COLOR,
-                ..SceneMaterial::default()
-            },
-        ),
+        Variant::Flat => (mesh, SceneMaterial::new(Shading::Unlit, S1_FLAT_COLOR)),
         Variant::Gouraud => (
             mesh,
-            SceneMaterial {
-                shading: Shading::Unlit,
-                vertex_colors: true,
-                ..SceneMaterial::default()
-            },
+            SceneMaterial::new(Shading::Unlit, Rgb888::WHITE).with_vertex_colors(true),
         ),
         Variant::Lit => (
             mesh.with_normals(&SPHERE_POSITIONS)
                 .expect("unit sphere normals"),
-            SceneMaterial {
-                shading: Shading::Phong,
-                color: S1_FLAT_COLOR,
-                specular: 128,
-                shininess: 32,
-                ..SceneMaterial::default()
-            },
+            SceneMaterial::new(Shading::Phong, S1_FLAT_COLOR).with_specular(128, 32),
         ),
     };
     Owned {
-        objects: vec![Object {
-            mesh,
-            model: model(frame),
-            material,
-            cull: CullMode::Back,
-            casts_shadow: false,
-            receives_shadow: false,
-        }],
-        lights: vec![SceneLight {
-            source: SceneLightSource::Directional {
-                direction: fixel::scenes::s3::LIGHT_DIRECTION,
-            },
-            color: Rgb888::WHITE,
-            casts_shadow: false,
-        }],
+        objects: vec![Object::new(mesh, model(frame), material)
+            .with_cull(CullMode::Back)
+            .with_shadows(false, false)],
+        lights: vec![SceneLight::directional(
+            fixel::scenes::s3::LIGHT_DIRECTION,
+            Rgb888::WHITE,
+        )],
         ambient: fixel::scenes::s3::AMBIENT,
-        camera: Camera {
-            eye: [0.0, 0.0, 2.2],
-            target: [0.0; 3],
-            up: [0.0, 1.0, 0.0],
-            fov_y_degrees: 60.0,
-            near: 0.1,
-            far: 100.0,
-        },
+        camera: Camera::new([0.0, 0.0, 2.2], [0.0; 3], 60.0, 0.1, 100.0),
         clear: Rgb888::BLACK,
         settings: Settings::new(W, H),
     }

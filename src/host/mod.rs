@@ -123,6 +123,7 @@ impl<C> OriginDimensions for FrameBuffer<C> {
 
 /// A PNG could not be written or read.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum PngError {
     /// File system error.
     Io(std::io::Error),
@@ -207,6 +208,7 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 
 /// What a [`StrictTarget`] saw that breaks the flush contract.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum StrictError {
     /// A write outside the screen.
     OutOfBounds(Point),

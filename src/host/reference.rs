@@ -317,6 +317,7 @@ pub struct DrawOptions {
 
 /// Why a draw was refused (nothing is drawn then).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ReferenceError {
     /// `attributes.len()` is not `positions.len() × frame.attributes()`.
     AttributeCount {
@@ -366,6 +367,7 @@ impl std::error::Error for ReferenceError {}
 
 /// What the draws of a frame did, counted over all draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct ReferenceStats {
     /// Triangles submitted.
     pub triangles: u64,

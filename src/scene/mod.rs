@@ -83,6 +83,7 @@ pub const MAX_LIGHTS: usize = crate::shade::light::MAX_LIGHTS;
 
 /// How a surface is lit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum Shading {
     /// No lighting: the base colour as it is.
     Unlit,
@@ -97,6 +98,7 @@ pub enum Shading {
 
 /// How a surface covers what is behind it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum Opacity {
     /// Opaque: depth-tested and written.
     #[default]
@@ -112,6 +114,7 @@ pub enum Opacity {
 
 /// Where a reflective surface gets its colour.
 #[derive(Debug, Clone, Copy, Default)]
+#[non_exhaustive]
 pub enum Reflection<'a> {
     /// Not reflective.
     #[default]
@@ -125,6 +128,7 @@ pub enum Reflection<'a> {
 
 /// Texture filtering.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum FilterMode {
     /// Nearest texel.
     #[default]
@@ -135,6 +139,7 @@ pub enum FilterMode {
 
 /// Texture coordinate wrapping.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum WrapMode {
     /// Repeat.
     #[default]
@@ -147,6 +152,7 @@ pub enum WrapMode {
 
 /// A texture of any supported format, as a material parameter.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub enum SceneTexture<'a> {
     /// Rgb565 texels.
     Rgb565(Texture<'a, format::Rgb565>),
@@ -164,6 +170,7 @@ pub enum SceneTexture<'a> {
 
 /// A texture with its sampling state.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub struct TextureBinding<'a> {
     /// The texels.
     pub texture: SceneTexture<'a>,
@@ -173,8 +180,27 @@ pub struct TextureBinding<'a> {
     pub wrap_v: WrapMode,
 }
 
+impl<'a> TextureBinding<'a> {
+    /// `texture`, repeated in both directions.
+    pub const fn new(texture: SceneTexture<'a>) -> Self {
+        TextureBinding {
+            texture,
+            wrap_u: WrapMode::Repeat,
+            wrap_v: WrapMode::Repeat,
+        }
+    }
+
+    /// With wrap modes `u` and `v`.
+    pub const fn with_wrap(mut self, u: WrapMode, v: WrapMode) -> Self {
+        self.wrap_u = u;
+        self.wrap_v = v;
+        self
+    }
+}
+
 /// What a surface looks like: shading model, colour, texture, opacity and reflection.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub struct SceneMaterial<'a> {
     /// Lighting model.
     pub shading: Shading,
@@ -197,24 +223,89 @@ pub struct SceneMaterial<'a> {
     pub vertex_colors: bool,
 }
 
+impl SceneMaterial<'static> {
+    /// White, opaque, Gouraud-lit, untextured, not reflective, no specular term (shininess 16).
+    pub const DEFAULT: SceneMaterial<'static> = SceneMaterial {
+        shading: Shading::Gouraud,
+        color: Rgb888::new(255, 255, 255),
+        alpha: 255,
+        texture: None,
+        specular: 0,
+        shininess: 16,
+        opacity: Opacity::Opaque,
+        reflection: Reflection::None,
+        vertex_colors: false,
+    };
+}
+
+impl<'a> SceneMaterial<'a> {
+    /// A `shading` material of colour `color`; everything else as [`SceneMaterial::DEFAULT`].
+    ///
+    /// ```
+    /// use fixel::scene::{Opacity, SceneMaterial, Shading};
+    /// use embedded_graphics_core::pixelcolor::Rgb888;
+    ///
+    /// const GLASS: SceneMaterial<'static> = SceneMaterial::new(Shading::Phong, Rgb888::new(90, 160, 255))
+    ///     .with_alpha(120)
+    ///     .with_opacity(Opacity::Blend)
+    ///     .with_specular(200, 64);
+    /// assert_eq!(GLASS.alpha, 120);
+    /// assert!(GLASS.texture.is_none());
+    /// ```
+    pub const fn new(shading: Shading, color: Rgb888) -> Self {
+        let mut m = SceneMaterial::DEFAULT;
+        m.shading = shading;
+        m.color = color;
+        m
+    }
+
+    /// With material alpha `alpha`.
+    pub const fn with_alpha(mut self, alpha: u8) -> Self {
+        self.alpha = alpha;
+        self
+    }
+
+    /// With a diffuse colour map.
+    pub const fn with_texture(mut self, texture: TextureBinding<'a>) -> Self {
+        self.texture = Some(texture);
+        self
+    }
+
+    /// With a specular term: strength `0..=255` and Blinn-Phong exponent.
+    pub const fn with_specular(mut self, specular: u8, shininess: u32) -> Self {
+        self.specular = specular;
+        self.shininess = shininess;
+        self
+    }
+
+    /// With opacity `opacity`.
+    pub const fn with_opacity(mut self, opacity: Opacity) -> Self {
+        self.opacity = opacity;
+        self
+    }
+
+    /// With reflection `reflection`.
+    pub const fn with_reflection(mut self, reflection: Reflection<'a>) -> Self {
+        self.reflection = reflection;
+        self
+    }
+
+    /// Whether the mesh's vertex colours are the base colour (unlit materials only).
+    pub const fn with_vertex_colors(mut self, vertex_colors: bool) -> Self {
+        self.vertex_colors = vertex_colors;
+        self
+    }
+}
+
 impl Default for SceneMaterial<'_> {
     fn default() -> Self {
-        SceneMaterial {
-            shading: Shading::Gouraud,
-            color: Rgb888::new(255, 255, 255),
-            alpha: 255,
-            texture: None,
-            specular: 0,
-            shininess: 16,
-            opacity: Opacity::Opaque,
-            reflection: Reflection::None,
-            vertex_colors: false,
-        }
+        SceneMaterial::DEFAULT
     }
 }
 
 /// One mesh with its material, in world space after `model`.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub struct Object<'a> {
     /// The mesh (normals are required for lit shading; see
     /// [`crate::shade::light::vertex_normals`] for meshes without them).
@@ -231,8 +322,56 @@ pub struct Object<'a> {
     pub receives_shadow: bool,
 }
 
+impl<'a> Object<'a> {
+    /// `mesh` placed by `model`, drawn with `material`, back faces culled, casting and
+    /// receiving shadows.
+    ///
+    /// ```
+    /// use fixel::math::Mat4F;
+    /// use fixel::mesh::generate::{Cube, MeshArrays, Shape};
+    /// use fixel::mesh::{Indices, Mesh};
+    /// use fixel::pipeline::CullMode;
+    /// use fixel::scene::{Object, SceneMaterial};
+    ///
+    /// static CUBE: MeshArrays<24, 12> = match MeshArrays::generate(&Shape::Cube(Cube::DEFAULT)) {
+    ///     Ok(m) => m,
+    ///     Err(_) => panic!("a valid cube"),
+    /// };
+    /// let mesh = Mesh::new(&CUBE.positions, Indices::U16(&CUBE.indices))?.with_normals(&CUBE.normals)?;
+    /// let object = Object::new(mesh, Mat4F::IDENTITY, SceneMaterial::DEFAULT)
+    ///     .with_cull(CullMode::None)
+    ///     .with_shadows(false, true);
+    /// assert!(!object.casts_shadow && object.receives_shadow);
+    /// # Ok::<(), fixel::mesh::MeshError>(())
+    /// ```
+    pub const fn new(mesh: Mesh<'a>, model: Mat4F, material: SceneMaterial<'a>) -> Self {
+        Object {
+            mesh,
+            model,
+            material,
+            cull: CullMode::Back,
+            casts_shadow: true,
+            receives_shadow: true,
+        }
+    }
+
+    /// With face culling `cull`.
+    pub const fn with_cull(mut self, cull: CullMode) -> Self {
+        self.cull = cull;
+        self
+    }
+
+    /// Whether it casts shadows and whether it receives them.
+    pub const fn with_shadows(mut self, casts: bool, receives: bool) -> Self {
+        self.casts_shadow = casts;
+        self.receives_shadow = receives;
+        self
+    }
+}
+
 /// Where a scene light is (`f32`, world space).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum SceneLightSource {
     /// A directional light travelling along `direction` (not necessarily normalised).
     Directional {
@@ -248,6 +387,7 @@ pub enum SceneLightSource {
 
 /// A scene light: where it is, its 8-bit colour and whether it casts shadows.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SceneLight {
     /// Directional or point.
     pub source: SceneLightSource,
@@ -257,8 +397,35 @@ pub struct SceneLight {
     pub casts_shadow: bool,
 }
 
+impl SceneLight {
+    /// A directional light of colour `color` travelling along `direction`, casting no shadow.
+    pub const fn directional(direction: [f32; 3], color: Rgb888) -> Self {
+        SceneLight {
+            source: SceneLightSource::Directional { direction },
+            color,
+            casts_shadow: false,
+        }
+    }
+
+    /// A point light of colour `color` at `position`.
+    pub const fn point(position: [f32; 3], color: Rgb888) -> Self {
+        SceneLight {
+            source: SceneLightSource::Point { position },
+            color,
+            casts_shadow: false,
+        }
+    }
+
+    /// Whether it casts shadows (directional lights only).
+    pub const fn with_shadow(mut self, casts_shadow: bool) -> Self {
+        self.casts_shadow = casts_shadow;
+        self
+    }
+}
+
 /// A perspective camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Camera {
     /// Eye position.
     pub eye: [f32; 3],
@@ -274,8 +441,36 @@ pub struct Camera {
     pub far: f32,
 }
 
+impl Camera {
+    /// At `eye`, looking at `target` with `+y` up, a vertical field of view of
+    /// `fov_y_degrees` and depth range `near..far` (checked by [`Plan::new`]).
+    pub const fn new(
+        eye: [f32; 3],
+        target: [f32; 3],
+        fov_y_degrees: f32,
+        near: f32,
+        far: f32,
+    ) -> Self {
+        Camera {
+            eye,
+            target,
+            up: [0.0, 1.0, 0.0],
+            fov_y_degrees,
+            near,
+            far,
+        }
+    }
+
+    /// With up vector `up`.
+    pub const fn with_up(mut self, up: [f32; 3]) -> Self {
+        self.up = up;
+        self
+    }
+}
+
 /// The depth buffer, or none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum DepthMode {
     /// 16-bit z-buffer.
     #[default]
@@ -288,6 +483,7 @@ pub enum DepthMode {
 
 /// Perspective correction of varyings ([`crate::shade::perspective`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum PerspectiveChoice {
     /// Screen-space linear.
     Affine,
@@ -303,6 +499,7 @@ pub enum PerspectiveChoice {
 /// Precision of the perspective-corrected attribute lanes `a/w` ([`crate::shade::perspective`]'s
 /// headroom): a real difference in the stored fixed-point format, so a knob of its own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum AttributePrecision {
     /// `a/w` kept as Q16.16, the format of the lanes (`HEADROOM = 0`).
     Q16,
@@ -315,6 +512,7 @@ pub enum AttributePrecision {
 /// ([`crate::shade::shadow::SingleTap`], [`crate::shade::shadow::Pcf2x2`],
 /// [`crate::shade::shadow::Pcf3x3`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum ShadowFilterMode {
     /// One comparison.
     None,
@@ -327,6 +525,7 @@ pub enum ShadowFilterMode {
 
 /// Effect switches ([module docs](self)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct Effects {
     /// Shadow maps.
     pub shadows: bool,
@@ -357,6 +556,36 @@ impl Effects {
         textures: false,
         phong: false,
     };
+
+    /// With shadow maps on or off.
+    pub const fn with_shadows(mut self, on: bool) -> Self {
+        self.shadows = on;
+        self
+    }
+
+    /// With reflections on or off.
+    pub const fn with_reflections(mut self, on: bool) -> Self {
+        self.reflections = on;
+        self
+    }
+
+    /// With alpha blending on or off.
+    pub const fn with_transparency(mut self, on: bool) -> Self {
+        self.transparency = on;
+        self
+    }
+
+    /// With textures on or off.
+    pub const fn with_textures(mut self, on: bool) -> Self {
+        self.textures = on;
+        self
+    }
+
+    /// With Phong shading on or off.
+    pub const fn with_phong(mut self, on: bool) -> Self {
+        self.phong = on;
+        self
+    }
 }
 
 impl Default for Effects {
@@ -367,6 +596,7 @@ impl Default for Effects {
 
 /// Render settings: resolution, tiles and the accuracy knobs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct Settings {
     /// Output width in pixels.
     pub width: u32,
@@ -416,10 +646,66 @@ impl Settings {
             effects: Effects::ALL,
         }
     }
+
+    /// With tiles of `width x height` pixels.
+    pub const fn with_tile(mut self, width: u32, height: u32) -> Self {
+        self.tile_width = width;
+        self.tile_height = height;
+        self
+    }
+
+    /// With sub-pixel precision `subpixel`.
+    pub const fn with_subpixel(mut self, subpixel: SubPixelBits) -> Self {
+        self.subpixel = subpixel;
+        self
+    }
+
+    /// With depth mode `depth`.
+    pub const fn with_depth(mut self, depth: DepthMode) -> Self {
+        self.depth = depth;
+        self
+    }
+
+    /// With perspective correction `perspective` and lane precision `precision`.
+    pub const fn with_perspective(
+        mut self,
+        perspective: PerspectiveChoice,
+        precision: AttributePrecision,
+    ) -> Self {
+        self.perspective = perspective;
+        self.precision = precision;
+        self
+    }
+
+    /// With texture filter `filter`.
+    pub const fn with_filter(mut self, filter: FilterMode) -> Self {
+        self.filter = filter;
+        self
+    }
+
+    /// With `size x size` shadow maps filtered by `filter`.
+    pub const fn with_shadow_map(mut self, size: u32, filter: ShadowFilterMode) -> Self {
+        self.shadow_map_size = size;
+        self.shadow_filter = filter;
+        self
+    }
+
+    /// With environment-map faces of `size x size` texels.
+    pub const fn with_environment_size(mut self, size: u32) -> Self {
+        self.environment_size = size;
+        self
+    }
+
+    /// With effect switches `effects`.
+    pub const fn with_effects(mut self, effects: Effects) -> Self {
+        self.effects = effects;
+        self
+    }
 }
 
 /// A scene: objects, lights, camera and settings, all borrowed.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub struct Scene<'a> {
     /// The objects, drawn in this order within a pass.
     pub objects: &'a [Object<'a>],
@@ -435,8 +721,66 @@ pub struct Scene<'a> {
     pub settings: Settings,
 }
 
+impl<'a> Scene<'a> {
+    /// `objects` lit by `lights`, seen by `camera`, rendered with `settings`; no ambient light
+    /// and a black background.
+    ///
+    /// ```
+    /// use embedded_graphics_core::pixelcolor::Rgb888;
+    /// use fixel::math::Mat4F;
+    /// use fixel::mesh::generate::{MeshArrays, Shape, Sphere};
+    /// use fixel::mesh::{Indices, Mesh};
+    /// use fixel::scene::{Camera, Object, Plan, Scene, SceneLight, SceneMaterial, Settings, Shading};
+    ///
+    /// const SPHERE: Sphere = Sphere { radius: 1.0, stacks: 8, slices: 8, center: [0.0; 3], seam: false };
+    /// static BALL: MeshArrays<58, 112> = match MeshArrays::generate(&Shape::Sphere(SPHERE)) {
+    ///     Ok(m) => m,
+    ///     Err(_) => panic!("a valid sphere"),
+    /// };
+    /// let ball = Mesh::new(&BALL.positions, Indices::U16(&BALL.indices))?.with_normals(&BALL.normals)?;
+    /// let red = SceneMaterial::new(Shading::Phong, Rgb888::new(200, 60, 40)).with_specular(128, 32);
+    /// let objects = [Object::new(ball, Mat4F::IDENTITY, red)];
+    /// let lights = [SceneLight::directional([-1.0, -1.0, -1.0], Rgb888::new(255, 255, 255))];
+    /// let camera = Camera::new([0.0, 0.0, 3.0], [0.0; 3], 60.0, 0.5, 10.0);
+    /// let scene = Scene::new(&objects, &lights, camera, Settings::new(64, 64).with_tile(64, 8))
+    ///     .with_ambient(0.15);
+    ///
+    /// let plan = Plan::new(&scene, 2).expect("a valid scene");
+    /// assert_eq!(plan.tile_pixels(), 64 * 8);
+    /// # Ok::<(), fixel::mesh::MeshError>(())
+    /// ```
+    pub const fn new(
+        objects: &'a [Object<'a>],
+        lights: &'a [SceneLight],
+        camera: Camera,
+        settings: Settings,
+    ) -> Self {
+        Scene {
+            objects,
+            lights,
+            ambient: 0.0,
+            camera,
+            clear: Rgb888::new(0, 0, 0),
+            settings,
+        }
+    }
+
+    /// With ambient light `ambient` (`0..=4`, checked by [`Plan::new`]).
+    pub const fn with_ambient(mut self, ambient: f32) -> Self {
+        self.ambient = ambient;
+        self
+    }
+
+    /// With background colour `clear`.
+    pub const fn with_clear(mut self, clear: Rgb888) -> Self {
+        self.clear = clear;
+        self
+    }
+}
+
 /// Why a scene cannot be planned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum SceneError {
     /// More objects than [`MAX_OBJECTS`].
     TooManyObjects {

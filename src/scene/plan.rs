@@ -19,6 +19,7 @@ pub const SORT_ENTRY_BYTES: usize = core::mem::size_of::<crate::order::SortEntry
 
 /// One pass of a frame, in the order they run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Pass {
     /// Depth from light `light` into a `size x size` 16-bit shadow map, drawing `casters`
     /// objects.
@@ -56,6 +57,7 @@ pub enum Pass {
 
 /// The lighting part of a draw's shader, after the effect switches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum LightingKind {
     /// No lighting.
     Unlit,
@@ -122,6 +124,7 @@ impl Lanes {
 
 /// What one object's draw does in the colour passes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct DrawPlan {
     /// Index into [`Scene::objects`].
     pub object: usize,
@@ -148,6 +151,7 @@ impl DrawPlan {
 
 /// Bytes of every buffer a frame needs; all caller-provided ([`super::SceneBuffers`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct Memory {
     /// Colour tile.
     pub color_tile: usize,
@@ -254,7 +258,8 @@ impl<'a> Plan<'a> {
     /// // The Phong torus moved 600 units away: its position lanes would saturate.
     /// let mut objects = s3.objects;
     /// objects[1].model = Mat4F::translation([600.0, 0.0, 0.0]).unwrap();
-    /// let scene = fixel::scene::Scene { objects: &objects, ..s3.scene() };
+    /// let mut scene = s3.scene();
+    /// scene.objects = &objects;
     /// assert_eq!(
     ///     Plan::new(&scene, 2).err(),
     ///     Some(SceneError::LaneRange { object: 1, what: "world position", reach: 601, limit: 512 })
@@ -845,5 +850,21 @@ pub(crate) fn perspective_feature(
         (PerspectiveChoice::Every8, _) => Features::EVERY8,
         (PerspectiveChoice::Exact, super::AttributePrecision::Q21) => Features::EXACT,
         (PerspectiveChoice::Exact, super::AttributePrecision::Q16) => Features::EXACT_Q16,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Memory;
+
+    /// The plain sum of a memory value saturates instead of overflowing.
+    #[test]
+    fn memory_total_saturates() {
+        let m = Memory {
+            color_tile: usize::MAX,
+            depth_tile: 1,
+            ..Memory::default()
+        };
+        assert_eq!(m.total(), usize::MAX);
     }
 }

@@ -103,6 +103,10 @@ pub(crate) const HEADROOM: u32 = 5;
 
 /// The caller-provided buffers of a frame, each at least as long as the [`Plan`] says
 /// (slices the plan does not need may be empty).
+///
+/// Made by [`SceneBuffers::new`] with the colour tile, plus the `with_*` buffers the plan asks
+/// for; a buffer that is not given is empty.
+#[non_exhaustive]
 pub struct SceneBuffers<'b, C> {
     /// Colour tile: [`Plan::tile_pixels`].
     pub color: &'b mut [C],
@@ -120,6 +124,60 @@ pub struct SceneBuffers<'b, C> {
     pub environment_depth: &'b mut [u16],
     /// Sort entries: [`Plan::sort_entries`].
     pub sort: &'b mut [SortEntry],
+}
+
+impl<'b, C> SceneBuffers<'b, C> {
+    /// The colour tile ([`Plan::tile_pixels`]); every other buffer empty.
+    pub fn new(color: &'b mut [C]) -> Self {
+        SceneBuffers {
+            color,
+            depth16: &mut [],
+            depth32: &mut [],
+            shadow: &mut [],
+            environment: &mut [],
+            environment_band: &mut [],
+            environment_depth: &mut [],
+            sort: &mut [],
+        }
+    }
+
+    /// With a 16-bit depth tile ([`DepthMode::Z16`]: [`Plan::tile_pixels`]).
+    pub fn with_depth16(mut self, depth: &'b mut [u16]) -> Self {
+        self.depth16 = depth;
+        self
+    }
+
+    /// With a 32-bit depth tile ([`DepthMode::Z32`]: [`Plan::tile_pixels`]).
+    pub fn with_depth32(mut self, depth: &'b mut [u32]) -> Self {
+        self.depth32 = depth;
+        self
+    }
+
+    /// With a shadow map ([`Plan::shadow_texels`]).
+    pub fn with_shadow(mut self, shadow: &'b mut [u16]) -> Self {
+        self.shadow = shadow;
+        self
+    }
+
+    /// With environment faces ([`Plan::environment_texels`]) and the colour and depth bands
+    /// they are rendered with ([`Plan::environment_band_texels`] each).
+    pub fn with_environment(
+        mut self,
+        faces: &'b mut [u16],
+        band: &'b mut [Rgb565],
+        depth: &'b mut [u16],
+    ) -> Self {
+        self.environment = faces;
+        self.environment_band = band;
+        self.environment_depth = depth;
+        self
+    }
+
+    /// With sort entries ([`Plan::sort_entries`]).
+    pub fn with_sort(mut self, sort: &'b mut [SortEntry]) -> Self {
+        self.sort = sort;
+        self
+    }
 }
 
 /// The buffers' lengths.
@@ -140,6 +198,7 @@ impl<C> core::fmt::Debug for SceneBuffers<'_, C> {
 
 /// What a frame did, per effect: a disabled effect shows zero work here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct SceneStats {
     /// The colour passes' counters (summed over tiles).
     pub frame: Stats,
@@ -172,6 +231,7 @@ pub struct SceneStats {
 /// assert_eq!(e.to_string(), "the scene was refused: object 2 is lit but its mesh has no normals");
 /// ```
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum SceneRenderError<E> {
     /// The scene is invalid (as [`Plan::new`] would say).
     Scene(SceneError),
@@ -1437,16 +1497,9 @@ pub(crate) fn check_views(plan: &Plan<'_>) -> Result<(), SceneError> {
 /// let n = plan.tile_pixels();
 /// let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
 /// let mut sort = vec![SortEntry::EMPTY; plan.sort_entries()];
-/// let mut buffers = SceneBuffers {
-///     color: &mut color,
-///     depth16: &mut depth,
-///     depth32: &mut [],
-///     shadow: &mut [],
-///     environment: &mut [],
-///     environment_band: &mut [],
-///     environment_depth: &mut [],
-///     sort: &mut sort,
-/// };
+/// let mut buffers = SceneBuffers::new(&mut color)
+///     .with_depth16(&mut depth)
+///     .with_sort(&mut sort);
 /// let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
 /// let stats = render(&plan, &mut buffers, &mut frame).unwrap();
 /// assert_eq!(stats.passes, 1);
@@ -1491,21 +1544,13 @@ where
 /// let plan = Plan::new(&s3.scene(), 4).unwrap();
 /// let n = plan.tile_pixels();
 /// let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
-/// let mut buffers = SceneBuffers {
-///     color: &mut color,
-///     depth16: &mut depth,
-///     depth32: &mut [],
-///     shadow: &mut [],
-///     environment: &mut [],
-///     environment_band: &mut [],
-///     environment_depth: &mut [],
-///     sort: &mut [],
-/// };
+/// let mut buffers = SceneBuffers::new(&mut color)
+///     .with_depth16(&mut depth);
 /// let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
 /// render_with::<PlainLit, _, _>(&plan, &mut buffers, &mut frame).unwrap();
 ///
 /// // With shadows on, the plan needs what `PlainLit` does not have.
-/// let s3 = fixel::scenes::s3::scene(Effects { shadows: true, ..Effects::NONE }).unwrap();
+/// let s3 = fixel::scenes::s3::scene(Effects::NONE.with_shadows(true)).unwrap();
 /// let plan = Plan::new(&s3.scene(), 4).unwrap();
 /// let err = render_with::<PlainLit, _, _>(&plan, &mut buffers, &mut frame).unwrap_err();
 /// assert!(matches!(

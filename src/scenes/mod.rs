@@ -338,6 +338,7 @@ const S2_VIEWPORT: Viewport = match Viewport::new(S2_WIDTH, S2_HEIGHT, SubPixelB
 /// assert_eq!(e.to_string(), "the S2 band buffers are too small: a tile buffer holds 100 entries, the tile needs 3840");
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum S2Error<E> {
     /// `color` or `depth` is shorter than one 240x16 band.
     Buffer(crate::pipeline::ConfigError),

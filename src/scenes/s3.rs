@@ -307,8 +307,8 @@ use crate::scenes::sky::{fill_sky, SkyFaces, SKY_SIZE};
 use crate::mesh::{Indices, Mesh, MeshError};
 use crate::pipeline::CullMode;
 use crate::scene::{
-    Camera, Effects, Object, Opacity, Reflection, Scene, SceneLight, SceneLightSource,
-    SceneMaterial, SceneTexture, Settings, Shading, TextureBinding, WrapMode,
+    Camera, Effects, Object, Opacity, Reflection, Scene, SceneLight, SceneMaterial, SceneTexture,
+    Settings, Shading, TextureBinding, WrapMode,
 };
 use crate::shade::cubemap::CubeMap;
 use crate::shade::texture::{format, Texture};
@@ -365,21 +365,10 @@ pub struct S3 {
 impl S3 {
     /// The scene, borrowing this description.
     pub fn scene(&self) -> Scene<'_> {
-        Scene {
-            objects: &self.objects,
-            lights: &self.lights,
-            ambient: AMBIENT,
-            camera: Camera {
-                eye: EYE,
-                target: TARGET,
-                up: [0.0, 1.0, 0.0],
-                fov_y_degrees: FOV_DEGREES,
-                near: NEAR,
-                far: FAR,
-            },
-            clear: CLEAR,
-            settings: self.settings,
-        }
+        let camera = Camera::new(EYE, TARGET, FOV_DEGREES, NEAR, FAR);
+        Scene::new(&self.objects, &self.lights, camera, self.settings)
+            .with_ambient(AMBIENT)
+            .with_clear(CLEAR)
     }
 }
 
@@ -408,86 +397,40 @@ pub fn scene_with(effects: Effects, dynamic: bool) -> Result<S3, MeshError> {
     let pane = Mesh::new(&PANE_POSITIONS, Indices::U16(&PANE_INDICES))?
         .with_normals(&PANE_NORMALS)?
         .with_uvs(&PANE_UVS)?;
-    let object = |mesh: Mesh<'static>, material: SceneMaterial<'static>| Object {
-        mesh,
-        model: crate::math::Mat4F::IDENTITY,
-        material,
-        cull: CullMode::Back,
-        casts_shadow: true,
-        receives_shadow: false,
-    };
     let mut settings = Settings::new(WIDTH, HEIGHT);
     settings.effects = effects;
     settings.shadow_map_size = SHADOW_MAP_SIZE;
     settings.environment_size = SKY_SIZE;
+    let identity = crate::math::Mat4F::IDENTITY;
+    let floor_material = SceneMaterial::new(Shading::Gouraud, Rgb888::new(255, 255, 255))
+        .with_texture(TextureBinding::new(SceneTexture::Rgb565(CHECKER)));
+    let torus_material =
+        SceneMaterial::new(Shading::Phong, TORUS_COLOR).with_specular(128, TORUS_SHININESS);
+    let ball_material = SceneMaterial::new(Shading::Phong, BALL_COLOR)
+        .with_specular(128, 32)
+        .with_reflection(if dynamic {
+            Reflection::Dynamic
+        } else {
+            Reflection::Static(&SKY)
+        });
+    let pane_material = SceneMaterial::new(Shading::Unlit, Rgb888::new(255, 255, 255))
+        .with_texture(
+            TextureBinding::new(SceneTexture::Rgba8888(PANE))
+                .with_wrap(WrapMode::Clamp, WrapMode::Clamp),
+        )
+        .with_opacity(Opacity::Blend);
     Ok(S3 {
         objects: [
-            Object {
-                casts_shadow: false,
-                receives_shadow: true,
-                ..object(
-                    floor,
-                    SceneMaterial {
-                        shading: Shading::Gouraud,
-                        texture: Some(TextureBinding {
-                            texture: SceneTexture::Rgb565(CHECKER),
-                            wrap_u: WrapMode::Repeat,
-                            wrap_v: WrapMode::Repeat,
-                        }),
-                        ..SceneMaterial::default()
-                    },
-                )
-            },
-            object(
-                torus,
-                SceneMaterial {
-                    shading: Shading::Phong,
-                    color: TORUS_COLOR,
-                    specular: 128,
-                    shininess: TORUS_SHININESS,
-                    ..SceneMaterial::default()
-                },
-            ),
-            object(
-                ball,
-                SceneMaterial {
-                    shading: Shading::Phong,
-                    color: BALL_COLOR,
-                    specular: 128,
-                    shininess: 32,
-                    reflection: if dynamic {
-                        Reflection::Dynamic
-                    } else {
-                        Reflection::Static(&SKY)
-                    },
-                    ..SceneMaterial::default()
-                },
-            ),
-            Object {
-                cull: CullMode::None,
-                casts_shadow: false,
-                ..object(
-                    pane,
-                    SceneMaterial {
-                        shading: Shading::Unlit,
-                        texture: Some(TextureBinding {
-                            texture: SceneTexture::Rgba8888(PANE),
-                            wrap_u: WrapMode::Clamp,
-                            wrap_v: WrapMode::Clamp,
-                        }),
-                        opacity: Opacity::Blend,
-                        ..SceneMaterial::default()
-                    },
-                )
-            },
+            Object::new(floor, identity, floor_material).with_shadows(false, true),
+            Object::new(torus, identity, torus_material).with_shadows(true, false),
+            Object::new(ball, identity, ball_material).with_shadows(true, false),
+            Object::new(pane, identity, pane_material)
+                .with_cull(CullMode::None)
+                .with_shadows(false, false),
         ],
-        lights: [SceneLight {
-            source: SceneLightSource::Directional {
-                direction: LIGHT_DIRECTION,
-            },
-            color: Rgb888::new(255, 255, 255),
-            casts_shadow: true,
-        }],
+        lights: [
+            SceneLight::directional(LIGHT_DIRECTION, Rgb888::new(255, 255, 255)).with_shadow(true),
+        ],
         settings,
     })
 }

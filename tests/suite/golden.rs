@@ -141,46 +141,31 @@ const S3_GOLDEN: [(&str, Effects, bool, u64); 8] = [
     ),
     (
         "no-shadow",
-        Effects {
-            shadows: false,
-            ..Effects::ALL
-        },
+        Effects::ALL.with_shadows(false),
         false,
         0x32cb_cdbc_e193_12ce,
     ),
     (
         "no-reflection",
-        Effects {
-            reflections: false,
-            ..Effects::ALL
-        },
+        Effects::ALL.with_reflections(false),
         false,
         0xb2ea_45a0_d5b9_ebfa,
     ),
     (
         "no-transparency",
-        Effects {
-            transparency: false,
-            ..Effects::ALL
-        },
+        Effects::ALL.with_transparency(false),
         false,
         0xb87c_3513_4b13_21b4,
     ),
     (
         "no-texture",
-        Effects {
-            textures: false,
-            ..Effects::ALL
-        },
+        Effects::ALL.with_textures(false),
         false,
         0x3d20_6d56_49a8_238f,
     ),
     (
         "no-phong",
-        Effects {
-            phong: false,
-            ..Effects::ALL
-        },
+        Effects::ALL.with_phong(false),
         false,
         0x5b50_f895_b2e9_a3a0,
     ),

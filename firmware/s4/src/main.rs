@@ -229,16 +229,10 @@ fn one_frame<P: Profile>(
             ..Outcome::default()
         };
     };
-    let mut buffers = SceneBuffers {
-        color: &mut *bufs.color,
-        depth16: &mut *bufs.depth,
-        depth32: &mut [],
-        shadow: &mut *bufs.shadow,
-        environment: &mut [],
-        environment_band: &mut [],
-        environment_depth: &mut [],
-        sort: &mut *bufs.sort,
-    };
+    let mut buffers = SceneBuffers::new(&mut *bufs.color)
+        .with_depth16(&mut *bufs.depth)
+        .with_shadow(&mut *bufs.shadow)
+        .with_sort(&mut *bufs.sort);
     let mut sink = FrameSink::<CHUNK>::new(clock, file);
     let t2 = clock.now();
     let done = render_with::<P, Rgb565, _>(&plan, &mut buffers, &mut sink);

@@ -8,8 +8,8 @@ use fixel::math::{FloatError, Mat4F, MatrixError, Scalar};
 use fixel::mesh::{Indices, Mesh};
 use fixel::order::SortEntry;
 use fixel::scene::{
-    render, AttributePrecision, Effects, Lanes, Memory, PerspectiveChoice, Plan, Scene,
-    SceneBuffers, SceneError, SceneRenderError,
+    render, AttributePrecision, Effects, Lanes, PerspectiveChoice, Plan, SceneBuffers, SceneError,
+    SceneRenderError,
 };
 use fixel::scenes::s3;
 
@@ -27,9 +27,10 @@ fn a_plan_renders_the_scene_it_was_made_for() {
     let s = s3::scene(Effects::ALL).unwrap();
     let full = Plan::new(&s.scene(), 4).unwrap();
     let one = [s.objects[1]];
-    let small = Scene {
-        objects: &one,
-        ..s.scene()
+    let small = {
+        let mut scene = s.scene();
+        scene.objects = &one;
+        scene
     };
     let plan = Plan::new(&small, 4).unwrap();
     assert_eq!(full.scene().objects.len(), 4);
@@ -39,16 +40,9 @@ fn a_plan_renders_the_scene_it_was_made_for() {
     let n = plan.tile_pixels();
     let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
     let mut sort = vec![SortEntry::EMPTY; plan.sort_entries()];
-    let mut buffers = SceneBuffers {
-        color: &mut color,
-        depth16: &mut depth,
-        depth32: &mut [],
-        shadow: &mut [],
-        environment: &mut [],
-        environment_band: &mut [],
-        environment_depth: &mut [],
-        sort: &mut sort,
-    };
+    let mut buffers = SceneBuffers::new(&mut color)
+        .with_depth16(&mut depth)
+        .with_sort(&mut sort);
     let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
     let stats = render(&plan, &mut buffers, &mut frame).unwrap();
     let reference = render_scene(&small).unwrap();
@@ -63,9 +57,10 @@ fn a_plan_renders_the_scene_it_was_made_for() {
 fn world_positions_beyond_the_headroom_are_refused() {
     let s = s3::scene(Effects::ALL).unwrap();
     let far = moved(&s, 1, [600.0, 0.0, 0.0]);
-    let scene = Scene {
-        objects: &far,
-        ..s.scene()
+    let scene = {
+        let mut scene = s.scene();
+        scene.objects = &far;
+        scene
     };
     assert_eq!(
         Plan::new(&scene, 4).err(),
@@ -78,15 +73,17 @@ fn world_positions_beyond_the_headroom_are_refused() {
     );
     // Within the headroom: planned.
     let near = moved(&s, 1, [500.0, 0.0, 0.0]);
-    let scene = Scene {
-        objects: &near,
-        ..s.scene()
+    let scene = {
+        let mut scene = s.scene();
+        scene.objects = &near;
+        scene
     };
     assert!(Plan::new(&scene, 4).is_ok());
     // Q16 lanes (no headroom) hold them, and so does the affine mode, which corrects nothing.
-    let scene = Scene {
-        objects: &far,
-        ..s.scene()
+    let scene = {
+        let mut scene = s.scene();
+        scene.objects = &far;
+        scene
     };
     let mut q16 = scene;
     q16.settings.precision = AttributePrecision::Q16;
@@ -102,9 +99,10 @@ fn world_positions_beyond_the_headroom_are_refused() {
 fn world_positions_beyond_the_position_limit_are_refused() {
     let s = s3::scene(Effects::NONE).unwrap();
     let far = moved(&s, 0, [20_000.0, 0.0, 0.0]);
-    let mut scene = Scene {
-        objects: &far,
-        ..s.scene()
+    let mut scene = {
+        let mut scene = s.scene();
+        scene.objects = &far;
+        scene
     };
     scene.settings.perspective = PerspectiveChoice::Affine;
     assert_eq!(
@@ -132,9 +130,10 @@ fn texture_coordinates_beyond_the_headroom_are_refused() {
         .unwrap();
     let mut objects = s.objects;
     objects[3].mesh = mesh;
-    let scene = Scene {
-        objects: &objects,
-        ..s.scene()
+    let scene = {
+        let mut scene = s.scene();
+        scene.objects = &objects;
+        scene
     };
     assert_eq!(
         Plan::new(&scene, 4).err(),
@@ -157,13 +156,7 @@ fn buffer_bytes_that_do_not_fit_usize_are_refused() {
             what: "colour tile"
         })
     );
-    // The plain sums of the public value types saturate instead of overflowing.
-    let m = Memory {
-        color_tile: usize::MAX,
-        depth_tile: 1,
-        ..Memory::default()
-    };
-    assert_eq!(m.total(), usize::MAX);
+    // The plain sum of the lane counts cannot overflow.
     let l = Lanes {
         color: 255,
         light: 255,
@@ -184,9 +177,10 @@ fn unusable_values_are_refused_by_the_plan() {
     let s = s3::scene(Effects::ALL).unwrap();
     let mut objects = s.objects;
     objects[2].model.0[0][3] = f32::NAN;
-    let scene = Scene {
-        objects: &objects,
-        ..s.scene()
+    let scene = {
+        let mut scene = s.scene();
+        scene.objects = &objects;
+        scene
     };
     assert_eq!(
         Plan::new(&scene, 4).err(),
@@ -209,16 +203,7 @@ fn short_buffers_are_refused_by_name() {
     let plan = Plan::new(&s.scene(), 4).unwrap();
     let n = plan.tile_pixels();
     let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n - 1]);
-    let mut buffers = SceneBuffers {
-        color: &mut color,
-        depth16: &mut depth,
-        depth32: &mut [],
-        shadow: &mut [],
-        environment: &mut [],
-        environment_band: &mut [],
-        environment_depth: &mut [],
-        sort: &mut [],
-    };
+    let mut buffers = SceneBuffers::new(&mut color).with_depth16(&mut depth);
     let mut frame = FrameBuffer::<Rgb888>::new(320, 240);
     let e = render(&plan, &mut buffers, &mut frame).unwrap_err();
     assert!(matches!(

@@ -255,11 +255,8 @@ fn shadows_fall_where_the_geometry_says_and_the_floor_has_no_acne() {
     // Which pixels show the floor: the floor white, everything else black, no effects.
     let mut mask_scene = s3::scene(Effects::NONE).unwrap();
     for (i, o) in mask_scene.objects.iter_mut().enumerate() {
-        o.material = SceneMaterial {
-            shading: Shading::Unlit,
-            color: if i == 0 { Rgb888::WHITE } else { Rgb888::BLACK },
-            ..SceneMaterial::default()
-        };
+        let color = if i == 0 { Rgb888::WHITE } else { Rgb888::BLACK };
+        o.material = SceneMaterial::new(Shading::Unlit, color);
         o.material.opacity = Opacity::Opaque;
     }
     let mask = frame(&mask_scene.scene());
@@ -315,9 +312,10 @@ fn shadows_fall_where_the_geometry_says_and_the_floor_has_no_acne() {
 fn the_pane_blends_its_texel_over_what_is_behind_it_exactly() {
     let all = s3::scene(Effects::ALL).unwrap();
     let with = frame(&all.scene());
-    let without_scene = Scene {
-        objects: &all.objects[..3],
-        ..all.scene()
+    let without_scene = {
+        let mut scene = all.scene();
+        scene.objects = &all.objects[..3];
+        scene
     };
     let without = frame(&without_scene);
     // The pane's centre and a point inside its border.
@@ -351,9 +349,10 @@ fn painters_mode_equals_the_z_buffer_on_separated_convex_objects() {
     let mut far = near;
     far.model = Mat4F::translation([-0.6, 0.1, -1.5]).unwrap();
     let objects = [far, near];
-    let z = Scene {
-        objects: &objects,
-        ..s.scene()
+    let z = {
+        let mut scene = s.scene();
+        scene.objects = &objects;
+        scene
     };
     let mut painter = z;
     painter.settings.depth = DepthMode::Painter;
@@ -390,10 +389,8 @@ fn impossible_scenes_are_refused_with_the_limit() {
     scene.camera.near = f32::NAN;
     assert!(matches!(Plan::new(&scene, 4), Err(SceneError::Camera(_))));
     let lights = [s.lights[0]; 17];
-    let scene = Scene {
-        lights: &lights,
-        ..s.scene()
-    };
+    let mut scene = s.scene();
+    scene.lights = &lights;
     assert!(matches!(
         Plan::new(&scene, 4),
         Err(SceneError::TooManyLights { count: 17, .. })

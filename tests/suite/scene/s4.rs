@@ -59,16 +59,10 @@ fn render_profile<P: Profile>(
     let (mut color, mut depth) = (vec![Rgb565::default(); n], vec![0u16; n]);
     let mut shadow = vec![0u16; plan.shadow_texels()];
     let mut sort = vec![SortEntry::EMPTY; plan.sort_entries()];
-    let mut buffers = SceneBuffers {
-        color: &mut color,
-        depth16: &mut depth,
-        depth32: &mut [],
-        shadow: &mut shadow,
-        environment: &mut [],
-        environment_band: &mut [],
-        environment_depth: &mut [],
-        sort: &mut sort,
-    };
+    let mut buffers = SceneBuffers::new(&mut color)
+        .with_depth16(&mut depth)
+        .with_shadow(&mut shadow)
+        .with_sort(&mut sort);
     let mut frame = FrameBuffer::<Rgb565>::new(s4::WIDTH, s4::HEIGHT);
     render_with::<P, _, _>(plan, &mut buffers, &mut frame)?;
     Ok(frame)
