@@ -980,7 +980,8 @@ fn eye_distance(o: &Object<'_>, view: &View) -> f32 {
 }
 
 /// Draws `mesh` with `vs`/`fs` into `tile`, through a per-tile back-to-front sort when
-/// `sort` is given; returns the sort entries used.
+/// `sort` is given, visiting only the triangle groups `rows` says reach the tile's row of
+/// tiles (every triangle without it); returns the sort entries used.
 #[allow(clippy::too_many_arguments)]
 fn go<P: Profile, const N: usize, C, D, VS, FS>(
     tile: &mut Tile<'_, C, D>,
@@ -991,6 +992,7 @@ fn go<P: Profile, const N: usize, C, D, VS, FS>(
     fs: &FS,
     state: &RenderState,
     sort: Option<&mut [SortEntry]>,
+    rows: Option<DrawRows<'_>>,
 ) -> Result<u32, DrawError>
 where
     D: DepthFormat,
@@ -1002,6 +1004,7 @@ where
         mesh,
         mvp,
         planes: TilePlanes::new(vp, tile.rect()),
+        rows,
     };
     match sort {
         Some(entries) if any::<P>(SORTED) => {
@@ -1080,14 +1083,20 @@ impl TilePlanes {
 /// position) are all outside the tile ([`TilePlanes`]). A draw then shades the vertices of the
 /// triangles near each tile, not of every triangle in every tile: three position transforms
 /// per triangle and tile instead of three full vertex shaders.
-struct TileCulled<'m, 'a, 'p, S> {
+///
+/// With [`DrawRows`], a tile first narrows its visit to the triangles of the groups that
+/// reach its row of tiles ([`RowBins`]) and skips, from two bytes, the triangles of the groups
+/// that do not, before the exact test above; the groups are conservative, so the tile visits
+/// the same triangles as without them, in the same order.
+struct TileCulled<'m, 'a, 'p, 'r, S> {
     src: OnTheFly<'m, 'a, S>,
     mesh: &'m crate::mesh::Mesh<'a>,
     mvp: &'p Mat4,
     planes: TilePlanes,
+    rows: Option<DrawRows<'r>>,
 }
 
-impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, '_, S> {
+impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, '_, '_, S> {
     fn triangle_count(&self) -> usize {
         self.src.triangle_count()
     }
@@ -1095,9 +1104,22 @@ impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, 
     fn triangle(&self, t: usize) -> Option<[u32; 3]> {
         self.src.triangle(t)
     }
+    /// From the first to the last triangle of the groups that reach the tile's row of tiles.
+    fn triangle_range(&self, _y0: i32, _y1: i32, _cull: CullMode) -> core::ops::Range<usize> {
+        let n = self.mesh.triangle_count();
+        match &self.rows {
+            Some(r) => r.range(n),
+            None => 0..n,
+        }
+    }
     /// The tile's rows and columns ([`TilePlanes`]); `y0..y1` are the tile's rows.
     #[inline]
     fn skips(&self, t: usize, _y0: i32, _y1: i32, _cull: CullMode) -> bool {
+        if let Some(r) = &self.rows {
+            if !r.reaches(t) {
+                return true;
+            }
+        }
         let Some(idx) = self.mesh.triangle(t) else {
             return false;
         };
@@ -1120,12 +1142,169 @@ impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, 
     }
 }
 
+/// Groups of consecutive triangles per frame: at most this many for all the draws of a view.
+const ROW_GROUPS: usize = 256;
+
+/// For groups of consecutive triangles of every draw, the first and last row of tiles they
+/// can reach, from one pass over the frame's triangles (three position transforms each)
+/// before the tiles are drawn; a tile then visits the groups of its row of tiles only
+/// ([`TileCulled`]), instead of transforming every triangle's positions in every tile.
+///
+/// The frame's `T` triangles are cut into groups of `g = ceil(T / 256)` consecutive
+/// triangles of one draw (a mesh's neighbours in index order are mostly neighbours on the
+/// screen), two bytes per group: 512 bytes for any scene. A triangle whose three clip
+/// positions have `w > 0` lies on the screen inside its vertices' rows (a projection keeps a
+/// triangle in front of the eye convex): its rows are those rows widened by three pixels
+/// (the exact test of [`TilePlanes`] widens by one; `f32` rounding of the rows is far below
+/// a pixel at screen rows up to [`super::MAX_SIZE`], and a row far off the screen stays off
+/// it), and a triangle with a vertex at `w <= 0` or a position the fixed-point transform
+/// cannot represent reaches every row of tiles. So a group that does not reach a row of tiles
+/// holds no triangle the exact test would keep there. Tile rows are saturated at 255 (a
+/// group from row 255 on reaches every row from 255 on).
+struct RowBins {
+    /// Per group, the first and the last row of tiles it reaches (saturated at 255).
+    groups: [(u8, u8); ROW_GROUPS],
+    /// Plan draw `i` has groups `start[i]..start[i + 1]`.
+    start: [u16; super::MAX_OBJECTS + 1],
+    /// Triangles per group (at least 1).
+    per_group: usize,
+    /// Pixel rows per row of tiles.
+    tile_height: u32,
+}
+
+/// One draw's groups of [`RowBins`] in one row of tiles.
+#[derive(Clone, Copy)]
+struct DrawRows<'r> {
+    groups: &'r [(u8, u8)],
+    per_group: usize,
+    /// The row of tiles (saturated at 255).
+    row: u8,
+}
+
+impl DrawRows<'_> {
+    /// Whether triangle `t`'s group reaches the row of tiles.
+    #[inline(always)]
+    fn reaches(&self, t: usize) -> bool {
+        match self.groups.get(t / self.per_group) {
+            Some(&(lo, hi)) => lo <= self.row && self.row <= hi,
+            None => true,
+        }
+    }
+
+    /// The triangles from the first group that reaches the row of tiles to the end of the last
+    /// one, of a mesh of `n` triangles (empty when none does).
+    fn range(&self, n: usize) -> core::ops::Range<usize> {
+        let hit = |g: &(u8, u8)| g.0 <= self.row && self.row <= g.1;
+        let Some(first) = self.groups.iter().position(hit) else {
+            return 0..0;
+        };
+        let last = self.groups.iter().rposition(hit).unwrap_or(first);
+        let end = (last + 1).saturating_mul(self.per_group).min(n);
+        (first * self.per_group).min(end)..end
+    }
+}
+
+impl RowBins {
+    /// The groups of the view's draws, or `None` when the screen is one row of tiles.
+    fn new(draws: &Draws<'_, '_>, vp: &Viewport, tile_height: u32) -> Option<RowBins> {
+        let height = vp.height();
+        if tile_height == 0 || height <= tile_height {
+            return None;
+        }
+        let plan = draws.plan.draws();
+        let mesh_of = |i: usize| {
+            let d = plan.get(i)?;
+            Some(&draws.scene.objects.get(d.object)?.mesh)
+        };
+        let total: usize = (0..plan.len())
+            .filter_map(mesh_of)
+            .map(|m| m.triangle_count())
+            .sum();
+        let per_group = total.div_ceil(ROW_GROUPS).max(1);
+        let mut bins = RowBins {
+            groups: [(0, 0); ROW_GROUPS],
+            start: [0; super::MAX_OBJECTS + 1],
+            per_group,
+            tile_height,
+        };
+        let last_row = height - 1;
+        // A pixel row to its row of tiles, saturated at 255.
+        let tile_row = |r: i32| (r.clamp(0, last_row as i32) as u32 / tile_height).min(255) as u8;
+        let half = height as f32 * 0.5;
+        let mut next = 0usize;
+        for i in 0..plan.len().min(super::MAX_OBJECTS) {
+            // At most ROW_GROUPS (256) groups in all: the indices fit u16.
+            bins.start[i] = next as u16;
+            let (Some(mesh), Some(d)) = (mesh_of(i), draws.prepared(i as u8)) else {
+                bins.start[i + 1] = next as u16;
+                continue;
+            };
+            let mvp = d.surface.transforms.mvp();
+            let n = mesh.triangle_count();
+            let groups = n.div_ceil(per_group);
+            for (k, slot) in bins.groups.iter_mut().skip(next).take(groups).enumerate() {
+                let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+                let mut every = false;
+                for t in k * per_group..((k + 1) * per_group).min(n) {
+                    let Some(idx) = mesh.triangle(t) else {
+                        continue;
+                    };
+                    for i in idx {
+                        let p = mesh
+                            .positions()
+                            .get(i as usize)
+                            .and_then(|p| mvp.transform_point(*p));
+                        match p {
+                            Some(c) if c.w.to_bits() > 0 => {
+                                // Screen row (1 - y/w)·H/2 (`crate::pipeline::viewport`).
+                                let r = (1.0 - c.y.to_bits() as f32 / c.w.to_bits() as f32) * half;
+                                lo = lo.min(r);
+                                hi = hi.max(r);
+                            }
+                            _ => every = true,
+                        }
+                    }
+                }
+                *slot = if every {
+                    (0, 255)
+                } else if lo > hi {
+                    // No triangle: reaches no row.
+                    (1, 0)
+                } else {
+                    // `as` saturates; three rows of margin (type docs).
+                    let lo = (lo as i32).saturating_sub(3);
+                    let hi = (hi as i32).saturating_add(3);
+                    (tile_row(lo), tile_row(hi))
+                };
+            }
+            next = (next + groups).min(ROW_GROUPS);
+            bins.start[i + 1] = next as u16;
+        }
+        Some(bins)
+    }
+
+    /// Plan draw `i`'s groups in the row of tiles starting at pixel row `y0`.
+    fn draw(&self, i: u8, y0: i32) -> Option<DrawRows<'_>> {
+        let i = i as usize;
+        let (a, b) = (
+            *self.start.get(i)? as usize,
+            *self.start.get(i + 1)? as usize,
+        );
+        Some(DrawRows {
+            groups: self.groups.get(a..b)?,
+            per_group: self.per_group,
+            row: (y0.max(0) as u32 / self.tile_height).min(255) as u8,
+        })
+    }
+}
+
 /// The general shader with perspective mode `M` and headroom `H`.
 fn general<P: Profile, const N: usize, M, const H: u32, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     d: &PreparedDraw<'_>,
     sort: Option<&mut [SortEntry]>,
+    rows: Option<DrawRows<'_>>,
 ) -> Result<u32, DrawError>
 where
     M: PerspectiveMode,
@@ -1137,10 +1316,10 @@ where
     let mvp = d.surface.transforms.mvp();
     if d.plan.opacity == Opacity::Opaque || !any::<P>(CUTOUT_BLEND) {
         let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, true>(&d.surface, PhantomData));
-        go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
+        go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort, rows)
     } else {
         let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, false>(&d.surface, PhantomData));
-        go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
+        go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort, rows)
     }
 }
 
@@ -1150,6 +1329,7 @@ fn general_n<P: Profile, const N: usize, C, D>(
     d: &PreparedDraw<'_>,
     persp: (PerspectiveChoice, AttributePrecision),
     sort: Option<&mut [SortEntry]>,
+    rows: Option<DrawRows<'_>>,
 ) -> Result<u32, DrawError>
 where
     D: DepthFormat,
@@ -1160,19 +1340,19 @@ where
     use PerspectiveChoice as Pc;
     match persp {
         (Pc::Affine, _) if has::<P>(Features::AFFINE) => {
-            general::<P, N, Affine, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Affine, Q, C, D>(tile, vp, d, sort, rows)
         }
         (Pc::Every16, _) if has::<P>(Features::EVERY16) => {
-            general::<P, N, Subdivided<4>, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Subdivided<4>, Q, C, D>(tile, vp, d, sort, rows)
         }
         (Pc::Every8, _) if has::<P>(Features::EVERY8) => {
-            general::<P, N, Subdivided<3>, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Subdivided<3>, Q, C, D>(tile, vp, d, sort, rows)
         }
         (Pc::Exact, Q21) if has::<P>(Features::EXACT) => {
-            general::<P, N, Exact, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Exact, Q, C, D>(tile, vp, d, sort, rows)
         }
         (Pc::Exact, Q16) if has::<P>(Features::EXACT_Q16) => {
-            general::<P, N, Exact, 0, C, D>(tile, vp, d, sort)
+            general::<P, N, Exact, 0, C, D>(tile, vp, d, sort, rows)
         }
         // Not compiled: `render_with` refused the plan.
         _ => Ok(0),
@@ -1186,6 +1366,7 @@ fn draw_object<P: Profile, C, D>(
     d: &PreparedDraw<'_>,
     persp: (PerspectiveChoice, AttributePrecision),
     sort: Option<&mut [SortEntry]>,
+    rows: Option<DrawRows<'_>>,
 ) -> Result<u32, DrawError>
 where
     D: DepthFormat,
@@ -1203,7 +1384,7 @@ where
             mvp: s.transforms.mvp(),
         };
         let fs = ConstantColor(C::from(s.base));
-        return go::<P, 0, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort);
+        return go::<P, 0, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort, rows);
     }
     if l.color == 3 && l.w == 0 {
         return match d.plan.lighting {
@@ -1212,20 +1393,20 @@ where
                     transforms: s.transforms,
                 };
                 let fs = FlatLitFs::new(s.lighting);
-                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort, rows)
             }
             LightingKind::Gouraud if has::<P>(Features::GOURAUD) => {
                 let vs = GouraudLitVs {
                     transforms: s.transforms,
                     lighting: s.lighting,
                 };
-                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &GouraudFs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &GouraudFs, &d.state, sort, rows)
             }
             LightingKind::Unlit if has::<P>(Features::VERTEX_COLORS) => {
                 let vs = GouraudVs {
                     mvp: s.transforms.mvp(),
                 };
-                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &GouraudFs, &d.state, sort)
+                go::<P, 3, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &GouraudFs, &d.state, sort, rows)
             }
             // Not compiled: `render_with` refused the plan.
             _ => Ok(0),
@@ -1235,9 +1416,9 @@ where
     // every perspective mode, opacity, depth format, depth test and edge width): up to 7
     // lanes step as 7, more as 13; the unused lanes are zero and cost one add per pixel each.
     if l.total() <= 7 {
-        general_n::<P, 7, C, D>(tile, vp, d, persp, sort)
+        general_n::<P, 7, C, D>(tile, vp, d, persp, sort, rows)
     } else {
-        general_n::<P, 13, C, D>(tile, vp, d, persp, sort)
+        general_n::<P, 13, C, D>(tile, vp, d, persp, sort, rows)
     }
 }
 
@@ -1323,6 +1504,7 @@ fn prepare_all<'s, 'c>(
 }
 
 /// Draws a view's objects into one tile.
+#[allow(clippy::too_many_arguments)]
 fn draw_all<P: Profile, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
@@ -1331,18 +1513,21 @@ fn draw_all<P: Profile, C, D>(
     painter: bool,
     sort: &mut [SortEntry],
     sorted: &mut u32,
+    rows: Option<&RowBins>,
 ) -> Result<(), DrawError>
 where
     D: DepthFormat,
     C: From<Rgb888> + Blend,
 {
+    let y0 = tile.rect().top_left.y;
     for &i in &draws.order {
         let Some(d) = draws.prepared(i) else {
             continue;
         };
         let sorted_draw = painter || d.plan.opacity == Opacity::Blend;
         let s = if sorted_draw { Some(&mut *sort) } else { None };
-        *sorted = sorted.saturating_add(draw_object::<P, C, D>(tile, vp, &d, persp, s)?);
+        let r = rows.and_then(|r| r.draw(i, y0));
+        *sorted = sorted.saturating_add(draw_object::<P, C, D>(tile, vp, &d, persp, s, r)?);
     }
     Ok(())
 }
@@ -1719,6 +1904,7 @@ where
                         false,
                         &mut *buffers.sort,
                         &mut sorted,
+                        None,
                     )
                 })
                 .map_err(|e| match e {
@@ -1854,8 +2040,18 @@ where
 {
     let mut r = Renderer::<C, D>::new(vp, tile, color, depth).map_err(SceneRenderError::Config)?;
     r.set_clear_color(C::from(scene.clear));
+    let rows = RowBins::new(draws, &vp, tile.height);
     r.try_render(target, |t| {
-        draw_all::<P, C, D>(t, &vp, draws, persp, painter, &mut *sort, &mut *sorted)
+        draw_all::<P, C, D>(
+            t,
+            &vp,
+            draws,
+            persp,
+            painter,
+            &mut *sort,
+            &mut *sorted,
+            rows.as_ref(),
+        )
     })
     .map_err(|e| match e {
         RenderError::Draw(d) => SceneRenderError::Draw(d),
