@@ -70,9 +70,10 @@ use crate::order::{DepthKey, SortEntry, SortedMesh};
 use crate::pipeline::CullMode;
 use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
+use crate::pipeline::{CachedOnTheFly, VertexCache};
 use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
 use crate::pipeline::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
-use crate::pipeline::{DrawError, OnTheFly, PostVertex, RenderState, VertexSource};
+use crate::pipeline::{DrawError, PostVertex, RenderState, VertexSource};
 use crate::pipeline::{RenderError, Renderer, Tile};
 use crate::shade::blend::Blend;
 use crate::shade::cubemap::{CubeMap, Face};
@@ -999,8 +1000,9 @@ where
     VS: VertexShader<N>,
     FS: FragmentShader<N, C>,
 {
+    let mut cache = VertexCache::<N, VERTEX_CACHE>::new();
     let src = TileCulled {
-        src: OnTheFly { mesh, shader: vs },
+        src: CachedOnTheFly::new(mesh, vs, &mut cache),
         mesh,
         mvp,
         planes: TilePlanes::new(vp, tile.rect()),
@@ -1018,6 +1020,14 @@ where
         }
     }
 }
+
+/// Slots of the vertex cache of a draw in a tile ([`CachedOnTheFly`]): `16·(20 + 4·N)` bytes
+/// of stack while the draw runs (1,152 with 13 lanes). In a mesh of rings whose triangles go
+/// quad by quad along a pair of rings (the torus and the ball of S3 have 24 vertices per
+/// ring: the four corners of a quad land in four different slots), each vertex is shaded about
+/// once per pair of rings it borders (twice) instead of once per triangle (six times); a
+/// cached vertex is the value the shader computes again, so the output is the same bits.
+const VERTEX_CACHE: usize = 16;
 
 /// The half-spaces outside a tile, in clip space: a triangle whose three clip positions are all
 /// in one of them draws nothing in the tile.
@@ -1078,7 +1088,7 @@ impl TilePlanes {
     }
 }
 
-/// [`OnTheFly`] that skips ([`VertexSource::skips`]), before any vertex is shaded, the triangles whose clip positions
+/// A mesh's vertex source that skips ([`VertexSource::skips`]), before any vertex is shaded, the triangles whose clip positions
 /// (`mvp` times the model position: the same product every scene shader computes for the
 /// position) are all outside the tile ([`TilePlanes`]). A draw then shades the vertices of the
 /// triangles near each tile, not of every triangle in every tile: three position transforms
@@ -1088,15 +1098,15 @@ impl TilePlanes {
 /// reach its row of tiles ([`RowBins`]) and skips, from two bytes, the triangles of the groups
 /// that do not, before the exact test above; the groups are conservative, so the tile visits
 /// the same triangles as without them, in the same order.
-struct TileCulled<'m, 'a, 'p, 'r, S> {
-    src: OnTheFly<'m, 'a, S>,
+struct TileCulled<'m, 'a, 'p, 'r, Src> {
+    src: Src,
     mesh: &'m crate::mesh::Mesh<'a>,
     mvp: &'p Mat4,
     planes: TilePlanes,
     rows: Option<DrawRows<'r>>,
 }
 
-impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, '_, '_, S> {
+impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for TileCulled<'_, '_, '_, '_, Src> {
     fn triangle_count(&self) -> usize {
         self.src.triangle_count()
     }
