@@ -1215,11 +1215,20 @@ impl DrawRows<'_> {
 }
 
 impl RowBins {
-    /// The groups of the view's draws, or `None` when the screen is one row of tiles.
-    fn new(draws: &Draws<'_, '_>, vp: &Viewport, tile_height: u32) -> Option<RowBins> {
+    /// No groups (to be filled in place: the stack of a microcontroller holds one copy).
+    const EMPTY: RowBins = RowBins {
+        groups: [(0, 0); ROW_GROUPS],
+        start: [0; super::MAX_OBJECTS + 1],
+        per_group: 1,
+        tile_height: 1,
+    };
+
+    /// Fills in the groups of the view's draws; `false` (and nothing filled) when the screen is
+    /// one row of tiles.
+    fn fill(&mut self, draws: &Draws<'_, '_>, vp: &Viewport, tile_height: u32) -> bool {
         let height = vp.height();
         if tile_height == 0 || height <= tile_height {
-            return None;
+            return false;
         }
         let plan = draws.plan.draws();
         let mesh_of = |i: usize| {
@@ -1231,12 +1240,10 @@ impl RowBins {
             .map(|m| m.triangle_count())
             .sum();
         let per_group = total.div_ceil(ROW_GROUPS).max(1);
-        let mut bins = RowBins {
-            groups: [(0, 0); ROW_GROUPS],
-            start: [0; super::MAX_OBJECTS + 1],
-            per_group,
-            tile_height,
-        };
+        self.per_group = per_group;
+        self.tile_height = tile_height;
+        self.start = [0; super::MAX_OBJECTS + 1];
+        let bins = self;
         let last_row = height - 1;
         // A pixel row to its row of tiles, saturated at 255.
         let tile_row = |r: i32| (r.clamp(0, last_row as i32) as u32 / tile_height).min(255) as u8;
@@ -1290,7 +1297,7 @@ impl RowBins {
             next = (next + groups).min(ROW_GROUPS);
             bins.start[i + 1] = next as u16;
         }
-        Some(bins)
+        true
     }
 
     /// Plan draw `i`'s groups in the row of tiles starting at pixel row `y0`.
@@ -2050,7 +2057,8 @@ where
 {
     let mut r = Renderer::<C, D>::new(vp, tile, color, depth).map_err(SceneRenderError::Config)?;
     r.set_clear_color(C::from(scene.clear));
-    let rows = RowBins::new(draws, &vp, tile.height);
+    let mut bins = RowBins::EMPTY;
+    let rows = bins.fill(draws, &vp, tile.height).then_some(&bins);
     r.try_render(target, |t| {
         draw_all::<P, C, D>(
             t,
@@ -2060,7 +2068,7 @@ where
             painter,
             &mut *sort,
             &mut *sorted,
-            rows.as_ref(),
+            rows,
         )
     })
     .map_err(|e| match e {
