@@ -73,7 +73,7 @@ use crate::pipeline::Viewport;
 use crate::pipeline::{CachedOnTheFly, VertexCache};
 use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
 use crate::pipeline::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
-use crate::pipeline::{DrawError, PostVertex, RenderState, VertexSource};
+use crate::pipeline::{DrawError, OnTheFly, PostVertex, RenderState, VertexSource};
 use crate::pipeline::{RenderError, Renderer, Tile};
 use crate::shade::blend::Blend;
 use crate::shade::cubemap::{CubeMap, Face};
@@ -1000,34 +1000,71 @@ where
     VS: VertexShader<N>,
     FS: FragmentShader<N, C>,
 {
+    let planes = TilePlanes::new(vp, tile.rect());
+    if N > CACHED_LANES || !VERTEX_CACHE_ON {
+        let src = TileCulled {
+            src: OnTheFly { mesh, shader: vs },
+            mesh,
+            mvp,
+            planes,
+            rows,
+        };
+        return draw_culled::<P, N, C, D, _, FS>(tile, vp, &src, fs, state, sort);
+    }
     let mut cache = VertexCache::<N, VERTEX_CACHE>::new();
     let src = TileCulled {
         src: CachedOnTheFly::new(mesh, vs, &mut cache),
         mesh,
         mvp,
-        planes: TilePlanes::new(vp, tile.rect()),
+        planes,
         rows,
     };
+    draw_culled::<P, N, C, D, _, FS>(tile, vp, &src, fs, state, sort)
+}
+
+/// [`go`]'s draw of a source, sorted when `sort` is given.
+fn draw_culled<P: Profile, const N: usize, C, D, Src, FS>(
+    tile: &mut Tile<'_, C, D>,
+    vp: &Viewport,
+    src: &Src,
+    fs: &FS,
+    state: &RenderState,
+    sort: Option<&mut [SortEntry]>,
+) -> Result<u32, DrawError>
+where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    FS: FragmentShader<N, C>,
+{
     match sort {
         Some(entries) if any::<P>(SORTED) => {
-            let sorted = SortedMesh::sort(vp, &src, state.cull, DepthKey::Centroid, entries)?;
+            let sorted = SortedMesh::sort(vp, src, state.cull, DepthKey::Centroid, entries)?;
             tile.draw_source(&sorted, fs, state);
             Ok(sorted.stats().sorted)
         }
         _ => {
-            tile.draw_source(&src, fs, state);
+            tile.draw_source(src, fs, state);
             Ok(0)
         }
     }
 }
 
-/// Slots of the vertex cache of a draw in a tile ([`CachedOnTheFly`]): `16·(20 + 4·N)` bytes
-/// of stack while the draw runs (1,152 with 13 lanes). In a mesh of rings whose triangles go
+/// Slots of the vertex cache of a draw in a tile ([`CachedOnTheFly`]) with at most
+/// [`CACHED_LANES`] lanes: `16·(20 + 4·N)` bytes of stack while the draw runs (768 with 7
+/// lanes). In a mesh of rings whose triangles go
 /// quad by quad along a pair of rings (the torus and the ball of S3 have 24 vertices per
 /// ring: the four corners of a quad land in four different slots), each vertex is shaded about
 /// once per pair of rings it borders (twice) instead of once per triangle (six times); a
 /// cached vertex is the value the shader computes again, so the output is the same bits.
 const VERTEX_CACHE: usize = 16;
+
+/// Draws with more lanes than this (the general shader's 13-lane class: 1,152 bytes of cache)
+/// shade on the fly.
+const CACHED_LANES: usize = 7;
+
+/// Whether draws keep the vertex cache: on the host (feature `std`), not in a microcontroller
+/// build, whose stack beside S4's buffers and shadow map (64 KB in all) has no room for it.
+const VERTEX_CACHE_ON: bool = cfg!(feature = "std");
 
 /// The half-spaces outside a tile, in clip space: a triangle whose three clip positions are all
 /// in one of them draws nothing in the tile.
