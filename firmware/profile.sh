@@ -7,15 +7,17 @@
 #   firmware/profile.sh m0            # after firmware/run.sh (or a cargo build) built it
 #   PROFILE=release-o3 firmware/profile.sh m4
 #   TOP=60 firmware/profile.sh m4     # rows printed (default 30)
+#   firmware/profile.sh s4            # the S4 image as last built (FIXEL_S4_VARIANT=s4-none
+#                                     # cargo build --profile release -p fixel-fw-s4 ...)
 #
 # Needs qemu-system-arm, python3, an nm that reads ARM ELF (llvm-nm, rust-nm,
 # arm-none-eabi-nm) and c++filt. The trace goes through a pipe, never to disk.
 set -euo pipefail
 cd "$(dirname "$0")"
-img=${1:?usage: profile.sh m0|m4}
+img=${1:?usage: profile.sh m0|m4|s4}
 PROFILE=${PROFILE:-release}
 case $img in
-  m4) target=thumbv7em-none-eabihf; machine=mps2-an386 ;;
+  m4|s4) target=thumbv7em-none-eabihf; machine=mps2-an386 ;;
   m0) target=thumbv6m-none-eabi; machine=microbit ;;
   *) echo "unknown image $img" >&2; exit 1 ;;
 esac
