@@ -195,6 +195,13 @@ impl fmt::Display for Features {
 pub trait Profile {
     /// What the renderer can draw.
     const FEATURES: Features;
+
+    /// Whether draws of up to 7 lanes keep a 16-slot vertex cache per draw and tile: a vertex
+    /// shared by neighbouring triangles is shaded about twice per tile instead of six times,
+    /// for 768 bytes of stack while such a draw runs. The pixels are the same either way
+    /// (a cached vertex holds the bits the shader computes again). On by default; a firmware
+    /// image whose stack has no 768 bytes to spare turns it off.
+    const VERTEX_CACHE: bool = true;
 }
 
 /// Every feature: renders any scene (the host simulator's profile).

@@ -1001,7 +1001,7 @@ where
     FS: FragmentShader<N, C>,
 {
     let planes = TilePlanes::new(vp, tile.rect());
-    if N > CACHED_LANES || !VERTEX_CACHE_ON {
+    if N > CACHED_LANES || !P::VERTEX_CACHE {
         let src = TileCulled {
             src: OnTheFly { mesh, shader: vs },
             mesh,
@@ -1059,12 +1059,8 @@ where
 const VERTEX_CACHE: usize = 16;
 
 /// Draws with more lanes than this (the general shader's 13-lane class: 1,152 bytes of cache)
-/// shade on the fly.
+/// shade on the fly, and so do all draws of a profile without [`Profile::VERTEX_CACHE`].
 const CACHED_LANES: usize = 7;
-
-/// Whether draws keep the vertex cache: on the host (feature `std`), not in a microcontroller
-/// build, whose stack beside S4's buffers and shadow map (64 KB in all) has no room for it.
-const VERTEX_CACHE_ON: bool = cfg!(feature = "std");
 
 /// The half-spaces outside a tile, in clip space: a triangle whose three clip positions are all
 /// in one of them draws nothing in the tile.

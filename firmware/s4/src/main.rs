@@ -58,6 +58,9 @@ struct Only<const I: usize>;
 
 impl<const I: usize> Profile for Only<I> {
     const FEATURES: Features = Variant::ALL[I].features();
+    /// The vertex cache's 768 bytes fit beside the bands, not beside the bands and the 32 KB
+    /// shadow map as well (64 KB in all).
+    const VERTEX_CACHE: bool = !Variant::ALL[I].features().contains(Features::SHADOWS);
 }
 
 /// The renderer of all seven variants: the union of their features.
@@ -65,6 +68,8 @@ impl<const I: usize> Profile for Only<I> {
 struct Union;
 
 impl Profile for Union {
+    /// No room for the vertex cache beside the shadow map (as in [`Only`]).
+    const VERTEX_CACHE: bool = false;
     const FEATURES: Features = {
         let mut f = Features::NONE;
         let mut i = 0;
