@@ -532,6 +532,12 @@ fn lane(v: &[i32], i: usize) -> i32 {
     v.get(i).copied().unwrap_or(0)
 }
 
+/// Lane `i` of a fragment's lanes, raw (0 past the end).
+#[inline(always)]
+fn at(v: &[Scalar], i: usize) -> i32 {
+    v.get(i).map_or(0, |s| s.to_bits())
+}
+
 #[inline(always)]
 fn set(v: &mut [i32], i: usize, x: i32) {
     if let Some(l) = v.get_mut(i) {
@@ -548,11 +554,11 @@ impl Surface<'_> {
     /// a fragment. A texel is kept to 8 fraction bits ([`SceneTexture::sample_q8`]) through
     /// the material colour and the lighting, so the fragment's colour is rounded once.
     #[inline(always)]
-    fn base_at<P: Profile>(&self, v: &[i32]) -> ([u32; 3], u8) {
+    fn base_at<P: Profile>(&self, v: &[Scalar]) -> ([u32; 3], u8) {
         match self.texture {
             Some((t, wu, wv)) if any::<P>(TEXTURES) => {
-                let u = Scalar::from_bits(lane(v, self.uv));
-                let w = Scalar::from_bits(lane(v, self.uv + 1));
+                let u = Scalar::from_bits(at(v, self.uv));
+                let w = Scalar::from_bits(at(v, self.uv + 1));
                 let tx = sample_q8::<P>(&t, self.filter, wu, wv, u, w);
                 let m = [self.base.r(), self.base.g(), self.base.b()];
                 let base: [u32; 3] = core::array::from_fn(|c| {
@@ -576,7 +582,7 @@ impl Surface<'_> {
 
     /// The lit colour at a fragment and its alpha.
     #[inline(always)]
-    fn color_at<P: Profile>(&self, v: &[i32]) -> (Rgb888, u8) {
+    fn color_at<P: Profile>(&self, v: &[Scalar]) -> (Rgb888, u8) {
         let (b, alpha) = self.base_at::<P>(v);
         let round8 = |q: u32| ((q + 128) >> 8).min(255) as u8;
         let base8 = || Rgb888::new(round8(b[0]), round8(b[1]), round8(b[2]));
@@ -584,15 +590,15 @@ impl Surface<'_> {
             Some(sh) if has::<P>(Features::SHADOWS) => {
                 let n_dot_l = match self.kind {
                     LightingKind::Phong if has::<P>(Features::PHONG) => {
-                        sh.n_dot_l(normalize([lane(v, 0), lane(v, 1), lane(v, 2)]))
+                        sh.n_dot_l(normalize([at(v, 0), at(v, 1), at(v, 2)]))
                     }
-                    _ => Scalar::from_bits(lane(v, self.n_dot_l)),
+                    _ => Scalar::from_bits(at(v, self.n_dot_l)),
                 };
                 sh.visibility::<P>(
                     [
-                        lane(v, self.light_space),
-                        lane(v, self.light_space + 1),
-                        lane(v, self.light_space + 2),
+                        at(v, self.light_space),
+                        at(v, self.light_space + 1),
+                        at(v, self.light_space + 2),
                     ],
                     n_dot_l,
                 )
@@ -601,7 +607,7 @@ impl Surface<'_> {
         };
         let out = match self.kind {
             LightingKind::Unlit if self.vertex_colors && has::<P>(Features::VERTEX_COLORS) => {
-                let ch = |k: usize| ((lane(v, k) + (1 << 15)) >> 16).clamp(0, 255) as u8;
+                let ch = |k: usize| ((at(v, k) + (1 << 15)) >> 16).clamp(0, 255) as u8;
                 return (Rgb888::new(ch(0), ch(1), ch(2)), alpha);
             }
             LightingKind::Unlit if has::<P>(Features::UNLIT) => return (base8(), alpha),
@@ -611,8 +617,8 @@ impl Surface<'_> {
                 let amb = 255 * self.ambient; // Q16.16 colour units
                 let mut o = [0i64; 3];
                 for (c, o) in o.iter_mut().enumerate() {
-                    let d = lane(v, c) as i64;
-                    let s = lane(v, 3 + c).max(0) as i64;
+                    let d = at(v, c) as i64;
+                    let s = at(v, 3 + c).max(0) as i64;
                     let lit = match vis {
                         255 => d,
                         _ => amb as i64 + div255_signed(vis as i64 * (d - amb as i64)),
@@ -629,8 +635,8 @@ impl Surface<'_> {
                 o
             }
             LightingKind::Phong if has::<P>(Features::PHONG) => {
-                let n = normalize([lane(v, 0), lane(v, 1), lane(v, 2)]);
-                let p = [lane(v, 3), lane(v, 4), lane(v, 5)];
+                let n = normalize([at(v, 0), at(v, 1), at(v, 2)]);
+                let p = [at(v, 3), at(v, 4), at(v, 5)];
                 let full = self.lighting.evaluate_q8(b.map(|c| c as u16), 255, n, p);
                 let mut o = [0i64; 3];
                 for (c, o) in o.iter_mut().enumerate() {
@@ -645,8 +651,8 @@ impl Surface<'_> {
             }
             LightingKind::Reflect if any::<P>(REFLECTIONS) => {
                 let r = reflect(
-                    [lane(v, 0), lane(v, 1), lane(v, 2)],
-                    [lane(v, 3), lane(v, 4), lane(v, 5)],
+                    [at(v, 0), at(v, 1), at(v, 2)],
+                    [at(v, 3), at(v, 4), at(v, 5)],
                     self.eye,
                 );
                 let c = match (&self.env, self.filter) {
@@ -771,13 +777,6 @@ pub(crate) struct SurfaceFs<'s, P, const N: usize, const OPAQUE: bool>(
     PhantomData<P>,
 );
 
-impl<P, const N: usize, const OPAQUE: bool> SurfaceFs<'_, P, N, OPAQUE> {
-    #[inline(always)]
-    fn lanes(v: &[Scalar; N]) -> [i32; N] {
-        v.map(|s| s.to_bits())
-    }
-}
-
 impl<P: Profile, const N: usize, const OPAQUE: bool, C> FragmentShader<N, C>
     for SurfaceFs<'_, P, N, OPAQUE>
 where
@@ -823,7 +822,7 @@ where
 
     #[inline]
     fn shade(&self, v: &[Scalar; N]) -> Option<C> {
-        let (c, a) = self.0.color_at::<P>(&Self::lanes(v));
+        let (c, a) = self.0.color_at::<P>(v);
         if !OPAQUE && self.0.cutout && a < 128 {
             return None;
         }
@@ -832,7 +831,7 @@ where
 
     #[inline]
     fn shade_over(&self, v: &[Scalar; N], dst: &C) -> Option<C> {
-        let (c, a) = self.0.color_at::<P>(&Self::lanes(v));
+        let (c, a) = self.0.color_at::<P>(v);
         if self.0.cutout && a < 128 {
             return None;
         }

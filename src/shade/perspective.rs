@@ -172,23 +172,33 @@ pub fn recip60(q: u32) -> (u64, u32) {
     (r1.max(1) as u64, 31 - lz)
 }
 
-/// The perspective-corrected value of one lane: `aq · 2^(30 - h) / q`, saturated to `±2^30`.
+/// The perspective-corrected value of one lane: `aq · 2^(30 - h) / q`, saturated to `±2^30`;
+/// `r` from [`recip60`] (below `2^31`: [`recip`]).
 #[inline(always)]
-fn correct(aq: i32, r: u64, k: u32) -> i32 {
-    // Rounded: `k <= 30 + h <= 46`, and `|aq·r| <= 2^60` leaves room for the half.
+fn correct(aq: i32, r: i32, k: u32) -> i32 {
+    // Rounded: `k <= 30 + h <= 46`, and `|aq·r| <= 2^60` leaves room for the half. A 32x32-bit
+    // product (one multiply on a Cortex-M).
     let v = (aq as i64 * r as i64 + ((1i64 << k) >> 1)) >> k;
     v.clamp(-(1 << 30), 1 << 30) as i32
 }
 
+/// [`recip60`] of `q` with `r` as an `i32`: `r <= 2^30·(1 + 2^-27) < 2^31` (its relative error),
+/// so the `min` never changes it and only tells the compiler so.
+#[inline(always)]
+fn recip(q: i32) -> (i32, u32) {
+    let (r, k) = recip60(q.max(1) as u32);
+    (r.min(i32::MAX as u64) as i32, k)
+}
+
 /// All attribute lanes of `v` corrected (`h` = headroom bits); the last lane is left as it is.
 #[inline(always)]
-fn corrected<const N: usize>(v: &[i32; N], h: u32) -> [i32; N] {
-    let Some(&q) = v.last() else { return *v };
-    let (r, k) = recip60(q.max(1) as u32);
+fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
+    let Some(q) = v.last() else { return *v };
+    let (r, k) = recip(q.to_bits());
     let mut out = *v;
     let n = N - 1;
     for l in out.iter_mut().take(n) {
-        *l = correct(*l, r, k + h);
+        *l = Scalar::from_bits(correct(l.to_bits(), r, k + h));
     }
     out
 }
@@ -235,8 +245,7 @@ where
         if !M::CORRECT {
             return self.inner.shade(varyings);
         }
-        let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
-        self.inner.shade(&v.map(Scalar::from_bits))
+        self.inner.shade(&corrected(varyings, HEADROOM))
     }
 
     #[inline(always)]
@@ -244,8 +253,7 @@ where
         if !M::CORRECT {
             return self.inner.shade_over(varyings, dst);
         }
-        let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
-        self.inner.shade_over(&v.map(Scalar::from_bits), dst)
+        self.inner.shade_over(&corrected(varyings, HEADROOM), dst)
     }
 
     #[inline(always)]
@@ -254,15 +262,14 @@ where
             return self.inner.shade_span(out, varyings, steps);
         }
         if M::SPAN_LOG2 == 0 {
-            let mut v = varyings.map(|s| s.to_bits());
-            let d = steps.map(|s| s.to_bits());
+            // The lanes stay `Scalar`s: no copies between representations per pixel.
+            let mut v = varyings;
             for c in out.iter_mut() {
-                let c2 = corrected(&v, HEADROOM);
-                if let Some(col) = self.inner.shade(&c2.map(Scalar::from_bits)) {
+                if let Some(col) = self.inner.shade(&corrected(&v, HEADROOM)) {
                     *c = col;
                 }
-                for (l, d) in v.iter_mut().zip(d.iter()) {
-                    *l = l.wrapping_add(*d);
+                for (l, d) in v.iter_mut().zip(steps.iter()) {
+                    *l = Scalar::from_bits(l.to_bits().wrapping_add(d.to_bits()));
                 }
             }
             return;
@@ -272,7 +279,7 @@ where
         let seg = 1usize << M::SPAN_LOG2;
         let d = steps.map(|s| s.to_bits());
         let mut start = varyings.map(|s| s.to_bits());
-        let mut a = corrected(&start, HEADROOM);
+        let mut a = corrected(&start.map(Scalar::from_bits), HEADROOM).map(|s| s.to_bits());
         let mut rest = out;
         while !rest.is_empty() {
             let len = rest.len().min(seg);
@@ -284,7 +291,7 @@ where
             for (e, d) in end.iter_mut().zip(d.iter()) {
                 *e = e.wrapping_add(d.wrapping_mul(far as i32));
             }
-            let b = corrected(&end, HEADROOM);
+            let b = corrected(&end.map(Scalar::from_bits), HEADROOM).map(|s| s.to_bits());
             let mut step = [0i32; N];
             if far > 0 {
                 for ((s, x), y) in step.iter_mut().zip(a.iter()).zip(b.iter()) {
@@ -343,7 +350,7 @@ mod tests {
 
     #[test]
     fn correct_saturates_instead_of_wrapping() {
-        let (r, k) = recip60(1);
+        let (r, k) = recip(1);
         assert_eq!(correct(1 << 29, r, k), 1 << 30);
         assert_eq!(correct(-(1 << 29), r, k), -(1 << 30));
     }
