@@ -2186,32 +2186,10 @@ mod tests {
         }
     }
 
-    /// S4 in 240x16 bands (the row bins skip, per band, the triangle groups that do not reach
-    /// it) draws what S4 in one 240x240 tile draws (no bins), and triangles of a draw without a
-    /// group table are all visited.
-    #[cfg(all(feature = "std", feature = "scenes"))]
+    /// A draw's row bins: the triangle range of a row of tiles, and which triangles' groups
+    /// reach it (the pixels of banded and whole-screen frames: `tests/suite/scene/s4.rs`).
     #[test]
-    fn row_bins_draw_what_one_tile_draws() {
-        use crate::scenes::s4::{self, Variant};
-        for v in [Variant::All, Variant::None] {
-            let s4 = s4::scene(v).unwrap();
-            for frame in s4::FRAMES {
-                let banded = s4.scene(frame);
-                let mut whole = banded;
-                whole.settings.tile_height = s4::HEIGHT;
-                let a = crate::host::render_scene_rgb565(&banded).unwrap();
-                let b = crate::host::render_scene_rgb565(&whole).unwrap();
-                assert!(
-                    a.frame.pixels() == b.frame.pixels(),
-                    "{} frame {frame}",
-                    v.name()
-                );
-                assert_eq!(
-                    a.stats.frame.fragments_passed,
-                    b.stats.frame.fragments_passed
-                );
-            }
-        }
+    fn row_bins_give_a_draw_its_groups_in_a_row_of_tiles() {
         let rows = super::DrawRows {
             groups: &[(1, 0), (0, 2), (3, 3), (1, 0)],
             per_group: 5,

@@ -52,6 +52,13 @@ impl Profile for PlainLit {
     const FEATURES: Features = Variant::None.features();
 }
 
+/// [`PlainLit`] without the vertex cache: every vertex shaded per triangle.
+struct PlainLitUncached;
+impl Profile for PlainLitUncached {
+    const FEATURES: Features = Variant::None.features();
+    const VERTEX_CACHE: bool = false;
+}
+
 fn render_profile<P: Profile>(
     plan: &Plan<'_>,
 ) -> Result<FrameBuffer<Rgb565>, SceneRenderError<core::convert::Infallible>> {
@@ -75,10 +82,12 @@ fn a_variant_profile_draws_what_the_full_renderer_draws() {
         let scene = s4.scene(frame);
         let plan = Plan::new(&scene, 2).unwrap();
         let own = render_profile::<PlainLit>(&plan).unwrap();
-        assert_eq!(
-            bytes(&own),
-            host_frame(Variant::None, frame),
-            "frame {frame}"
+        let host = host_frame(Variant::None, frame);
+        assert!(bytes(&own) == host, "frame {frame}");
+        let uncached = render_profile::<PlainLitUncached>(&plan).unwrap();
+        assert!(
+            bytes(&uncached) == host,
+            "frame {frame} without the vertex cache"
         );
     }
 }
