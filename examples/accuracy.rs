@@ -72,6 +72,7 @@ fn knob_settings() -> Vec<Vec<Knob>> {
             PerspectiveChoice::Every16,
             PerspectiveChoice::Every8,
             PerspectiveChoice::Exact,
+            PerspectiveChoice::Adaptive,
         ]
         .map(Knob::Perspective)
         .to_vec(),

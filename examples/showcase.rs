@@ -14,7 +14,7 @@ use fixel::pipeline::{
 };
 use fixel::scene::{DepthMode, Effects, FilterMode, PerspectiveChoice, Scene, Shading};
 use fixel::scenes::s3;
-use fixel::scenes::{s1_mvp, sphere_mesh, SphereShading, S1_FLAT_COLOR};
+use fixel::scenes::{s1_mvp, sphere_mesh, SphereShading, S1_FLAT_COLOR, S2_ADAPTIVE_TOLERANCE};
 use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
 use fixel::shade::GouraudPerspectiveVs;
 use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
@@ -49,6 +49,10 @@ fn s1(frame: u32, shading: SphereShading, w: u32, h: u32) -> FrameBuffer<Rgb888>
         }),
         SphereShading::GouraudEvery16 => r.render(&mut fb, |t| {
             let fs = PerspectiveFs::<_, Subdivided<4>, 5>::new(GouraudFs);
+            t.draw(&mesh, &GouraudPerspectiveVs { mvp }, &fs, &state)
+        }),
+        SphereShading::GouraudAdaptive => r.render(&mut fb, |t| {
+            let fs = PerspectiveFs::<_, Exact, 5>::adaptive(GouraudFs, S2_ADAPTIVE_TOLERANCE);
             t.draw(&mesh, &GouraudPerspectiveVs { mvp }, &fs, &state)
         }),
     }

@@ -41,7 +41,7 @@ pub struct Overrides {
     /// Depth buffer: z16, z32 or painter (no buffer, triangles sorted).
     #[arg(long, value_name = "MODE", value_parser = names::<DepthName>(DepthName::ALL))]
     pub depth: Option<DepthName>,
-    /// Perspective correction: affine, every16, every8 or exact.
+    /// Perspective correction: affine, every16, every8, exact or adaptive.
     #[arg(long, value_name = "MODE", value_parser = names::<PerspectiveName>(PerspectiveName::ALL))]
     pub perspective: Option<PerspectiveName>,
     /// Texture filter: nearest or bilinear (a warning when nothing is textured).
@@ -276,6 +276,7 @@ pub fn resolve(loaded: &Loaded, o: &Overrides) -> Resolved {
         PerspectiveName::Every16 => PerspectiveChoice::Every16,
         PerspectiveName::Every8 => PerspectiveChoice::Every8,
         PerspectiveName::Exact => PerspectiveChoice::Exact,
+        PerspectiveName::Adaptive => PerspectiveChoice::Adaptive,
     };
     s.filter = match o.filter.or(r.filter).unwrap_or_default() {
         FilterName::Nearest => FilterMode::Nearest,

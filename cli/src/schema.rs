@@ -541,7 +541,7 @@ names!(
 );
 names!(
     /// Perspective correction.
-    PerspectiveName { Affine = "affine", Every16 = "every16", Every8 = "every8", #[default] Exact = "exact" } default Exact
+    PerspectiveName { Affine = "affine", Every16 = "every16", Every8 = "every8", #[default] Exact = "exact", Adaptive = "adaptive" } default Exact
 );
 names!(
     /// Texture filter.

@@ -84,6 +84,7 @@ impl Knob {
             Knob::Perspective(PerspectiveChoice::Every16) => "every 16 px".into(),
             Knob::Perspective(PerspectiveChoice::Every8) => "every 8 px".into(),
             Knob::Perspective(PerspectiveChoice::Exact) => "exact".into(),
+            Knob::Perspective(PerspectiveChoice::Adaptive) => "adaptive".into(),
             Knob::Precision(AttributePrecision::Q16) => "Q16.16".into(),
             Knob::Precision(AttributePrecision::Q21) => "Q11.21".into(),
             Knob::Shading(s) => format!("{s:?}"),

@@ -494,6 +494,11 @@ pub enum PerspectiveChoice {
     /// Exact at every pixel.
     #[default]
     Exact,
+    /// Exact where a triangle's screen-linear error may exceed half a unit of what its lanes
+    /// feed, screen-linear elsewhere ([`crate::shade::perspective`], "Adaptive correction";
+    /// the tolerance per lane kind is in the render module). It uses the exact setting's pixel
+    /// loops ([`Features::EXACT`]) and the Q11.21 precision.
+    Adaptive,
 }
 
 /// Precision of the perspective-corrected attribute lanes `a/w` ([`crate::shade::perspective`]'s

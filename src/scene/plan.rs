@@ -849,6 +849,7 @@ pub(crate) fn perspective_feature(
         (PerspectiveChoice::Every16, _) => Features::EVERY16,
         (PerspectiveChoice::Every8, _) => Features::EVERY8,
         (PerspectiveChoice::Exact, super::AttributePrecision::Q21) => Features::EXACT,
+        (PerspectiveChoice::Adaptive, _) => Features::EXACT,
         (PerspectiveChoice::Exact, super::AttributePrecision::Q16) => Features::EXACT_Q16,
     }
 }

@@ -1120,28 +1120,63 @@ impl<const N: usize, S: VertexShader<N>> VertexSource<N> for TileCulled<'_, '_, 
     }
 }
 
-/// The general shader with perspective mode `M` and headroom `H`.
+/// The general shader with perspective mode `M` and headroom `H`; with `adaptive`, only the
+/// triangles whose screen-linear error may exceed that tolerance are corrected
+/// ([`PerspectiveFs::adaptive`]: the same shader type, so no extra pixel loops).
 fn general<P: Profile, const N: usize, M, const H: u32, C, D>(
     tile: &mut Tile<'_, C, D>,
     vp: &Viewport,
     d: &PreparedDraw<'_>,
     sort: Option<&mut [SortEntry]>,
+    adaptive: Option<Scalar>,
 ) -> Result<u32, DrawError>
 where
     M: PerspectiveMode,
     D: DepthFormat,
     C: From<Rgb888> + Blend,
 {
+    fn wrap<F, M: PerspectiveMode, const H: u32>(
+        fs: F,
+        adaptive: Option<Scalar>,
+    ) -> PerspectiveFs<F, M, H> {
+        match adaptive {
+            Some(t) => PerspectiveFs::adaptive(fs, t),
+            None => PerspectiveFs::new(fs),
+        }
+    }
     let vs = SurfaceVs::<P, N>(&d.surface, PhantomData);
     let mesh = &d.object.mesh;
     let mvp = d.surface.transforms.mvp();
     if d.plan.opacity == Opacity::Opaque || !any::<P>(CUTOUT_BLEND) {
-        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, true>(&d.surface, PhantomData));
+        let fs = wrap::<_, M, H>(SurfaceFs::<P, N, true>(&d.surface, PhantomData), adaptive);
         go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
     } else {
-        let fs = PerspectiveFs::<_, M, H>::new(SurfaceFs::<P, N, false>(&d.surface, PhantomData));
+        let fs = wrap::<_, M, H>(SurfaceFs::<P, N, false>(&d.surface, PhantomData), adaptive);
         go::<P, N, C, D, _, _>(tile, vp, mesh, &mvp, &vs, &fs, &d.state, sort)
     }
+}
+
+/// The tolerance of [`PerspectiveChoice::Adaptive`] for a draw, raw Q16.16: half a unit of
+/// what its lanes feed, the smallest over the lanes it has. Colour and light lanes (8-bit
+/// colour units): half a step, `2^15`. Normals and world positions (lighting, reflection):
+/// `2^7` (`1/512`, about half a step of `255·n·l` for a unit normal and of the light
+/// direction of a light at least one unit away). Texture coordinates (periods): half a texel
+/// of the larger side, `2^15 / S`. Light-space lanes (the map spans `2^24`): half a texel of
+/// the map, `2^23 / M`. At least one raw unit.
+fn adaptive_tolerance(d: &PreparedDraw<'_>) -> Scalar {
+    let (l, s) = (&d.plan.lanes, &d.surface);
+    let mut t: u32 = 1 << 15;
+    if l.normal_position > 0 || l.n_dot_l > 0 || s.kind == LightingKind::Flat {
+        t = t.min(1 << 7);
+    }
+    if let (true, Some((tex, ..))) = (l.uv > 0, &s.texture) {
+        let (w, h) = tex.size();
+        t = t.min((1 << 15) / w.max(h).max(1));
+    }
+    if let (true, Some(sh)) = (l.light_space > 0, &s.shadow) {
+        t = t.min((1 << 23) / sh.map.size().max(1));
+    }
+    Scalar::from_bits(t.max(1) as i32)
 }
 
 fn general_n<P: Profile, const N: usize, C, D>(
@@ -1160,19 +1195,23 @@ where
     use PerspectiveChoice as Pc;
     match persp {
         (Pc::Affine, _) if has::<P>(Features::AFFINE) => {
-            general::<P, N, Affine, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Affine, Q, C, D>(tile, vp, d, sort, None)
         }
         (Pc::Every16, _) if has::<P>(Features::EVERY16) => {
-            general::<P, N, Subdivided<4>, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Subdivided<4>, Q, C, D>(tile, vp, d, sort, None)
         }
         (Pc::Every8, _) if has::<P>(Features::EVERY8) => {
-            general::<P, N, Subdivided<3>, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Subdivided<3>, Q, C, D>(tile, vp, d, sort, None)
         }
         (Pc::Exact, Q21) if has::<P>(Features::EXACT) => {
-            general::<P, N, Exact, Q, C, D>(tile, vp, d, sort)
+            general::<P, N, Exact, Q, C, D>(tile, vp, d, sort, None)
+        }
+        (Pc::Adaptive, _) if has::<P>(Features::EXACT) => {
+            let t = adaptive_tolerance(d);
+            general::<P, N, Exact, Q, C, D>(tile, vp, d, sort, Some(t))
         }
         (Pc::Exact, Q16) if has::<P>(Features::EXACT_Q16) => {
-            general::<P, N, Exact, 0, C, D>(tile, vp, d, sort)
+            general::<P, N, Exact, 0, C, D>(tile, vp, d, sort, None)
         }
         // Not compiled: `render_with` refused the plan.
         _ => Ok(0),

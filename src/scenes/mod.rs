@@ -163,7 +163,14 @@ pub enum SphereShading {
     GouraudExact,
     /// Perspective-corrected every 16 pixels of a span, linear between (`Subdivided<4>`).
     GouraudEvery16,
+    /// Corrected exactly where a triangle's screen-linear error may exceed half a colour
+    /// step ([`S2_ADAPTIVE_TOLERANCE`]), linear elsewhere
+    /// ([`PerspectiveFs::adaptive`](crate::shade::perspective::PerspectiveFs::adaptive)).
+    GouraudAdaptive,
 }
+
+/// The tolerance of [`SphereShading::GouraudAdaptive`]: half a step of an 8-bit colour lane.
+pub const S2_ADAPTIVE_TOLERANCE: crate::math::Scalar = crate::math::Scalar::from_bits(1 << 15);
 
 /// S2 width.
 pub const S2_WIDTH: u32 = 240;
@@ -200,6 +207,9 @@ where
             _,
             crate::shade::perspective::Subdivided<4>,
         >(frame, color, depth, None, target, stats),
+        SphereShading::GouraudAdaptive => {
+            render_s2_gouraud_adaptive(frame, color, depth, None, target, stats)
+        }
     }
 }
 
@@ -229,6 +239,36 @@ where
     let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(S2Error::Matrix)?;
     let fs =
         crate::shade::perspective::PerspectiveFs::<_, M, 5>::new(crate::shade::GouraudRgb565Fs);
+    render_s2(
+        &crate::shade::GouraudPerspectiveVs { mvp },
+        &fs,
+        color,
+        depth,
+        cache,
+        target,
+        stats,
+    )
+}
+
+/// S2 Gouraud corrected exactly where the screen-linear error may exceed
+/// [`S2_ADAPTIVE_TOLERANCE`] ([`SphereShading::GouraudAdaptive`]); `cache` as in
+/// [`render_s2_gouraud_perspective`].
+pub fn render_s2_gouraud_adaptive<T>(
+    frame: u32,
+    color: &mut [Rgb565],
+    depth: &mut [u16],
+    cache: Option<&mut [PostVertex<4>]>,
+    target: &mut T,
+    stats: &mut crate::pipeline::Stats,
+) -> Result<(), S2Error<T::Error>>
+where
+    T: DrawTarget<Color = Rgb565>,
+{
+    let mvp = s1_mvp(frame, S2_WIDTH, S2_HEIGHT).map_err(S2Error::Matrix)?;
+    let fs = crate::shade::perspective::PerspectiveFs::<_, crate::shade::perspective::Exact, 5>::adaptive(
+        crate::shade::GouraudRgb565Fs,
+        S2_ADAPTIVE_TOLERANCE,
+    );
     render_s2(
         &crate::shade::GouraudPerspectiveVs { mvp },
         &fs,

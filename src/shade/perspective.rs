@@ -14,6 +14,10 @@
 //!
 //! Depth is exact in every mode: it never goes through this module.
 //!
+//! [`PerspectiveFs::adaptive`] makes [`Exact`] and [`Subdivided<L>`] choose per triangle: a
+//! triangle whose screen-linear error is provably within a tolerance is left linear and costs
+//! what [`Affine`] costs; the others are corrected ("Adaptive correction" below).
+//!
 //! # The lane convention
 //!
 //! A shader meant for [`PerspectiveFs`] has `N >= 1` lanes and its vertex shader writes the
@@ -46,8 +50,42 @@
 //! by `q_p / 2^30 = w_min / w_p` scales that error by `w_p / w_min`, and the headroom divides
 //! it by `2^h`. On the grazing quad of `tests/suite/shade/perspective.rs` (`w` from about 1.2 to 30) the
 //! exact mode stays within 0.023 texel of a 64-texel texture at every pixel (the test asserts
-//! 0.05). Without headroom (`h = 0`), an earlier, unrotated version of that quad measured 0.6
-//! texel.
+//! 0.05).
+//!
+//! # Adaptive correction
+//!
+//! **The bound.** At a pixel with screen-space barycentrics `b_i` (what the rasterizer
+//! interpolates linearly), the perspective-correct value of a lane is `Σ λ_i a_i` with the
+//! perspective barycentrics `λ_i = (b_i / w_i) / Σ_j (b_j / w_j)`; the screen-linear value is
+//! `Σ b_i a_i`. With `d_i = b_i - λ_i`, `Σ d_i = 0`, so the error `Σ d_i a_i` is at most
+//! `T · (a_max - a_min)`, where `T = Σ_{d_i > 0} d_i` is the total-variation distance of `b`
+//! and `λ`. Grouping the vertices with `d_i > 0` into one point and the rest into another
+//! gives a two-point problem whose effective `w` lie in `[w_min, w_max]`; for two points with
+//! `k = w_max / w_min` and `b = (t, 1 - t)`, `λ_1 - t = t (1 - t)(k - 1) / (1 + t (k - 1))`,
+//! largest at `t = 1 / (1 + √k)`, where it is `(√k - 1) / (√k + 1)`. That is at most
+//! `(k - 1) / 4` (the ratio of the two is `(√k + 1)^2 / 4 >= 1`), tight as `k → 1`. So over
+//! the whole triangle, for every lane,
+//!
+//! `|screen-linear - correct| <= (a_max - a_min) · (w_max - w_min) / (4 · w_min)`.
+//!
+//! **The test** ([`FragmentShader::prepare`], per triangle after clipping, on the lanes the
+//! inner shader prepared): with `R` the largest `a_max - a_min` over the attribute lanes (raw,
+//! below `2^32`) and `w` clamped to `[1, 2^30]` raw, the triangle is left linear when
+//! `R · (w_max - w_min) <= 4 · w_min · tolerance`. Both sides are below `2^62` in `u64`
+//! (`tolerance` is at most `2^30` raw), so the test is exact. A linear triangle keeps its lanes
+//! as they are and gets `q = -2^30` in the last lane at all three vertices; a constant lane
+//! interpolates to exactly that value (zero gradients), far from the `q >= 1` of a corrected
+//! triangle (whose interpolation error is a few units), so the pixel loop tells the two apart
+//! by the sign of `q`, once per span ([`FragmentShader::shade_span`]) or per pixel
+//! ([`FragmentShader::shade`]), never by a division.
+//!
+//! **What a pixel promises.** On a linear triangle the value differs from the correct one by
+//! at most `tolerance` plus the rasterizer's own interpolation error (a few raw units,
+//! [`crate::pipeline::raster`]); on a corrected triangle it is what the mode computes.
+//! `tests/suite/shade/perspective.rs` checks this on random triangles against `f64` at every
+//! covered pixel centre. The tolerance is in the lanes' own units: half a unit of what a lane
+//! feeds (half a colour step for an 8-bit colour lane, `0.5`; half a texel of an `S`-texel
+//! texture for coordinates in periods, `1 / (2S)`).
 
 use crate::math::Scalar;
 use crate::pipeline::{ClipVertex, FragmentShader};
@@ -130,17 +168,106 @@ impl<const LOG2: u32> PerspectiveMode for Subdivided<LOG2> {
 pub struct PerspectiveFs<F, M, const HEADROOM: u32 = 8> {
     /// The shader that receives the corrected lanes.
     pub inner: F,
+    /// Raw tolerance of [`PerspectiveFs::adaptive`]; `None` corrects every triangle.
+    linear_tolerance: Option<u32>,
     mode: PhantomData<M>,
 }
 
+/// The last lane of a triangle left screen-linear by [`PerspectiveFs::adaptive`].
+const LINEAR: i32 = -(1 << 30);
+
 impl<F, M: PerspectiveMode, const HEADROOM: u32> PerspectiveFs<F, M, HEADROOM> {
-    /// Wraps `inner`.
+    /// Wraps `inner`; mode `M` applies to every triangle.
     pub const fn new(inner: F) -> Self {
         PerspectiveFs {
             inner,
+            linear_tolerance: None,
             mode: PhantomData,
         }
     }
+
+    /// Wraps `inner`, correcting (in mode `M`) only the triangles whose screen-linear error
+    /// may exceed `tolerance` (in the lanes' units, clamped to `[0, 2^14]`) on some lane; the
+    /// others are interpolated linearly, at the cost of [`Affine`] plus one test per triangle
+    /// (module docs, "Adaptive correction": the bound and its proof). With [`Affine`] as `M`
+    /// nothing is corrected anyway.
+    ///
+    /// ```
+    /// use fixel::shade::perspective::{Exact, PerspectiveFs};
+    /// use fixel::pipeline::FragmentShader;
+    /// use fixel::math::Scalar;
+    /// use embedded_graphics_core::pixelcolor::Gray8;
+    ///
+    /// struct Lane0;
+    /// impl FragmentShader<2, Gray8> for Lane0 {
+    ///     fn shade(&self, v: &[Scalar; 2]) -> Option<Gray8> {
+    ///         Some(Gray8::new(v[0].to_num::<i32>().clamp(0, 255) as u8))
+    ///     }
+    /// }
+    /// // Within half a grey level of the correct value, or corrected.
+    /// let fs = PerspectiveFs::<_, Exact, 0>::adaptive(Lane0, Scalar::from_num(0.5));
+    /// // a from 0 to 200 while w goes from 1 to 4: the linear error can reach 200·3/4, so the
+    /// // triangle is corrected (a·q and q in the lanes, as with `new`).
+    /// let mut steep = [[0, 1 << 16], [200 << 16, 4 << 16], [0, 1 << 16]];
+    /// fs.prepare(&mut steep);
+    /// assert_eq!(steep[1], [50 << 16, 1 << 28]);
+    /// // a from 0 to 2 while w goes from 100 to 101: at most 2·1/400 = 0.005 off, so it stays
+    /// // linear and the shader sees the lanes as they are.
+    /// let mut flat = [[0, 100 << 16], [2 << 16, 101 << 16], [0, 100 << 16]];
+    /// fs.prepare(&mut flat);
+    /// assert_eq!(flat[1][0], 2 << 16);
+    /// let mid = [(flat[0][0] + flat[1][0]) / 2, flat[0][1]];
+    /// assert_eq!(fs.shade(&mid.map(Scalar::from_bits)), Some(Gray8::new(1)));
+    /// ```
+    pub const fn adaptive(inner: F, tolerance: Scalar) -> Self {
+        let raw = tolerance.to_bits();
+        let raw = if raw < 0 {
+            0
+        } else if raw > 1 << 30 {
+            1 << 30
+        } else {
+            raw
+        };
+        PerspectiveFs {
+            inner,
+            linear_tolerance: Some(raw as u32),
+            mode: PhantomData,
+        }
+    }
+
+    /// The tolerance of [`PerspectiveFs::adaptive`], or `None` when every triangle is
+    /// corrected.
+    pub const fn linear_tolerance(&self) -> Option<Scalar> {
+        match self.linear_tolerance {
+            Some(t) => Some(Scalar::from_bits(t as i32)),
+            None => None,
+        }
+    }
+}
+
+/// Whether screen-linear interpolation of every attribute lane (all but the last, which holds
+/// clip `w`) is within `tolerance` raw units of the correct value over the whole triangle
+/// (module docs, "Adaptive correction"). `R < 2^32`, `w_max - w_min < 2^30`, `w_min <= 2^30`
+/// and `tolerance <= 2^30`: both products are below `2^62`.
+#[inline(always)]
+fn linear_within<const N: usize>(lanes: &[[i32; N]; 3], tolerance: u32) -> bool {
+    let n = N - 1;
+    let w = lanes.map(|l| l[n].clamp(1, 1 << 30) as u64);
+    let w_min = w[0].min(w[1]).min(w[2]);
+    let w_spread = w[0].max(w[1]).max(w[2]) - w_min;
+    let mut range = 0u64;
+    for k in 0..n {
+        let (a, b, c) = (lanes[0][k] as i64, lanes[1][k] as i64, lanes[2][k] as i64);
+        range = range.max((a.max(b).max(c) - a.min(b).min(c)) as u64);
+    }
+    range * w_spread <= 4 * w_min * tolerance as u64
+}
+
+/// Whether lanes interpolated from a triangle [`linear_within`] marked (the last lane is
+/// [`LINEAR`] up to interpolation error; a corrected triangle's is at least about 1).
+#[inline(always)]
+fn is_linear<const N: usize>(v: &[i32; N]) -> bool {
+    matches!(v.last(), Some(&q) if q < LINEAR / 2)
 }
 
 /// Returns `v` with its last lane set to the raw clip `w` (the lane convention of this
@@ -212,6 +339,14 @@ where
             return;
         }
         let n = N - 1;
+        if let Some(t) = self.linear_tolerance {
+            if linear_within(lanes, t) {
+                for l in lanes.iter_mut() {
+                    l[n] = LINEAR;
+                }
+                return;
+            }
+        }
         let h = const {
             assert!(HEADROOM <= 16, "PerspectiveFs: HEADROOM <= 16");
             HEADROOM
@@ -232,25 +367,29 @@ where
 
     #[inline(always)]
     fn shade(&self, varyings: &[Scalar; N]) -> Option<C> {
-        if !M::CORRECT {
+        let v = varyings.map(|s| s.to_bits());
+        if !M::CORRECT || (self.linear_tolerance.is_some() && is_linear(&v)) {
             return self.inner.shade(varyings);
         }
-        let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
+        let v = corrected(&v, HEADROOM);
         self.inner.shade(&v.map(Scalar::from_bits))
     }
 
     #[inline(always)]
     fn shade_over(&self, varyings: &[Scalar; N], dst: &C) -> Option<C> {
-        if !M::CORRECT {
+        let v = varyings.map(|s| s.to_bits());
+        if !M::CORRECT || (self.linear_tolerance.is_some() && is_linear(&v)) {
             return self.inner.shade_over(varyings, dst);
         }
-        let v = corrected(&varyings.map(|s| s.to_bits()), HEADROOM);
+        let v = corrected(&v, HEADROOM);
         self.inner.shade_over(&v.map(Scalar::from_bits), dst)
     }
 
     #[inline(always)]
     fn shade_span(&self, out: &mut [C], varyings: [Scalar; N], steps: [Scalar; N]) {
-        if !M::CORRECT {
+        if !M::CORRECT
+            || (self.linear_tolerance.is_some() && is_linear(&varyings.map(|s| s.to_bits())))
+        {
             return self.inner.shade_span(out, varyings, steps);
         }
         if M::SPAN_LOG2 == 0 {

@@ -62,6 +62,10 @@ const M4: Image = Image {
             HostFrame::S2(SphereShading::GouraudEvery16),
         ),
         ("gouraud-exact", HostFrame::S2(SphereShading::GouraudExact)),
+        (
+            "gouraud-adaptive",
+            HostFrame::S2(SphereShading::GouraudAdaptive),
+        ),
     ],
 };
 

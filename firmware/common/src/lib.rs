@@ -51,8 +51,8 @@ use fixel::pipeline::{
 };
 use fixel::prelude::*;
 use fixel::scenes::{
-    s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH, SPHERE_TRIANGLES,
-    SPHERE_VERTICES,
+    s1_mvp, sphere_mesh, S1_FLAT_COLOR, S2_ADAPTIVE_TOLERANCE, S2_BAND_HEIGHT, S2_HEIGHT, S2_WIDTH,
+    SPHERE_TRIANGLES, SPHERE_VERTICES,
 };
 use fixel::shade::perspective::{Exact, PerspectiveFs, Subdivided};
 use fixel::shade::{ConstantColor, GouraudVs, TransformVs};
@@ -85,6 +85,9 @@ pub enum Variant {
     GouraudExact,
     /// Perspective-corrected every 16 pixels of a span.
     GouraudEvery16,
+    /// Corrected exactly where a triangle's screen-linear error may exceed half a colour step
+    /// (`PerspectiveFs::adaptive`), linear elsewhere.
+    GouraudAdaptive,
 }
 
 impl Variant {
@@ -95,6 +98,7 @@ impl Variant {
             Variant::Gouraud => "gouraud",
             Variant::GouraudExact => "gouraud-exact",
             Variant::GouraudEvery16 => "gouraud-every16",
+            Variant::GouraudAdaptive => "gouraud-adaptive",
         }
     }
 }
@@ -202,6 +206,16 @@ fn all_frames<const CHUNK: usize, const CACHED: bool>(
                 let fs = PerspectiveFs::<_, Subdivided<4>, 5>::new(GouraudRgb565Fs);
                 cached::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
             }
+            (Geometry::PerBand, Variant::GouraudAdaptive) => {
+                let fs =
+                    PerspectiveFs::<_, Exact, 5>::adaptive(GouraudRgb565Fs, S2_ADAPTIVE_TOLERANCE);
+                per_band::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
+            }
+            (Geometry::Cached, Variant::GouraudAdaptive) => {
+                let fs =
+                    PerspectiveFs::<_, Exact, 5>::adaptive(GouraudRgb565Fs, S2_ADAPTIVE_TOLERANCE);
+                cached::<CHUNK, 4, GouraudPerspectiveVs, _>(&cx, variant, &fs, bufs)
+            }
         };
     }
     if CACHED {
@@ -300,6 +314,13 @@ fn quad_frame(
                 mvp: Mat4::IDENTITY,
             };
             let fs = PerspectiveFs::<_, Subdivided<4>, 5>::new(GouraudRgb565Fs);
+            r.render(&mut sink, |tile| tile.draw(&mesh, &vs, &fs, &state))
+        }
+        Variant::GouraudAdaptive => {
+            let vs = GouraudPerspectiveVs {
+                mvp: Mat4::IDENTITY,
+            };
+            let fs = PerspectiveFs::<_, Exact, 5>::adaptive(GouraudRgb565Fs, S2_ADAPTIVE_TOLERANCE);
             r.render(&mut sink, |tile| tile.draw(&mesh, &vs, &fs, &state))
         }
     };

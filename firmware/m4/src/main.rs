@@ -1,5 +1,6 @@
 //! fixel S2 on a Cortex-M4F (QEMU `mps2-an386`, 64 KB RAM budget): flat, and Gouraud with
-//! screen-linear, every-16-pixels and exact perspective-correct colour (the perspective knob).
+//! screen-linear, every-16-pixels, exact and adaptive perspective-correct colour (the perspective
+//! knob).
 #![no_std]
 #![no_main]
 
@@ -14,6 +15,7 @@ static BOARD: Board = Board {
         Variant::Gouraud,
         Variant::GouraudEvery16,
         Variant::GouraudExact,
+        Variant::GouraudAdaptive,
     ],
     systick_hz: 25_000_000, // SYSCLK_FRQ of QEMU's mps2 boards
 };

@@ -46,6 +46,11 @@ pub struct ShadowView<'a> {
 const _: () = assert!(core::mem::size_of::<ShadowView<'static>>() == 32);
 
 impl ShadowView<'_> {
+    /// Map side in texels.
+    pub const fn size(&self) -> u32 {
+        self.size
+    }
+
     /// The stored texel at map column `i`, row `j`; [`CLEAR`] outside the map or the band.
     #[inline(always)]
     pub fn texel(&self, i: i64, j: i64) -> u16 {

@@ -229,3 +229,176 @@ fn depth_is_the_same_in_every_mode() {
         assert_eq!(differ, 0);
     }
 }
+
+// ---- adaptive correction on random triangles ----
+
+/// Side of the square viewport of the adaptive test.
+const A: u32 = 64;
+/// Half a colour step: the tolerance of the adaptive test (raw Q16.16).
+const HALF_STEP: i64 = 1 << 15;
+
+/// Lane 0 (raw, below `2^24`) as the 24 bits of the colour.
+struct Lane0Raw;
+impl FragmentShader<2, Rgb888> for Lane0Raw {
+    const MAY_DISCARD: bool = false;
+    fn shade(&self, v: &[Scalar; 2]) -> Option<Rgb888> {
+        let b = v[0].to_bits().clamp(0, 0xFF_FFFE) as u32;
+        Some(Rgb888::new((b >> 16) as u8, (b >> 8) as u8, b as u8))
+    }
+}
+
+/// One random triangle: screen positions on the sub-pixel grid (8 bits), `w` in whole units
+/// and lane 0 (colour units below 251).
+struct RandomTriangle {
+    screen: [[i64; 2]; 3],
+    w: [i64; 3],
+    a: [i64; 3],
+}
+
+impl RandomTriangle {
+    fn new(next: &mut impl FnMut(u64) -> i64) -> RandomTriangle {
+        let base = 1 + next(48);
+        let spread = [0, 1, 2, 4, 16][next(5) as usize];
+        let range = [1, 4, 16, 64, 250][next(5) as usize] << 16;
+        let low = next((250 << 16) - range as u64 + 1);
+        let grid = (A as u64) << 8;
+        RandomTriangle {
+            screen: [0; 3].map(|_| [next(grid + 1), next(grid + 1)]),
+            w: [0; 3].map(|_| base + next(spread + 1)),
+            a: [0; 3].map(|_| low + next(range as u64 + 1)),
+        }
+    }
+
+    /// The clip-space vertices that project exactly onto `screen` (`x/w = 2X/W - 1` with
+    /// `W·2^8 = 2^14`, so `x = (2X - 2^14)·w·2^16 / 2^14` is an integer).
+    fn vertices(&self) -> [ClipVertex<2>; 3] {
+        core::array::from_fn(|i| {
+            let [sx, sy] = self.screen[i];
+            let w = self.w[i];
+            let x = (2 * sx - (1 << 14)) * w * 4;
+            let y = ((1 << 14) - 2 * sy) * w * 4;
+            ClipVertex {
+                position: fixel::math::Vec4::from_bits(x as i32, y as i32, 0, (w << 16) as i32),
+                varyings: [
+                    Scalar::from_bits(self.a[i] as i32),
+                    Scalar::from_bits((w << 16) as i32),
+                ],
+            }
+        })
+    }
+
+    /// Whether the adaptive test leaves it linear (the module's bound, in exact integers).
+    fn linear(&self) -> bool {
+        let a_spread = self.a.iter().max().unwrap() - self.a.iter().min().unwrap();
+        let (w_min, w_max) = (*self.w.iter().min().unwrap(), *self.w.iter().max().unwrap());
+        a_spread * (w_max - w_min) <= 4 * w_min * HALF_STEP
+    }
+
+    /// The perspective-correct lane 0 (raw) at the centre of pixel `(x, y)`, or `None` outside.
+    fn correct(&self, x: u32, y: u32) -> Option<f64> {
+        let s = self.screen.map(|p| p.map(|c| c as f64 / 256.0));
+        let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+        let area =
+            (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1]);
+        let b1 =
+            ((px - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (py - s[0][1])) / area;
+        let b2 =
+            ((s[1][0] - s[0][0]) * (py - s[0][1]) - (px - s[0][0]) * (s[1][1] - s[0][1])) / area;
+        let b = [1.0 - b1 - b2, b1, b2];
+        if b.iter().any(|&b| b < -1e-9) {
+            return None;
+        }
+        let q = [0, 1, 2].map(|i| b[i] / self.w[i] as f64);
+        Some((0..3).map(|i| q[i] * self.a[i] as f64).sum::<f64>() / q.iter().sum::<f64>())
+    }
+}
+
+/// The frame of one triangle, lane 0 readout per pixel (`None` where nothing was drawn).
+fn render_triangle<FS: FragmentShader<2, Rgb888>>(t: &RandomTriangle, fs: &FS) -> Vec<Option<i64>> {
+    let v = t.vertices();
+    let mesh = fixel::pipeline::ClipSpaceMesh::new(&v, Indices::U16(&[[0, 1, 2]])).unwrap();
+    let vp = Viewport::new(A, A, SubPixelBits::DEFAULT).unwrap();
+    let (mut color, mut depth) = (
+        vec![Rgb888::WHITE; (A * A) as usize],
+        vec![0u16; (A * A) as usize],
+    );
+    let mut r =
+        Renderer::<Rgb888, Depth16>::new(vp, Size::new(A, A), &mut color, &mut depth).unwrap();
+    let mut fb = FrameBuffer::new(A, A);
+    let state = RenderState::DEFAULT.with_cull(CullMode::None);
+    r.render(&mut fb, |tile| tile.draw_source(&mesh, fs, &state))
+        .unwrap();
+    fb.pixels()
+        .iter()
+        .map(|c| {
+            (*c != Rgb888::WHITE).then(|| (c.r() as i64) << 16 | (c.g() as i64) << 8 | c.b() as i64)
+        })
+        .collect()
+}
+
+/// The adaptive mode against exact `f64` at every covered pixel centre of 400 random
+/// triangles: a triangle the bound leaves linear is drawn exactly as the affine mode draws it
+/// and within half a colour step (plus the rasterizer's interpolation error, at most
+/// `(i + j)/2 + 2 <= 66` raw units in a 64x64 box) of the correct value; a corrected one is
+/// drawn exactly as the exact mode draws it.
+#[test]
+fn adaptive_mode_keeps_the_bound_it_promises_on_random_triangles() {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = |n: u64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % n.max(1)) as i64
+    };
+    let adaptive =
+        PerspectiveFs::<_, Exact, 5>::adaptive(Lane0Raw, Scalar::from_bits(HALF_STEP as i32));
+    let exact = PerspectiveFs::<_, Exact, 5>::new(Lane0Raw);
+    let affine = PerspectiveFs::<_, Affine, 5>::new(Lane0Raw);
+    let (mut linear, mut corrected, mut pixels) = (0, 0, 0);
+    let (mut worst_linear, mut worst_affine_elsewhere) = (0f64, 0f64);
+    for _ in 0..400 {
+        let t = RandomTriangle::new(&mut next);
+        let got = render_triangle(&t, &adaptive);
+        let reference = if t.linear() {
+            render_triangle(&t, &affine)
+        } else {
+            render_triangle(&t, &exact)
+        };
+        assert!(got == reference, "adaptive differs from the mode it chose");
+        let plain = render_triangle(&t, &affine);
+        for (i, g) in got.iter().enumerate() {
+            let Some(g) = *g else { continue };
+            let (x, y) = (i as u32 % A, i as u32 / A);
+            let Some(c) = t.correct(x, y) else { continue };
+            pixels += 1;
+            let e = (g as f64 - c).abs();
+            if t.linear() {
+                assert!(
+                    e <= (HALF_STEP + 66) as f64,
+                    "pixel ({x},{y}): {e} raw from correct"
+                );
+                worst_linear = worst_linear.max(e);
+            } else if let Some(p) = plain[i] {
+                worst_affine_elsewhere = worst_affine_elsewhere.max((p as f64 - c).abs());
+            }
+        }
+        if t.linear() {
+            linear += 1;
+        } else {
+            corrected += 1;
+        }
+    }
+    eprintln!(
+        "adaptive: {linear} linear, {corrected} corrected triangles, {pixels} pixels; worst linear \
+         error {:.4} colour steps, affine error on the corrected ones up to {:.2}",
+        worst_linear / 65536.0,
+        worst_affine_elsewhere / 65536.0
+    );
+    assert!(
+        linear >= 100 && corrected >= 100,
+        "{linear} linear, {corrected} corrected"
+    );
+    assert!(pixels > 20_000, "{pixels} pixels compared");
+    // The corrected triangles needed it: affine would have been off by more than the tolerance.
+    assert!(worst_affine_elsewhere > HALF_STEP as f64);
+}
