@@ -256,8 +256,8 @@ fn linear_within<const N: usize>(lanes: &[[i32; N]; 3], tolerance: u32) -> bool 
     let w_min = w[0].min(w[1]).min(w[2]);
     let w_spread = w[0].max(w[1]).max(w[2]) - w_min;
     let mut range = 0u64;
-    for k in 0..n {
-        let (a, b, c) = (lanes[0][k] as i64, lanes[1][k] as i64, lanes[2][k] as i64);
+    for ((&a, &b), &c) in lanes[0].iter().zip(&lanes[1]).zip(&lanes[2]).take(n) {
+        let (a, b, c) = (a as i64, b as i64, c as i64);
         range = range.max((a.max(b).max(c) - a.min(b).min(c)) as u64);
     }
     range * w_spread <= 4 * w_min * tolerance as u64
