@@ -241,6 +241,24 @@ impl FragmentShader<4, embedded_graphics_core::pixelcolor::Rgb565> for GouraudRg
     fn shade(&self, v: &[Scalar; 4]) -> Option<embedded_graphics_core::pixelcolor::Rgb565> {
         FragmentShader::<3, _>::shade(self, &[v[0], v[1], v[2]])
     }
+
+    /// The three-lane span ([`FragmentShader::shade_span`] of the three-lane shader): the
+    /// pixel loop of screen-linear runs (`PerspectiveFs` with `Affine`, the segments of
+    /// `Subdivided`, the triangles `PerspectiveFs::adaptive` leaves linear).
+    #[inline(always)]
+    fn shade_span(
+        &self,
+        out: &mut [embedded_graphics_core::pixelcolor::Rgb565],
+        varyings: [Scalar; 4],
+        steps: [Scalar; 4],
+    ) {
+        FragmentShader::<3, _>::shade_span(
+            self,
+            out,
+            [varyings[0], varyings[1], varyings[2]],
+            [steps[0], steps[1], steps[2]],
+        )
+    }
 }
 
 #[cfg(test)]
@@ -263,6 +281,50 @@ mod tests {
                 assert_eq!(GouraudRgb565Fs.shade(&lanes), want, "{r} {g} {b}");
                 assert_eq!(want, Some(Rgb565::from(Rgb888::new(r, g, b))));
             }
+        }
+    }
+
+    /// The span loops (three lanes, and four with the fourth ignored) give what the shader
+    /// gives pixel by pixel at the stepped lanes, saturation and wrapping steps included.
+    #[test]
+    fn rgb565_spans_are_the_pixels_of_their_stepped_lanes() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..2_000 {
+            let start: [i32; 4] =
+                core::array::from_fn(|_| (next() % (300 << 16)) as i32 - (20 << 16));
+            let step: [i32; 4] =
+                core::array::from_fn(|_| (next() % (40 << 16)) as i32 - (20 << 16));
+            let len = (next() % 24) as usize;
+            let s = |v: [i32; 4]| v.map(Scalar::from_bits);
+            let mut want = [Rgb565::BLACK; 24];
+            for (k, w) in want.iter_mut().enumerate().take(len) {
+                let at =
+                    core::array::from_fn(|l| start[l].wrapping_add(step[l].wrapping_mul(k as i32)));
+                *w = FragmentShader::<4, Rgb565>::shade(&GouraudRgb565Fs, &s(at)).unwrap();
+            }
+            let mut four = [Rgb565::BLACK; 24];
+            FragmentShader::<4, Rgb565>::shade_span(
+                &GouraudRgb565Fs,
+                &mut four[..len],
+                s(start),
+                s(step),
+            );
+            let mut three = [Rgb565::BLACK; 24];
+            let (s3, d3) = ([start[0], start[1], start[2]], [step[0], step[1], step[2]]);
+            FragmentShader::<3, Rgb565>::shade_span(
+                &GouraudRgb565Fs,
+                &mut three[..len],
+                s3.map(Scalar::from_bits),
+                d3.map(Scalar::from_bits),
+            );
+            assert_eq!(four, want);
+            assert_eq!(three, want);
         }
     }
 
