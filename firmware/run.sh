@@ -11,8 +11,8 @@
 #   SIZE_TOOLS=none firmware/run.sh      # force the readelf fallback for section sizes
 #
 # Progress and the raw firmware output go to stderr (and target/fw-out/<image>.log); the tables
-# go to stdout. Bit-identity with the host renderer is checked by `cargo test --test
-# firmware_qemu` in the repository root, not here.
+# go to stdout. Bit-identity with the host renderer is checked by `cargo test -p fixel-tests-repo
+# firmware` in the repository root, not here.
 set -euo pipefail
 cd "$(dirname "$0")"
 PROFILE=${PROFILE:-release}

@@ -94,7 +94,10 @@ const M0: Image = Image {
     package: "fixel-fw-m0",
     target: "thumbv6m-none-eabi",
     machine: "microbit",
-    variants: &[("flat", HostFrame::S2(SphereShading::Flat))],
+    variants: &[
+        ("flat", HostFrame::S2(SphereShading::Flat)),
+        ("gouraud", HostFrame::S2(SphereShading::Gouraud)),
+    ],
 };
 
 #[test]

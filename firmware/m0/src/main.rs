@@ -1,4 +1,5 @@
-//! fixel S2 on a Cortex-M0 (QEMU `microbit`, nRF51822, 16 KB RAM in all): flat.
+//! fixel S2 on a Cortex-M0 (QEMU `microbit`, nRF51822, 16 KB RAM in all): flat and Gouraud
+//! (screen-linear).
 #![no_std]
 #![no_main]
 
@@ -8,8 +9,8 @@ use fixel_fw_common::{Board, Variant};
 static BOARD: Board = Board {
     name: "m0",
     machine: "microbit",
-    // Flat only (the frames measured on the Cortex-M0).
-    variants: &[Variant::Flat],
+    // The frames measured on the Cortex-M0.
+    variants: &[Variant::Flat, Variant::Gouraud],
     systick_hz: 16_000_000, // HCLK of QEMU's nRF51
 };
 
