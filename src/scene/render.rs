@@ -1158,16 +1158,24 @@ where
 
 /// The tolerance of [`PerspectiveChoice::Adaptive`] for a draw, raw Q16.16: half a unit of
 /// what its lanes feed, the smallest over the lanes it has. Colour and light lanes (8-bit
-/// colour units): half a step, `2^15`. Normals and world positions (lighting, reflection):
-/// `2^7` (`1/512`, about half a step of `255·n·l` for a unit normal and of the light
-/// direction of a light at least one unit away). Texture coordinates (periods): half a texel
+/// colour units): half a step, `2^15`. Normals and world positions (per-pixel lighting,
+/// reflection): `2^15 / (255·g)`, with `g = 1 + shininess` for a specular material and 1
+/// otherwise: an error `δ` in a unit normal (or in the direction to a light or the eye at
+/// least one unit away) moves `n·l` by at most `δ` and `(n·h)^s` by at most `s·δ`, so each
+/// light's contribution stays within half a step. Texture coordinates (periods): half a texel
 /// of the larger side, `2^15 / S`. Light-space lanes (the map spans `2^24`): half a texel of
 /// the map, `2^23 / M`. At least one raw unit.
 fn adaptive_tolerance(d: &PreparedDraw<'_>) -> Scalar {
     let (l, s) = (&d.plan.lanes, &d.surface);
     let mut t: u32 = 1 << 15;
     if l.normal_position > 0 || l.n_dot_l > 0 || s.kind == LightingKind::Flat {
-        t = t.min(1 << 7);
+        let m = &d.object.material;
+        let gain = 1 + if m.specular > 0 {
+            m.shininess.clamp(1, 255)
+        } else {
+            0
+        };
+        t = t.min((1 << 15) / (255 * gain));
     }
     if let (true, Some((tex, ..))) = (l.uv > 0, &s.texture) {
         let (w, h) = tex.size();
