@@ -272,7 +272,7 @@ fn load_object(source: &Source, i: usize, o: &ObjectTable) -> Result<ObjectAsset
 }
 
 /// The built-in shape a mesh table describes, or the OBJ file it names.
-fn shape_of(table: &MeshTable) -> Result<Shape, &std::path::PathBuf> {
+pub(crate) fn shape_of(table: &MeshTable) -> Result<Shape, &std::path::PathBuf> {
     Ok(match table {
         MeshTable::Cube(c) => Shape::Cube(Cube {
             size: c.size.0,

@@ -7,6 +7,7 @@
 //!              [--frames 0..200] [--apng anim.png] [--debug depth,overdraw,tiles] [--plan]
 //!              [--eye X,Y,Z] [--target X,Y,Z] [--orbit DEGREES]
 //! fixel plan scene.toml [settings]
+//! fixel export scene.toml [-o module.rs] [--frame N] [settings]
 //! ```
 //!
 //! Exit codes: 0 success, 1 render failure, 2 usage, 3 scene file, 4 asset (OBJ, PNG),
@@ -17,6 +18,7 @@
 mod build;
 mod debug;
 mod error;
+mod export;
 mod load;
 mod progress;
 mod run;
@@ -44,6 +46,10 @@ enum Command {
     /// Print the render plan (passes, varyings, buffers, RAM on a microcontroller) without
     /// rendering.
     Plan(PlanArgs),
+    /// Write the scene as a Rust module for a no_std firmware crate: its meshes, textures and
+    /// cube maps as static data, the Scene, a Profile of exactly the features its plan uses
+    /// (for fixel::scene::render_with) and the buffer sizes of the plan (docs/simulator.md).
+    Export(export::ExportArgs),
 }
 
 /// `fixel render`.
@@ -104,6 +110,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => run::render(&args),
         Command::Plan(args) => run::plan(&args.scene, &args.settings),
+        Command::Export(args) => {
+            let words: Vec<String> = std::env::args().skip(1).collect();
+            export::export(&args, &export::command_line(&words))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

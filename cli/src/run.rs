@@ -178,7 +178,7 @@ fn color_bytes(format: ColorFormat) -> usize {
 
 /// The plan of `scene` (frame `frame`), or the scene file's problem: a model matrix that does
 /// not fit with the camera's is reported at its object, as [`build::check_transforms`] does.
-fn make_plan<'a>(
+pub(crate) fn make_plan<'a>(
     loaded: &Loaded,
     resolved: &Resolved,
     scene: &scene::Scene<'a>,

@@ -32,6 +32,7 @@
 #![no_std]
 
 pub mod clock;
+pub mod rgb_file;
 pub mod semihost;
 pub mod sink;
 pub mod stack;
@@ -59,6 +60,7 @@ use fixel::shade::{ConstantColor, GouraudVs, TransformVs};
 use fixel::shade::{GouraudPerspectiveVs, GouraudRgb565Fs};
 
 pub use clock::Clock;
+pub use rgb_file::RgbFile;
 pub use sink::{FlushError, FrameSink, FrameSummary};
 
 /// Screen width of S2 in pixels.

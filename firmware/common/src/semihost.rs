@@ -53,6 +53,18 @@ impl HostFile {
         }
         Ok(())
     }
+
+    /// Moves the write position to byte `pos` from the start of the file (past its end, the
+    /// gap reads as zeros).
+    pub fn seek(&self, pos: usize) -> Result<(), HostIoError> {
+        // SAFETY: the argument block is valid for the call. SYS_SEEK returns 0 on success.
+        let status = unsafe { syscall(nr::SEEK, &[self.fd, pos]) };
+        if status == 0 {
+            Ok(())
+        } else {
+            Err(HostIoError)
+        }
+    }
 }
 
 impl Drop for HostFile {
