@@ -19,7 +19,7 @@ use crate::run;
 use crate::schema::ColorFormat;
 use fixel::math::{Mat4F, Vec3};
 use fixel::mesh::generate::Shape;
-use fixel::mesh::{Indices, Mesh};
+use fixel::mesh::Mesh;
 use fixel::pipeline::CullMode;
 use fixel::scene::{
     DepthMode, Effects, Features, FilterMode, Object, Opacity, PerspectiveChoice, Plan,
@@ -216,15 +216,48 @@ fn mat4(m: &Mat4F) -> String {
         return "Mat4F::IDENTITY".into();
     }
     let rows: Vec<String> = m.0.iter().map(|r| f32s(r)).collect();
-    format!("Mat4F([\n            {},\n        ])", rows.join(",\n            "))
+    format!("Mat4F([\n        {},\n    ])", rows.join(",\n        "))
 }
 
-/// `items` as the elements of an array literal, `per_line` to a line, indented by 4.
-fn array_body<T>(out: &mut String, items: &[T], per_line: usize, f: impl Fn(&T) -> String) {
-    for chunk in items.chunks(per_line.max(1)) {
-        let line: Vec<String> = chunk.iter().map(&f).collect();
-        let _ = writeln!(out, "    {},", line.join(", "));
+/// `items` as the elements of the array literal whose head (`... = [`, on its own line) `out`
+/// ends with, and the closing `];`, laid out as rustfmt lays them out: on the head's line when
+/// all fits in 100 columns, else short items (10 characters at most) filling lines of 100
+/// columns, else one item per line.
+fn array_body<T>(out: &mut String, items: &[T], f: impl Fn(&T) -> String) {
+    let items: Vec<String> = items.iter().map(f).collect();
+    let head_len = out
+        .strip_suffix('\n')
+        .map_or(0, |o| o.len() - o.rfind('\n').map_or(0, |i| i + 1));
+    let one_line = items.join(", ");
+    if head_len + one_line.len() + 2 <= 100 && !one_line.contains('\n') {
+        out.pop();
+        let _ = writeln!(out, "{one_line}];");
+        return;
     }
+    if items.iter().all(|i| i.len() <= 10) {
+        fill_lines(out, &items, 4);
+    } else {
+        for item in &items {
+            let _ = writeln!(out, "    {item},");
+        }
+    }
+    let _ = writeln!(out, "];");
+}
+
+/// Short `items` filling lines of 100 columns at `indent`, each followed by a comma.
+fn fill_lines(out: &mut String, items: &[String], indent: usize) {
+    let start = " ".repeat(indent - 1);
+    let mut line = start.clone();
+    for item in items {
+        if line.len() > start.len() && line.len() + 1 + item.len() + 1 > 100 {
+            let _ = writeln!(out, "{line}");
+            line = start.clone();
+        }
+        line.push(' ');
+        line.push_str(item);
+        line.push(',');
+    }
+    let _ = writeln!(out, "{line}");
 }
 
 fn shading(s: Shading) -> &'static str {
@@ -271,7 +304,7 @@ fn features(f: Features) -> String {
         Some((first, rest)) => {
             let mut s = format!("Features::{first}");
             for n in rest {
-                let _ = write!(s, "\n        .union(Features::{n})");
+                let _ = write!(s, "\n    .union(Features::{n})");
             }
             s
         }
@@ -282,12 +315,12 @@ fn features(f: Features) -> String {
 fn shape_expr(s: &Shape) -> Option<String> {
     Some(match s {
         Shape::Cube(c) => format!(
-            "Shape::Cube(Cube {{\n        size: {},\n        center: {},\n    }})",
+            "Shape::Cube(Cube {{\n    size: {},\n    center: {},\n}})",
             f64_lit(c.size),
             f64s(&c.center)
         ),
         Shape::Sphere(c) => format!(
-            "Shape::Sphere(Sphere {{\n        radius: {},\n        stacks: {},\n        slices: {},\n        center: {},\n        seam: {},\n    }})",
+            "Shape::Sphere(Sphere {{\n    radius: {},\n    stacks: {},\n    slices: {},\n    center: {},\n    seam: {},\n}})",
             f64_lit(c.radius),
             c.stacks,
             c.slices,
@@ -295,7 +328,7 @@ fn shape_expr(s: &Shape) -> Option<String> {
             c.seam
         ),
         Shape::Torus(c) => format!(
-            "Shape::Torus(Torus {{\n        major: {},\n        minor: {},\n        ring_segments: {},\n        tube_segments: {},\n        center: {},\n        seam: {},\n    }})",
+            "Shape::Torus(Torus {{\n    major: {},\n    minor: {},\n    ring_segments: {},\n    tube_segments: {},\n    center: {},\n    seam: {},\n}})",
             f64_lit(c.major),
             f64_lit(c.minor),
             c.ring_segments,
@@ -304,7 +337,7 @@ fn shape_expr(s: &Shape) -> Option<String> {
             c.seam
         ),
         Shape::Plane(c) => format!(
-            "Shape::Plane(Plane {{\n        size: {},\n        subdivisions: [{}, {}],\n        uv_repeat: {},\n        center: {},\n    }})",
+            "Shape::Plane(Plane {{\n    size: {},\n    subdivisions: [{}, {}],\n    uv_repeat: {},\n    center: {},\n}})",
             f64s(&c.size),
             c.subdivisions[0],
             c.subdivisions[1],
@@ -312,7 +345,7 @@ fn shape_expr(s: &Shape) -> Option<String> {
             f64s(&c.center)
         ),
         Shape::Quad(c) => format!(
-            "Shape::Quad(Quad {{\n        size: {},\n        facing: {},\n        center: {},\n    }})",
+            "Shape::Quad(Quad {{\n    size: {},\n    facing: {},\n    center: {},\n}})",
             f64s(&c.size),
             f64s(&c.facing),
             f64s(&c.center)
@@ -467,7 +500,7 @@ fn texture(m: &mut Module, name: &str, t: &SceneTexture<'_>) -> String {
     let (w, h) = t.size();
     let out = &mut m.body;
     macro_rules! texels {
-        ($tex:expr, $per:expr, $fmt:expr) => {{
+        ($tex:expr, $fmt:expr) => {{
             let texels = $tex.texels();
             let _ = writeln!(
                 out,
@@ -475,33 +508,33 @@ fn texture(m: &mut Module, name: &str, t: &SceneTexture<'_>) -> String {
                  pub static {name}_TEXELS: [{storage}; {}] = [",
                 texels.len()
             );
-            array_body(out, texels, $per, $fmt);
-            let _ = writeln!(out, "];\n");
+            array_body(out, texels, $fmt);
+            out.push('\n');
         }};
     }
     let palette = match t {
         SceneTexture::Rgb565(x) => {
-            texels!(x, 12, hex_u16);
+            texels!(x, hex_u16);
             None
         }
         SceneTexture::Argb4444(x) => {
-            texels!(x, 12, hex_u16);
+            texels!(x, hex_u16);
             None
         }
         SceneTexture::Rgb888(x) => {
-            texels!(x, 16, hex_u8);
+            texels!(x, hex_u8);
             None
         }
         SceneTexture::Gray8(x) => {
-            texels!(x, 16, hex_u8);
+            texels!(x, hex_u8);
             None
         }
         SceneTexture::Rgba8888(x) => {
-            texels!(x, 16, hex_u8);
+            texels!(x, hex_u8);
             None
         }
         SceneTexture::Palette8(x) => {
-            texels!(x, 16, hex_u8);
+            texels!(x, hex_u8);
             Some(x.palette())
         }
     };
@@ -512,10 +545,8 @@ fn texture(m: &mut Module, name: &str, t: &SceneTexture<'_>) -> String {
                 "/// The palette of {name}.\npub static {name}_PALETTE: [[u8; 4]; {}] = [",
                 p.len()
             );
-            array_body(out, p, 4, |c| {
-                format!("[{}, {}, {}, {}]", c[0], c[1], c[2], c[3])
-            });
-            let _ = writeln!(out, "];\n");
+            array_body(out, p, |c| format!("[{}, {}, {}, {}]", c[0], c[1], c[2], c[3]));
+            out.push('\n');
             format!(", &{name}_PALETTE")
         }
         None => String::new(),
@@ -552,11 +583,8 @@ fn cube(m: &mut Module, loaded: &Loaded, i: usize, c: &CubeMap<'_, format::Rgb56
     for face in Face::ALL {
         let _ = writeln!(out, "    // {}", face.name());
         let _ = writeln!(out, "    [");
-        let texels = c.face(face).texels();
-        for chunk in texels.chunks(12) {
-            let line: Vec<String> = chunk.iter().map(hex_u16).collect();
-            let _ = writeln!(out, "        {},", line.join(", "));
-        }
+        let texels: Vec<String> = c.face(face).texels().iter().map(hex_u16).collect();
+        fill_lines(out, &texels, 8);
         let _ = writeln!(out, "    ],");
     }
     let _ = writeln!(
@@ -659,40 +687,36 @@ fn mesh(m: &mut Module, loaded: &Loaded, i: usize, mesh: &Mesh<'_>) -> String {
                  /// Q16.16 raw bits).\npub static {positions}: [Vec3; {vertices}] = ["
             );
             let all: Vec<usize> = (0..vertices).collect();
-            array_body(out, mesh.positions(), 3, |p| vec3_bits(*p));
-            let _ = writeln!(out, "];");
+            array_body(out, mesh.positions(), |p| vec3_bits(*p));
             if has_normals {
                 let _ = writeln!(
                     out,
                     "/// Object {i}'s vertex normals.\npub static {normals}: [Vec3; {vertices}] = ["
                 );
-                array_body(out, mesh.normals().unwrap_or(&[]), 3, |n| vec3_bits(*n));
-                let _ = writeln!(out, "];");
+                array_body(out, mesh.normals().unwrap_or(&[]), |n| vec3_bits(*n));
             }
             if has_uvs {
                 let _ = writeln!(
                     out,
                     "/// Object {i}'s texture coordinates.\npub static {uvs}: [[Scalar; 2]; {vertices}] = ["
                 );
-                array_body(out, &all, 4, |&k| {
+                array_body(out, &all, |&k| {
                     let uv = vertex(k).and_then(|v| v.uv).unwrap_or_default();
                     format!("uv({}, {})", uv[0].to_bits(), uv[1].to_bits())
                 });
-                let _ = writeln!(out, "];");
             }
             if has_colors {
                 let _ = writeln!(
                     out,
                     "/// Object {i}'s vertex colours.\npub static {name}_COLORS: [Rgb888; {vertices}] = ["
                 );
-                array_body(out, &all, 4, |&k| {
+                array_body(out, &all, |&k| {
                     rgb(vertex(k)
                         .and_then(|v| v.color)
                         .unwrap_or(embedded_graphics_core::pixelcolor::Rgb888::new(0, 0, 0)))
                 });
-                let _ = writeln!(out, "];");
             }
-            let wide = matches!(mesh.indices(), Indices::U32(_)) && vertices > 1 << 16;
+            let wide = vertices > 1 << 16;
             let ty = if wide { "u32" } else { "u16" };
             index_kind = if wide { "U32" } else { "U16" };
             let _ = writeln!(
@@ -700,11 +724,10 @@ fn mesh(m: &mut Module, loaded: &Loaded, i: usize, mesh: &Mesh<'_>) -> String {
                 "/// Object {i}'s triangles.\npub static {indices}: [[{ty}; 3]; {triangles}] = ["
             );
             let tris: Vec<usize> = (0..triangles).collect();
-            array_body(out, &tris, 6, |&t| {
+            array_body(out, &tris, |&t| {
                 let [a, b, c] = mesh.triangle(t).unwrap_or([0; 3]);
                 format!("[{a}, {b}, {c}]")
             });
-            let _ = writeln!(out, "];");
             if has_colors {
                 m.uses(&["embedded_graphics_core::pixelcolor::Rgb888"]);
             }
@@ -973,10 +996,25 @@ pub fn module(
     // Header and uses.
     let mut text = String::new();
     let scene_path = loaded.source.path.display().to_string().replace('\\', "/");
+    let features_text = plan.features().to_string();
+    let mut feature_lines = String::new();
+    let mut line = String::from("//");
+    for word in features_text.split(' ') {
+        if line.len() + 1 + word.len() > 100 {
+            let _ = writeln!(feature_lines, "{line}");
+            line = String::from("//");
+        }
+        line.push(' ');
+        line.push_str(word);
+    }
+    feature_lines.push_str(&line);
     let _ = writeln!(
         text,
-        "// The scene {scene_path} (frame {frame}, {}) as a Rust module for fixel firmware.\n\
-         // Written by `{command}`: regenerate it with that command rather than editing it.\n\
+        "// A scene for fixel firmware, written by `fixel export` from the scene file\n\
+         // {scene_path} (frame {frame}, {}).\n\
+         // Regenerate it rather than editing it:\n\
+         //\n\
+         //     {command}\n\
          //\n\
          // Include it in a `no_std` crate that depends on `fixel` (feature `scenes` when a\n\
          // material reflects the built-in sky) and `embedded-graphics-core`:\n\
@@ -995,14 +1033,14 @@ pub fn module(
          //         &mut display,\n\
          //     )?;\n\
          //\n\
-         // {}x{} pixels in {}x{} tiles; {} bytes of buffers; features {}.\n",
+         // {}x{} pixels in {}x{} tiles, {} bytes of buffers, renderer features:\n\
+         {feature_lines}\n",
         format.name(),
         scene.settings.width,
         scene.settings.height,
         scene.settings.tile_width,
         scene.settings.tile_height,
         plan.memory().total(),
-        plan.features()
     );
     for u in merge_uses(&m.uses) {
         let _ = writeln!(text, "use {u};");
@@ -1012,7 +1050,9 @@ pub fn module(
     text
 }
 
-/// `use` paths merged by module: `a::b::{C, D}` and `a::b::E` become `a::b::{C, D, E}`.
+/// `use` paths merged by module (`a::b::{C, D}` and `a::b::E` become `a::b::{C, D, E}`), in
+/// rustfmt's order and layout: sorted by segment, a brace group after the paths beside it,
+/// names case-insensitively, a line longer than 100 columns broken inside the braces.
 fn merge_uses(uses: &BTreeSet<&'static str>) -> Vec<String> {
     let mut by_module: std::collections::BTreeMap<String, BTreeSet<String>> = Default::default();
     for u in uses {
@@ -1028,19 +1068,34 @@ fn merge_uses(uses: &BTreeSet<&'static str>) -> Vec<String> {
             set.insert(n.trim().to_string());
         }
     }
-    by_module
+    let key = |s: &str| (s != "self", s.to_lowercase(), s.to_string());
+    let mut lines: Vec<(Vec<(bool, String)>, String)> = by_module
         .into_iter()
         .map(|(module, names)| {
             let mut names: Vec<String> = names.into_iter().collect();
-            // rustfmt's order: `self` first, then as `sort` puts them.
-            names.sort_by(|a, b| (a != "self", a).cmp(&(b != "self", b)));
-            if names.len() == 1 {
+            names.sort_by_key(|n| key(n));
+            let mut order: Vec<(bool, String)> =
+                module.split("::").map(|s| (false, s.to_string())).collect();
+            let text = if names.len() == 1 {
+                order.push((false, names[0].clone()));
                 format!("{module}::{}", names[0])
             } else {
-                format!("{module}::{{{}}}", names.join(", "))
-            }
+                order.push((true, String::new()));
+                let one = format!("{module}::{{{}}}", names.join(", "));
+                if one.len() + 5 <= 100 {
+                    one
+                } else {
+                    let mut t = format!("{module}::{{\n");
+                    fill_lines(&mut t, &names, 4);
+                    t.push('}');
+                    t
+                }
+            };
+            (order, text)
         })
-        .collect()
+        .collect();
+    lines.sort_by(|a, b| a.0.cmp(&b.0));
+    lines.into_iter().map(|(_, t)| t).collect()
 }
 
 fn object_item(_m: &mut Module, o: &Object<'_>, mesh: &str, material: &str) -> String {
@@ -1197,6 +1252,21 @@ mod tests {
             [
                 "fixel::math::Vec3",
                 "fixel::scene::{Camera, Features, Scene}"
+            ]
+        );
+        let set: BTreeSet<&'static str> = [
+            "fixel::mesh::{Indices, Mesh}",
+            "fixel::mesh::generate::Shape",
+            "fixel::shade::texture::{Texture, format}",
+        ]
+        .into_iter()
+        .collect();
+        assert_eq!(
+            merge_uses(&set),
+            [
+                "fixel::mesh::generate::Shape",
+                "fixel::mesh::{Indices, Mesh}",
+                "fixel::shade::texture::{format, Texture}"
             ]
         );
     }

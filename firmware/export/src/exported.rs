@@ -1,5 +1,8 @@
-// The scene cli/tests/cli_data/export.toml (frame 0, rgb565) as a Rust module for fixel firmware.
-// Written by `fixel export cli/tests/cli_data/export.toml`: regenerate it with that command rather than editing it.
+// A scene for fixel firmware, written by `fixel export` from the scene file
+// cli/tests/cli_data/export.toml (frame 0, rgb565).
+// Regenerate it rather than editing it:
+//
+//     fixel export cli/tests/cli_data/export.toml
 //
 // Include it in a `no_std` crate that depends on `fixel` (feature `scenes` when a
 // material reflects the built-in sky) and `embedded-graphics-core`:
@@ -18,25 +21,30 @@
 //         &mut display,
 //     )?;
 //
-// 64x48 pixels in 64x16 tiles; 12304 bytes of buffers; features UNLIT | GOURAUD | SHADOWS | SHADOW_PCF2X2 | STATIC_REFLECTION | BLEND | TEXTURE_RGB565 | TEXTURE_RGBA8888 | BILINEAR | REPEAT | CLAMP | EXACT | Z16.
+// 64x48 pixels in 64x16 tiles, 12304 bytes of buffers, renderer features:
+// UNLIT | GOURAUD | SHADOWS | SHADOW_PCF2X2 | STATIC_REFLECTION | BLEND | TEXTURE_RGB565 |
+// TEXTURE_RGBA8888 | BILINEAR | REPEAT | CLAMP | EXACT | Z16
 
 use embedded_graphics_core::pixelcolor::{Rgb565, Rgb888};
 use fixel::math::{Mat4F, Scalar, Vec3};
-use fixel::mesh::{Indices, Mesh, MeshError};
 use fixel::mesh::generate::{MeshArrays, Plane, Quad, Shape, Sphere};
+use fixel::mesh::{Indices, Mesh, MeshError};
 use fixel::order::SortEntry;
 use fixel::pipeline::CullMode;
-use fixel::scene::{Camera, Features, Object, Opacity, Profile, Reflection, Scene, SceneBuffers, SceneLight, SceneLightSource, SceneMaterial, SceneTexture, Settings, Shading, TextureBinding, WrapMode};
-use fixel::shade::texture::{Texture, format};
+use fixel::scene::{
+    Camera, Features, Object, Opacity, Profile, Reflection, Scene, SceneBuffers, SceneLight,
+    SceneLightSource, SceneMaterial, SceneTexture, Settings, Shading, TextureBinding, WrapMode,
+};
+use fixel::shade::texture::{format, Texture};
 
 /// Object 0's mesh, the plane of the scene file, generated at compile time by the
 /// simulator's generator: 9 vertices, 8 triangles.
 const MESH_0_ARRAYS: MeshArrays<9, 8> = match MeshArrays::generate(&Shape::Plane(Plane {
-        size: [4.0, 3.0],
-        subdivisions: [2, 2],
-        uv_repeat: [2.0, 1.5],
-        center: [0.0, -1.0, 0.0],
-    })) {
+    size: [4.0, 3.0],
+    subdivisions: [2, 2],
+    uv_repeat: [2.0, 1.5],
+    center: [0.0, -1.0, 0.0],
+})) {
     Ok(m) => m,
     Err(_) => panic!("the shape of MESH_0 has other counts"),
 };
@@ -411,12 +419,12 @@ pub static TEXTURE_0: Texture<'static, format::Rgb565> =
 /// Object 1's mesh, the sphere of the scene file, generated at compile time by the
 /// simulator's generator: 110 vertices, 216 triangles.
 const MESH_1_ARRAYS: MeshArrays<110, 216> = match MeshArrays::generate(&Shape::Sphere(Sphere {
-        radius: 0.5,
-        stacks: 10,
-        slices: 12,
-        center: [0.9, -0.5, -0.2],
-        seam: false,
-    })) {
+    radius: 0.5,
+    stacks: 10,
+    slices: 12,
+    center: [0.9, -0.5, -0.2],
+    seam: false,
+})) {
     Ok(m) => m,
     Err(_) => panic!("the shape of MESH_1 has other counts"),
 };
@@ -435,30 +443,68 @@ pub static MESH_1: Mesh<'static> = {
 /// Object 2's vertex positions (../../../examples/scenes/models/gem.obj: 24 vertices, 8 triangles;
 /// Q16.16 raw bits).
 pub static MESH_2_POSITIONS: [Vec3; 24] = [
-    v(0, 0, 65536), v(65536, 0, 0), v(0, 85197, 0),
-    v(65536, 0, 0), v(0, 0, -65536), v(0, 85197, 0),
-    v(0, 0, -65536), v(-65536, 0, 0), v(0, 85197, 0),
-    v(-65536, 0, 0), v(0, 0, 65536), v(0, 85197, 0),
-    v(65536, 0, 0), v(0, 0, 65536), v(0, -85197, 0),
-    v(0, 0, -65536), v(65536, 0, 0), v(0, -85197, 0),
-    v(-65536, 0, 0), v(0, 0, -65536), v(0, -85197, 0),
-    v(0, 0, 65536), v(-65536, 0, 0), v(0, -85197, 0),
+    v(0, 0, 65536),
+    v(65536, 0, 0),
+    v(0, 85197, 0),
+    v(65536, 0, 0),
+    v(0, 0, -65536),
+    v(0, 85197, 0),
+    v(0, 0, -65536),
+    v(-65536, 0, 0),
+    v(0, 85197, 0),
+    v(-65536, 0, 0),
+    v(0, 0, 65536),
+    v(0, 85197, 0),
+    v(65536, 0, 0),
+    v(0, 0, 65536),
+    v(0, -85197, 0),
+    v(0, 0, -65536),
+    v(65536, 0, 0),
+    v(0, -85197, 0),
+    v(-65536, 0, 0),
+    v(0, 0, -65536),
+    v(0, -85197, 0),
+    v(0, 0, 65536),
+    v(-65536, 0, 0),
+    v(0, -85197, 0),
 ];
 /// Object 2's vertex normals.
 pub static MESH_2_NORMALS: [Vec3; 24] = [
-    v(40709, 31314, 40709), v(40709, 31314, 40709), v(40709, 31314, 40709),
-    v(40709, 31314, -40709), v(40709, 31314, -40709), v(40709, 31314, -40709),
-    v(-40709, 31314, -40709), v(-40709, 31314, -40709), v(-40709, 31314, -40709),
-    v(-40709, 31314, 40709), v(-40709, 31314, 40709), v(-40709, 31314, 40709),
-    v(40709, -31314, 40709), v(40709, -31314, 40709), v(40709, -31314, 40709),
-    v(40709, -31314, -40709), v(40709, -31314, -40709), v(40709, -31314, -40709),
-    v(-40709, -31314, -40709), v(-40709, -31314, -40709), v(-40709, -31314, -40709),
-    v(-40709, -31314, 40709), v(-40709, -31314, 40709), v(-40709, -31314, 40709),
+    v(40709, 31314, 40709),
+    v(40709, 31314, 40709),
+    v(40709, 31314, 40709),
+    v(40709, 31314, -40709),
+    v(40709, 31314, -40709),
+    v(40709, 31314, -40709),
+    v(-40709, 31314, -40709),
+    v(-40709, 31314, -40709),
+    v(-40709, 31314, -40709),
+    v(-40709, 31314, 40709),
+    v(-40709, 31314, 40709),
+    v(-40709, 31314, 40709),
+    v(40709, -31314, 40709),
+    v(40709, -31314, 40709),
+    v(40709, -31314, 40709),
+    v(40709, -31314, -40709),
+    v(40709, -31314, -40709),
+    v(40709, -31314, -40709),
+    v(-40709, -31314, -40709),
+    v(-40709, -31314, -40709),
+    v(-40709, -31314, -40709),
+    v(-40709, -31314, 40709),
+    v(-40709, -31314, 40709),
+    v(-40709, -31314, 40709),
 ];
 /// Object 2's triangles.
 pub static MESH_2_INDICES: [[u16; 3]; 8] = [
-    [0, 1, 2], [3, 4, 5], [6, 7, 8], [9, 10, 11], [12, 13, 14], [15, 16, 17],
-    [18, 19, 20], [21, 22, 23],
+    [0, 1, 2],
+    [3, 4, 5],
+    [6, 7, 8],
+    [9, 10, 11],
+    [12, 13, 14],
+    [15, 16, 17],
+    [18, 19, 20],
+    [21, 22, 23],
 ];
 /// Object 2's mesh over these arrays (checked at compile time).
 pub static MESH_2: Mesh<'static> = {
@@ -469,10 +515,10 @@ pub static MESH_2: Mesh<'static> = {
 /// Object 3's mesh, the quad of the scene file, generated at compile time by the
 /// simulator's generator: 4 vertices, 2 triangles.
 const MESH_3_ARRAYS: MeshArrays<4, 2> = match MeshArrays::generate(&Shape::Quad(Quad {
-        size: [0.8, 0.8],
-        facing: [0.3, 0.0, 1.0],
-        center: [-0.2, -0.3, 1.2],
-    })) {
+    size: [0.8, 0.8],
+    facing: [0.3, 0.0, 1.0],
+    center: [-0.2, -0.3, 1.2],
+})) {
     Ok(m) => m,
     Err(_) => panic!("the shape of MESH_3 has other counts"),
 };
@@ -803,11 +849,11 @@ pub static OBJECTS: [Object<'static>; 4] = [
     Object {
         mesh: MESH_2,
         model: Mat4F([
-                [0.6, 0.0, 0.0, -0.6],
-                [0.0, 0.6, 0.0, -0.4],
-                [0.0, 0.0, 0.6, 0.0],
-                [0.0, 0.0, 0.0, 1.0],
-            ]),
+            [0.6, 0.0, 0.0, -0.6],
+            [0.0, 0.6, 0.0, -0.4],
+            [0.0, 0.0, 0.6, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ]),
         material: SceneMaterial {
             shading: Shading::Gouraud,
             color: Rgb888::new(150, 120, 255),
@@ -897,18 +943,18 @@ pub struct ExportedProfile;
 
 impl Profile for ExportedProfile {
     const FEATURES: Features = Features::UNLIT
-            .union(Features::GOURAUD)
-            .union(Features::SHADOWS)
-            .union(Features::SHADOW_PCF2X2)
-            .union(Features::STATIC_REFLECTION)
-            .union(Features::BLEND)
-            .union(Features::TEXTURE_RGB565)
-            .union(Features::TEXTURE_RGBA8888)
-            .union(Features::BILINEAR)
-            .union(Features::REPEAT)
-            .union(Features::CLAMP)
-            .union(Features::EXACT)
-            .union(Features::Z16);
+        .union(Features::GOURAUD)
+        .union(Features::SHADOWS)
+        .union(Features::SHADOW_PCF2X2)
+        .union(Features::STATIC_REFLECTION)
+        .union(Features::BLEND)
+        .union(Features::TEXTURE_RGB565)
+        .union(Features::TEXTURE_RGBA8888)
+        .union(Features::BILINEAR)
+        .union(Features::REPEAT)
+        .union(Features::CLAMP)
+        .union(Features::EXACT)
+        .union(Features::Z16);
 }
 
 /// The colour of the tile buffer and the display: the scene's format.
