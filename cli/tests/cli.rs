@@ -1,7 +1,9 @@
 //! End-to-end tests of the `fixel` binary (package `fixel-cli`): the shipped scene files render to
 //! pinned pixels, the S1 and S3 scene files give exactly the pixels of their Rust versions,
 //! the plan matches the library's, the debug views and animations are written, and every
-//! class of bad input is refused with its message and exit code, without a panic.
+//! class of bad input is refused with its message and exit code, without a panic; `export`
+//! checks `fixel export` (the module for the committed scene file, its refusals, and the
+//! firmware image of an exported scene under QEMU against the simulator's PNG).
 //!
 //! Hashes are FNV-1a 64 of the PNG's packed RGB pixels. If a renderer change moves pixels on
 //! purpose, the failure prints the new hash to paste here (the S1/S3 equality tests do not
@@ -16,6 +18,8 @@ use fixel::scenes::{s1_mvp, sphere_mesh, S1_FLAT_COLOR};
 use fixel::shade::{ConstantColor, GouraudFs, GouraudVs, TransformVs};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+mod export;
 
 /// The repository root, where `examples/scenes/` is (the scene files are shared with the
 /// library's documentation); this package is `cli/` in it.

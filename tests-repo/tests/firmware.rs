@@ -12,15 +12,14 @@
 //! shaded-pixel count the firmware printed.
 //!
 //! Missing tools are a failure, never a skip: the message says how to install them.
-//! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run.
+//! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run. The build and QEMU helpers
+//! are in `qemu.rs`, shared with the CLI's test of `fixel export` and `firmware/export`
+//! (`cli/tests/export/mod.rs`: an exported scene on the Cortex-M4F against the simulator's PNG).
 
 use std::collections::BTreeMap;
-use std::ffi::OsString;
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::path::Path;
+
+use crate::qemu;
 
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
@@ -116,15 +115,15 @@ fn s4_frames_on_the_m4_are_bit_identical_to_host() {
 }
 
 fn check_image(image: &Image) {
-    preflight(image);
-    let elf = build(image);
+    qemu::preflight(image.machine, image.target);
+    let elf = qemu::build(image.package, image.target, &[]);
     let workdir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("firmware_qemu")
         .join(image.package);
     let out_dir = workdir.join("target/fw-out");
     let _ = std::fs::remove_dir_all(&out_dir);
     std::fs::create_dir_all(&out_dir).unwrap();
-    let stdout = run_qemu(image, &elf, &workdir);
+    let stdout = qemu::run(image.name, image.machine, &elf, &workdir);
     let reports = parse_frames(&stdout);
 
     let mut failures = Vec::new();
@@ -179,201 +178,6 @@ fn check_image(image: &Image) {
         image.name,
         failures.join("\n")
     );
-}
-
-// ---- tools ----
-
-/// The firmware workspace, `firmware/` at the root of the repository (this package is `tests-repo/`).
-fn firmware_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware")
-}
-
-fn cargo() -> OsString {
-    std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into())
-}
-
-/// Fails (with install instructions) when QEMU, its machine or the Rust target is missing.
-fn preflight(image: &Image) {
-    let install_qemu =
-        "install QEMU 7 or newer: `apt-get install -y qemu-system-arm` (Debian/Ubuntu), \
-                        `dnf install qemu-system-arm` (Fedora) or `brew install qemu` (macOS)";
-    match Command::new("qemu-system-arm")
-        .args(["-machine", "help"])
-        .output()
-    {
-        Err(e) => panic!("qemu-system-arm cannot be started ({e}): {install_qemu}"),
-        Ok(o) if !o.status.success() => {
-            panic!(
-                "`qemu-system-arm -machine help` failed ({}): {install_qemu}",
-                o.status
-            )
-        }
-        Ok(o) => {
-            let machines = String::from_utf8_lossy(&o.stdout);
-            assert!(
-                machines
-                    .lines()
-                    .any(|l| l.split_whitespace().next() == Some(image.machine)),
-                "qemu-system-arm has no machine `{}`: {install_qemu}",
-                image.machine
-            );
-        }
-    }
-    // The toolchain the firmware build will use: rustup resolves rust-toolchain.toml from the
-    // firmware directory, as the nested `cargo build` will.
-    let sysroot = Command::new("rustc")
-        .args(["--print", "sysroot"])
-        .current_dir(firmware_dir())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run rustc: {e}"));
-    let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
-    assert!(
-        sysroot
-            .join("lib/rustlib")
-            .join(image.target)
-            .join("lib")
-            .is_dir(),
-        "the Rust target {t} is not installed in {}: run `rustup target add {t}`",
-        sysroot.display(),
-        t = image.target
-    );
-}
-
-/// Serialises the firmware builds of the two tests (they share `firmware/target`, and the two
-/// cores of a small machine are better used one build at a time).
-static BUILD: Mutex<()> = Mutex::new(());
-
-fn build(image: &Image) -> PathBuf {
-    let _guard = BUILD.lock().unwrap_or_else(|e| e.into_inner());
-    let mut cmd = Command::new(cargo());
-    cmd.args([
-        "build",
-        "--release",
-        "-p",
-        image.package,
-        "--target",
-        image.target,
-    ])
-    .current_dir(firmware_dir());
-    // The outer `cargo test` exports settings meant for the host build; the firmware has its own
-    // (firmware/.cargo/config.toml links with -Tlink.x through target rustflags, which RUSTFLAGS
-    // would replace). FIXEL_FW_M0_RAM_KB (a diagnostic build with more RAM) is removed too: the
-    // test holds the M0 image to the micro:bit's real 16 KB.
-    for (key, _) in std::env::vars_os() {
-        let k = key.to_string_lossy();
-        if matches!(
-            &*k,
-            "RUSTFLAGS"
-                | "CARGO_ENCODED_RUSTFLAGS"
-                | "RUSTDOCFLAGS"
-                | "CARGO_ENCODED_RUSTDOCFLAGS"
-                | "CARGO_TARGET_DIR"
-                | "CARGO_MAKEFLAGS"
-                | "MAKEFLAGS"
-                | "MFLAGS"
-                | "FIXEL_FW_M0_RAM_KB"
-                | "FIXEL_FW_S4_RAM_KB"
-                | "FIXEL_S4_VARIANT"
-        ) || k.starts_with("CARGO_BUILD_")
-            || k.starts_with("CARGO_PROFILE_")
-            || k.starts_with("CARGO_TARGET_")
-        {
-            cmd.env_remove(&key);
-        }
-    }
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run cargo: {e}"));
-    if !out.status.success() {
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let hint = if stderr.contains("may not be installed")
-            || stderr.contains("can't find crate for `core`")
-        {
-            format!(
-                "\nthe Rust target is missing: run `rustup target add {}`",
-                image.target
-            )
-        } else {
-            String::new()
-        };
-        panic!(
-            "building {} failed ({}):{hint}\n{stderr}",
-            image.package, out.status
-        );
-    }
-    let elf = firmware_dir()
-        .join("target")
-        .join(image.target)
-        .join("release")
-        .join(image.package);
-    assert!(elf.is_file(), "the build produced no {}", elf.display());
-    elf
-}
-
-fn run_qemu(image: &Image, elf: &Path, workdir: &Path) -> String {
-    let timeout = std::env::var("FIXEL_QEMU_TIMEOUT")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .map(Duration::from_secs)
-        .unwrap_or(Duration::from_secs(600));
-    let mut child = Command::new("qemu-system-arm")
-        .args(["-machine", image.machine, "-nographic", "-monitor", "none"])
-        .args(["-semihosting-config", "enable=on,target=native"])
-        .args(["-icount", "shift=0,align=off,sleep=off"])
-        .arg("-kernel")
-        .arg(elf)
-        .current_dir(workdir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start qemu-system-arm: {e}"));
-    let stdout = reader(&mut child, true);
-    let stderr = reader(&mut child, false);
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break Some(status);
-        }
-        if start.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let stdout = stdout.join().unwrap();
-    let stderr = stderr.join().unwrap();
-    match status {
-        None => panic!(
-            "{} did not finish within {timeout:?} under QEMU (FIXEL_QEMU_TIMEOUT raises it)\n{stdout}{stderr}",
-            image.name
-        ),
-        Some(s) if !s.success() || !stdout.contains("done: ok") => {
-            let hint = if stderr.contains("Lockup") || stdout.contains("Lockup") {
-                "\n(a lockup is a fault inside the HardFault handler, typically the stack running \
-                 past the start of RAM; `FIXEL_FW_M0_RAM_KB=32 firmware/run.sh` links the M0 image \
-                 with more RAM and reports what it needs)"
-            } else {
-                ""
-            };
-            panic!("{} failed under QEMU ({s}):{hint}\n{stdout}{stderr}", image.name)
-        }
-        Some(_) => stdout,
-    }
-}
-
-fn reader(child: &mut Child, stdout: bool) -> std::thread::JoinHandle<String> {
-    let mut pipe: Box<dyn Read + Send> = if stdout {
-        Box::new(child.stdout.take().unwrap())
-    } else {
-        Box::new(child.stderr.take().unwrap())
-    };
-    std::thread::spawn(move || {
-        let mut bytes = Vec::new();
-        let _ = pipe.read_to_end(&mut bytes);
-        String::from_utf8_lossy(&bytes).into_owned()
-    })
 }
 
 // ---- firmware output ----

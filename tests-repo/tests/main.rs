@@ -1,9 +1,11 @@
 //! The tests of the repository that need files the published `fixel` crate does not ship, one
 //! test crate (run one part with a name filter, e.g. `cargo test -p fixel-tests-repo firmware`):
 //!
-//! - `firmware`: both firmware images (`firmware/`) under QEMU against the host, byte for byte.
+//! - `firmware`: the firmware images (`firmware/`) under QEMU against the host, byte for byte
+//!   (built and run by `qemu`, which the CLI's test of `fixel export` shares).
 //! - `baked`: the baked assets committed in `firmware/common/src/baked` are what baking
 //!   produces now, and their values round-trip.
 
 mod baked;
 mod firmware;
+mod qemu;
