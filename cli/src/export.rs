@@ -22,9 +22,9 @@ use fixel::mesh::generate::Shape;
 use fixel::mesh::Mesh;
 use fixel::pipeline::CullMode;
 use fixel::scene::{
-    DepthMode, Effects, Features, FilterMode, Object, Opacity, PerspectiveChoice, Plan,
-    Reflection, Scene, SceneLight, SceneLightSource, SceneTexture, Settings,
-    Shading, ShadowFilterMode, WrapMode,
+    DepthMode, Effects, Features, FilterMode, Object, Opacity, PerspectiveChoice, Plan, Reflection,
+    Scene, SceneLight, SceneLightSource, SceneTexture, Settings, Shading, ShadowFilterMode,
+    WrapMode,
 };
 use fixel::shade::cubemap::{CubeMap, Face};
 use fixel::shade::texture::format;
@@ -107,13 +107,7 @@ pub fn export(args: &ExportArgs, command: &str) -> Result<(), CliError> {
     let views = build::views(&loaded)?;
     let objects = build::objects(&loaded, &views, args.frame)?;
     let lights = build::lights(&loaded);
-    let scene = build::scene(
-        &loaded,
-        &objects,
-        &lights,
-        resolved.settings,
-        resolved.pose,
-    );
+    let scene = build::scene(&loaded, &objects, &lights, resolved.settings, resolved.pose);
     build::check_transforms(&loaded, &scene, args.frame)?;
     let plan = run::make_plan(&loaded, &resolved, &scene, args.frame)?;
     let text = module(&loaded, &scene, &plan, resolved.format, args.frame, command);
@@ -198,12 +192,7 @@ fn rgb(c: embedded_graphics_core::pixelcolor::Rgb888) -> String {
 }
 
 fn vec3_bits(v: Vec3) -> String {
-    format!(
-        "v({}, {}, {})",
-        v.x.to_bits(),
-        v.y.to_bits(),
-        v.z.to_bits()
-    )
+    format!("v({}, {}, {})", v.x.to_bits(), v.y.to_bits(), v.z.to_bits())
 }
 
 fn mat4(m: &Mat4F) -> String {
@@ -427,14 +416,7 @@ mod construct {
     }
 
     /// A [`fixel::scene::Camera`].
-    pub fn camera(
-        eye: &str,
-        target: &str,
-        up: &str,
-        fov: &str,
-        near: &str,
-        far: &str,
-    ) -> String {
+    pub fn camera(eye: &str, target: &str, up: &str, fov: &str, near: &str, far: &str) -> String {
         format!(
             "Camera {{\n        eye: {eye},\n        target: {target},\n        up: {up},\n        fov_y_degrees: {fov},\n        near: {near},\n        far: {far},\n    }}"
         )
@@ -545,7 +527,9 @@ fn texture(m: &mut Module, name: &str, t: &SceneTexture<'_>) -> String {
                 "/// The palette of {name}.\npub static {name}_PALETTE: [[u8; 4]; {}] = [",
                 p.len()
             );
-            array_body(out, p, |c| format!("[{}, {}, {}, {}]", c[0], c[1], c[2], c[3]));
+            array_body(out, p, |c| {
+                format!("[{}, {}, {}, {}]", c[0], c[1], c[2], c[3])
+            });
             out.push('\n');
             format!(", &{name}_PALETTE")
         }
@@ -950,7 +934,7 @@ pub fn module(
          /// Sort entries.\n    pub sort: [SortEntry; SORT_ENTRIES],\n}}\n\n\
          impl Buffers {{\n    \
          /// Zeroed buffers.\n    pub const fn new() -> Buffers {{\n        Buffers {{\n            \
-         color: [{color_zero}; TILE_PIXELS],\n            \
+         color: [{color_ty}::new(0, 0, 0); TILE_PIXELS],\n            \
          depth16: [0; DEPTH16_PIXELS],\n            \
          depth32: [0; DEPTH32_PIXELS],\n            \
          shadow: [0; SHADOW_TEXELS],\n            \
@@ -969,7 +953,6 @@ pub fn module(
          environment_depth: &mut self.environment_depth,\n            \
          sort: &mut self.sort,\n        }}\n    }}\n}}\n\n\
          impl Default for Buffers {{\n    fn default() -> Buffers {{\n        Buffers::new()\n    }}\n}}\n",
-        color_zero = format!("{color_ty}::new(0, 0, 0)"),
     );
 
     // Helpers.
@@ -1158,7 +1141,10 @@ fn settings_expr(s: &Settings) -> (String, Vec<&'static str>) {
     }
     if s.precision != d.precision {
         uses.push("fixel::scene::AttributePrecision");
-        lines.push(format!("s.precision = AttributePrecision::{:?};", s.precision));
+        lines.push(format!(
+            "s.precision = AttributePrecision::{:?};",
+            s.precision
+        ));
     }
     if s.filter != d.filter {
         uses.push("fixel::scene::FilterMode");
@@ -1214,9 +1200,22 @@ mod tests {
 
     #[test]
     fn floats_read_back_to_their_bits() {
-        for v in [0.1f32, -0.0, 1.0, 1e-7, 3.4028235e38, 60.0, 1.2, f32::MIN_POSITIVE] {
+        for v in [
+            0.1f32,
+            -0.0,
+            1.0,
+            1e-7,
+            3.4028235e38,
+            60.0,
+            1.2,
+            f32::MIN_POSITIVE,
+        ] {
             let text = f32_lit(v);
-            assert_eq!(text.parse::<f32>().unwrap().to_bits(), v.to_bits(), "{text}");
+            assert_eq!(
+                text.parse::<f32>().unwrap().to_bits(),
+                v.to_bits(),
+                "{text}"
+            );
             assert!(text.contains('.') || text.contains('e'), "{text}");
         }
         assert_eq!(f32_lit(f32::INFINITY), "f32::from_bits(0x7f800000)");
@@ -1229,7 +1228,9 @@ mod tests {
     fn the_header_shows_the_command_without_the_output() {
         let args = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
         assert_eq!(
-            command_line(&args(&["export", "a b.toml", "-o", "x.rs", "--size", "64x48"])),
+            command_line(&args(&[
+                "export", "a b.toml", "-o", "x.rs", "--size", "64x48"
+            ])),
             "fixel export 'a b.toml' --size 64x48"
         );
         assert_eq!(

@@ -59,7 +59,11 @@ pub fn preflight(machine: &str, target: &str) {
         .unwrap_or_else(|e| panic!("cannot run rustc: {e}"));
     let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
     assert!(
-        sysroot.join("lib/rustlib").join(target).join("lib").is_dir(),
+        sysroot
+            .join("lib/rustlib")
+            .join(target)
+            .join("lib")
+            .is_dir(),
         "the Rust target {target} is not installed in {}: run `rustup target add {target}`",
         sysroot.display(),
     );
@@ -118,7 +122,10 @@ pub fn build(package: &str, target: &str, env: &[(&str, &OsStr)]) -> PathBuf {
         } else {
             String::new()
         };
-        panic!("building {package} failed ({}):{hint}\n{stderr}", out.status);
+        panic!(
+            "building {package} failed ({}):{hint}\n{stderr}",
+            out.status
+        );
     }
     let elf = firmware_dir()
         .join("target")

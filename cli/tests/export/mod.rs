@@ -67,10 +67,15 @@ fn exported_scene_on_the_cortex_m4_is_the_simulators_png() {
     let (machine, target) = ("mps2-an386", "thumbv7em-none-eabihf");
     qemu::preflight(machine, target);
     let d = out_dir("export_firmware");
-    let module = d.join("scene.rs");
     let png = d.join("scene.png");
-    ok(&["export", SCENE, "-o", p(&module)]);
     ok(&["render", SCENE, "-o", p(&png), "-q"]);
+    // The module lives outside `d` and is rewritten only when the export changes: the image is
+    // then rebuilt only when its module is new.
+    let module = d.with_file_name("export_module.rs");
+    let text = ok(&["export", SCENE]);
+    if std::fs::read_to_string(&module).ok().as_deref() != Some(text.as_str()) {
+        std::fs::write(&module, &text).unwrap();
+    }
     let elf = qemu::build(
         "fixel-fw-export",
         target,

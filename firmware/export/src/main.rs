@@ -73,11 +73,8 @@ fn run() -> ! {
         exit(false)
     };
     let mut sink = RgbFile::<scene::Color, ROW>::new(file, scene::WIDTH, scene::HEIGHT);
-    let done = render_with::<scene::ExportedProfile, _, _>(
-        &plan,
-        &mut buffers.scene_buffers(),
-        &mut sink,
-    );
+    let done =
+        render_with::<scene::ExportedProfile, _, _>(&plan, &mut buffers.scene_buffers(), &mut sink);
     let ok = match done {
         Ok(stats) => {
             hprintln!(
