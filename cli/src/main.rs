@@ -1,6 +1,7 @@
 //! `fixel`: the host simulator. Renders a scene file (TOML, see `examples/scenes/README.md`)
 //! to PNG with the library's fixed-point renderer, exactly as a microcontroller would render
-//! it, and prints the render plan and the RAM it needs.
+//! it, prints the render plan and the RAM it needs, and writes the scene as a Rust module for a
+//! `no_std` firmware crate (`export`, docs/simulator.md).
 //!
 //! ```text
 //! fixel render scene.toml -o out.png [--size 320x240] [--tile 320x16] [--format rgb565]
@@ -29,8 +30,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// The fixel host simulator: renders scene files (TOML; reference in examples/scenes/README.md)
-/// to PNG with the fixed-point tile renderer, bit for bit as a microcontroller would, and
-/// prints the render plan and the RAM it needs there.
+/// to PNG with the fixed-point tile renderer, bit for bit as a microcontroller would, prints
+/// the render plan and the RAM it needs there, and writes a scene as a Rust module for firmware.
 #[derive(Debug, Parser)]
 #[command(name = "fixel", version)]
 struct Cli {
