@@ -864,9 +864,9 @@ pub fn module(
     );
 
     // Profile and buffers.
-    let (color_ty, color_bytes) = match format {
-        ColorFormat::Rgb565 => ("Rgb565", 2),
-        ColorFormat::Rgb888 => ("Rgb888", 3),
+    let color_ty = match format {
+        ColorFormat::Rgb565 => "Rgb565",
+        ColorFormat::Rgb888 => "Rgb888",
     };
     m.uses(&[
         "embedded_graphics_core::pixelcolor::Rgb565",
@@ -890,8 +890,8 @@ pub fn module(
         out,
         "/// The colour of the tile buffer and the display: the scene's format.\n\
          pub type Color = {color_ty};\n\
-         /// Bytes of one [`Color`] (the `color_bytes` of `Plan::new`).\n\
-         pub const COLOR_BYTES: usize = {color_bytes};\n\
+         /// Bytes of one [`Color`] in the tile buffer (the `color_bytes` of `Plan::new`).\n\
+         pub const COLOR_BYTES: usize = core::mem::size_of::<Color>();\n\
          /// Screen width in pixels.\npub const WIDTH: u32 = {};\n\
          /// Screen height in pixels.\npub const HEIGHT: u32 = {};\n\
          /// Pixels of the colour tile (`Plan::tile_pixels`).\npub const TILE_PIXELS: usize = {tile};\n\

@@ -959,8 +959,8 @@ impl Profile for ExportedProfile {
 
 /// The colour of the tile buffer and the display: the scene's format.
 pub type Color = Rgb565;
-/// Bytes of one [`Color`] (the `color_bytes` of `Plan::new`).
-pub const COLOR_BYTES: usize = 2;
+/// Bytes of one [`Color`] in the tile buffer (the `color_bytes` of `Plan::new`).
+pub const COLOR_BYTES: usize = core::mem::size_of::<Color>();
 /// Screen width in pixels.
 pub const WIDTH: u32 = 64;
 /// Screen height in pixels.

@@ -7,7 +7,8 @@
 //! `FIXEL_EXPORTED_SCENE` names at build time (see `build.rs`). Its buffers
 //! (`scene::Buffers`, of the plan's sizes) are a local of [`run`], on the stack.
 //!
-//! Output: the frame as 8-bit RGB rows, the pixel data of the PNG `fixel render` writes for the
+//! The plan must need exactly the module's features (`ExportedProfile::FEATURES`) and bytes of
+//! buffers (`BUFFER_BYTES`). Output: the frame as 8-bit RGB rows, the pixel data of the PNG `fixel render` writes for the
 //! same scene (`target/fw-out/export-scene-0000.raw`, [`RgbFile`]), and the lines `plan …`,
 //! `frame … shaded N` and `done: ok` (or `FAIL: …` and `done: FAILED`).
 //! `cli/tests/export/mod.rs` compares the frame with the simulator's PNG byte for byte.
@@ -64,6 +65,18 @@ fn run() -> ! {
         plan.memory().total(),
         plan.features()
     );
+    if plan.features() != scene::ExportedProfile::FEATURES {
+        hprintln!("FAIL: the plan's features are not the module's profile");
+        exit(false)
+    }
+    if plan.memory().total() != scene::BUFFER_BYTES {
+        hprintln!(
+            "FAIL: the plan needs {} bytes of buffers, the module says {}",
+            plan.memory().total(),
+            scene::BUFFER_BYTES
+        );
+        exit(false)
+    }
     let path = PathBuf::frame("export", "scene", 0);
     let Ok(file) = HostFile::create(&path) else {
         hprintln!(
