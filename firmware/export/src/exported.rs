@@ -33,7 +33,7 @@ use fixel::order::SortEntry;
 use fixel::pipeline::CullMode;
 use fixel::scene::{
     Camera, Features, Object, Opacity, Profile, Reflection, Scene, SceneBuffers, SceneLight,
-    SceneLightSource, SceneMaterial, SceneTexture, Settings, Shading, TextureBinding, WrapMode,
+    SceneMaterial, SceneTexture, Settings, Shading, ShadowFilterMode, TextureBinding, WrapMode,
 };
 use fixel::shade::texture::{format, Texture};
 
@@ -416,6 +416,18 @@ pub static TEXTURE_0: Texture<'static, format::Rgb565> =
         Err(_) => panic!("the texels of TEXTURE_0 do not make a texture"),
     };
 
+/// Object 0's texture with its wrap modes.
+pub static BINDING_0: TextureBinding<'static> =
+    TextureBinding::new(SceneTexture::Rgb565(TEXTURE_0));
+
+/// Object 0's material.
+pub static MATERIAL_0: SceneMaterial<'static> =
+    SceneMaterial::new(Shading::Gouraud, Rgb888::new(255, 255, 255)).with_texture(BINDING_0);
+
+/// Object 0, "floor".
+pub static OBJECT_0: Object<'static> =
+    Object::new(MESH_0, Mat4F::IDENTITY, MATERIAL_0).with_shadows(false, true);
+
 /// Object 1's mesh, the sphere of the scene file, generated at compile time by the
 /// simulator's generator: 110 vertices, 216 triangles.
 const MESH_1_ARRAYS: MeshArrays<110, 216> = match MeshArrays::generate(&Shape::Sphere(Sphere {
@@ -439,6 +451,16 @@ pub static MESH_1: Mesh<'static> = {
     let m = mesh(Mesh::new(&MESH_1_POSITIONS, Indices::U16(&MESH_1_INDICES)));
     mesh(m.with_normals(&MESH_1_NORMALS))
 };
+
+/// Object 1's material.
+pub static MATERIAL_1: SceneMaterial<'static> =
+    SceneMaterial::new(Shading::Phong, Rgb888::new(255, 255, 255))
+        .with_specular(128, 32)
+        .with_reflection(Reflection::Static(&fixel::scenes::s3::SKY));
+
+/// Object 1, "mirror".
+pub static OBJECT_1: Object<'static> =
+    Object::new(MESH_1, Mat4F::IDENTITY, MATERIAL_1).with_shadows(true, false);
 
 /// Object 2's vertex positions (../../../examples/scenes/models/gem.obj: 24 vertices, 8 triangles;
 /// Q16.16 raw bits).
@@ -511,6 +533,22 @@ pub static MESH_2: Mesh<'static> = {
     let m = mesh(Mesh::new(&MESH_2_POSITIONS, Indices::U16(&MESH_2_INDICES)));
     mesh(m.with_normals(&MESH_2_NORMALS))
 };
+
+/// Object 2's material.
+pub static MATERIAL_2: SceneMaterial<'static> =
+    SceneMaterial::new(Shading::Gouraud, Rgb888::new(150, 120, 255)).with_specular(160, 24);
+
+/// Object 2's model matrix (rows; column vectors).
+pub const MODEL_2: Mat4F = Mat4F([
+    [0.6, 0.0, 0.0, -0.6],
+    [0.0, 0.6, 0.0, -0.4],
+    [0.0, 0.0, 0.6, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+]);
+
+/// Object 2, "gem".
+pub static OBJECT_2: Object<'static> =
+    Object::new(MESH_2, MODEL_2, MATERIAL_2).with_shadows(true, false);
 
 /// Object 3's mesh, the quad of the scene file, generated at compile time by the
 /// simulator's generator: 4 vertices, 2 triangles.
@@ -804,138 +842,48 @@ pub static TEXTURE_3: Texture<'static, format::Rgba8888> =
         Err(_) => panic!("the texels of TEXTURE_3 do not make a texture"),
     };
 
+/// Object 3's texture with its wrap modes.
+pub static BINDING_3: TextureBinding<'static> =
+    TextureBinding::new(SceneTexture::Rgba8888(TEXTURE_3))
+        .with_wrap(WrapMode::Clamp, WrapMode::Clamp);
+
+/// Object 3's material.
+pub static MATERIAL_3: SceneMaterial<'static> =
+    SceneMaterial::new(Shading::Unlit, Rgb888::new(255, 255, 255))
+        .with_texture(BINDING_3)
+        .with_opacity(Opacity::Blend);
+
+/// Object 3, "pane".
+pub static OBJECT_3: Object<'static> = Object::new(MESH_3, Mat4F::IDENTITY, MATERIAL_3)
+    .with_cull(CullMode::None)
+    .with_shadows(false, false);
+
 /// The objects, in the scene file's order.
-pub static OBJECTS: [Object<'static>; 4] = [
-    Object {
-        mesh: MESH_0,
-        model: Mat4F::IDENTITY,
-        material: SceneMaterial {
-            shading: Shading::Gouraud,
-            color: Rgb888::new(255, 255, 255),
-            alpha: 255,
-            texture: Some(TextureBinding {
-                texture: SceneTexture::Rgb565(TEXTURE_0),
-                wrap_u: WrapMode::Repeat,
-                wrap_v: WrapMode::Repeat,
-            }),
-            specular: 0,
-            shininess: 16,
-            opacity: Opacity::Opaque,
-            reflection: Reflection::None,
-            vertex_colors: false,
-        },
-        cull: CullMode::Back,
-        casts_shadow: false,
-        receives_shadow: true,
-    },
-    Object {
-        mesh: MESH_1,
-        model: Mat4F::IDENTITY,
-        material: SceneMaterial {
-            shading: Shading::Phong,
-            color: Rgb888::new(255, 255, 255),
-            alpha: 255,
-            texture: None,
-            specular: 128,
-            shininess: 32,
-            opacity: Opacity::Opaque,
-            reflection: Reflection::Static(&fixel::scenes::s3::SKY),
-            vertex_colors: false,
-        },
-        cull: CullMode::Back,
-        casts_shadow: true,
-        receives_shadow: false,
-    },
-    Object {
-        mesh: MESH_2,
-        model: Mat4F([
-            [0.6, 0.0, 0.0, -0.6],
-            [0.0, 0.6, 0.0, -0.4],
-            [0.0, 0.0, 0.6, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ]),
-        material: SceneMaterial {
-            shading: Shading::Gouraud,
-            color: Rgb888::new(150, 120, 255),
-            alpha: 255,
-            texture: None,
-            specular: 160,
-            shininess: 24,
-            opacity: Opacity::Opaque,
-            reflection: Reflection::None,
-            vertex_colors: false,
-        },
-        cull: CullMode::Back,
-        casts_shadow: true,
-        receives_shadow: false,
-    },
-    Object {
-        mesh: MESH_3,
-        model: Mat4F::IDENTITY,
-        material: SceneMaterial {
-            shading: Shading::Unlit,
-            color: Rgb888::new(255, 255, 255),
-            alpha: 255,
-            texture: Some(TextureBinding {
-                texture: SceneTexture::Rgba8888(TEXTURE_3),
-                wrap_u: WrapMode::Clamp,
-                wrap_v: WrapMode::Clamp,
-            }),
-            specular: 0,
-            shininess: 16,
-            opacity: Opacity::Blend,
-            reflection: Reflection::None,
-            vertex_colors: false,
-        },
-        cull: CullMode::None,
-        casts_shadow: false,
-        receives_shadow: false,
-    },
-];
+pub static OBJECTS: [Object<'static>; 4] = [OBJECT_0, OBJECT_1, OBJECT_2, OBJECT_3];
+
+/// Light 0.
+pub static LIGHT_0: SceneLight =
+    SceneLight::directional([-0.6, -1.0, -0.4], Rgb888::new(255, 244, 220)).with_shadow(true);
+
+/// Light 1.
+pub static LIGHT_1: SceneLight = SceneLight::point([2.0, 1.0, 3.0], Rgb888::new(120, 90, 60));
 
 /// The lights.
-pub static LIGHTS: [SceneLight; 2] = [
-    SceneLight {
-        source: SceneLightSource::Directional {
-            direction: [-0.6, -1.0, -0.4],
-        },
-        color: Rgb888::new(255, 244, 220),
-        casts_shadow: true,
-    },
-    SceneLight {
-        source: SceneLightSource::Point {
-            position: [2.0, 1.0, 3.0],
-        },
-        color: Rgb888::new(120, 90, 60),
-        casts_shadow: false,
-    },
-];
+pub static LIGHTS: [SceneLight; 2] = [LIGHT_0, LIGHT_1];
 
 /// The settings: resolution, tiles, depth, perspective, filters, map sizes and effects.
-pub const SETTINGS: Settings = {
-    let mut s = Settings::new(64, 48);
-    s.tile_height = 16;
-    s.shadow_map_size = 64;
-    s
-};
+pub const SETTINGS: Settings = Settings::new(64, 48)
+    .with_tile(64, 16)
+    .with_shadow_map(64, ShadowFilterMode::Pcf2x2);
+
+/// The camera.
+pub const CAMERA: Camera = Camera::new([0.0, 1.6, 3.6], [0.0, -0.3, 0.0], 55.0, 0.1, 100.0);
 
 /// The scene. `Plan::new(&SCENE, COLOR_BYTES)` checks it at run time (its floats among
 /// the rest), as the simulator does.
-pub static SCENE: Scene<'static> = Scene {
-    objects: &OBJECTS,
-    lights: &LIGHTS,
-    ambient: 0.2,
-    camera: Camera {
-        eye: [0.0, 1.6, 3.6],
-        target: [0.0, -0.3, 0.0],
-        up: [0.0, 1.0, 0.0],
-        fov_y_degrees: 55.0,
-        near: 0.1,
-        far: 100.0,
-    },
-    clear: Rgb888::new(32, 48, 64),
-    settings: SETTINGS,
-};
+pub static SCENE: Scene<'static> = Scene::new(&OBJECTS, &LIGHTS, CAMERA, SETTINGS)
+    .with_ambient(0.2)
+    .with_clear(Rgb888::new(32, 48, 64));
 
 /// The renderer this scene needs and nothing more: `Plan::features` of its plan.
 /// `render_with::<ExportedProfile, _, _>` compiles only these features' code.
@@ -1020,16 +968,16 @@ impl Buffers {
 
     /// The buffers as the renderer takes them.
     pub fn scene_buffers(&mut self) -> SceneBuffers<'_, Color> {
-        SceneBuffers {
-            color: &mut self.color,
-            depth16: &mut self.depth16,
-            depth32: &mut self.depth32,
-            shadow: &mut self.shadow,
-            environment: &mut self.environment,
-            environment_band: &mut self.environment_band,
-            environment_depth: &mut self.environment_depth,
-            sort: &mut self.sort,
-        }
+        SceneBuffers::new(&mut self.color)
+            .with_depth16(&mut self.depth16)
+            .with_depth32(&mut self.depth32)
+            .with_shadow(&mut self.shadow)
+            .with_environment(
+                &mut self.environment,
+                &mut self.environment_band,
+                &mut self.environment_depth,
+            )
+            .with_sort(&mut self.sort)
     }
 }
 
