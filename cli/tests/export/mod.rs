@@ -1,6 +1,6 @@
 //! `fixel export`: the module it writes for the committed scene file is the committed default
-//! module of `firmware/export` (so that it never goes stale), its refusals have their exit codes
-//! and messages, and, on the target, the firmware image built with a freshly exported module
+//! module of `firmware/export` (so that it never goes stale) and rustfmt leaves it unchanged,
+//! its refusals have their exit codes and messages, and, on the target, the firmware image built with a freshly exported module
 //! renders under QEMU (Cortex-M4F, `mps2-an386`) exactly the pixels of the simulator's PNG of
 //! the same scene.
 //!
@@ -32,7 +32,28 @@ fn export_of_the_scene_file_is_the_committed_firmware_module() {
     let d = out_dir("export_file");
     let file = d.join("nested/scene.rs");
     ok(&["export", SCENE, "-o", p(&file)]);
-    assert_eq!(std::fs::read_to_string(&file).unwrap(), committed);
+    assert!(std::fs::read_to_string(&file).unwrap() == committed);
+}
+
+/// The committed module is as rustfmt lays it out, so that a crate keeping an exported module
+/// as a `mod` file passes `cargo fmt --check` (the firmware image `include!`s it, which
+/// `cargo fmt` does not follow, hence this check).
+#[test]
+fn committed_firmware_module_is_rustfmt_stable() {
+    let out = std::process::Command::new("rustfmt")
+        .args(["--edition", "2021", "--check", COMMITTED])
+        .current_dir(root())
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("cannot run rustfmt ({e}): rust-toolchain.toml installs it with rustup")
+        });
+    assert!(
+        out.status.success(),
+        "rustfmt would change {COMMITTED} (so `fixel export` no longer writes rustfmt's \
+         layout for it):\n{}{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
 }
 
 #[test]
