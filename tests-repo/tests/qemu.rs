@@ -83,9 +83,11 @@ pub fn build(package: &str, target: &str, env: &[(&str, &OsStr)]) -> PathBuf {
         .current_dir(firmware_dir());
     // The outer `cargo test` exports settings meant for the host build; the firmware has its own
     // (firmware/.cargo/config.toml links with -Tlink.x through target rustflags, which RUSTFLAGS
-    // would replace). FIXEL_FW_M0_RAM_KB (a diagnostic build with more RAM) is removed too: the
-    // test holds the M0 image to the micro:bit's real 16 KB; and the images' selections
-    // (FIXEL_S4_VARIANT, FIXEL_EXPORTED_SCENE) are the caller's `env` alone.
+    // would replace; CARGO_INCREMENTAL=1 would make the images incremental builds of several
+    // times the code, the exported scene's beyond its 2 MB of flash). FIXEL_FW_M0_RAM_KB (a
+    // diagnostic build with more RAM) is removed too: the test holds the M0 image to the
+    // micro:bit's real 16 KB; and the images' selections (FIXEL_S4_VARIANT,
+    // FIXEL_EXPORTED_SCENE) are the caller's `env` alone.
     for (key, _) in std::env::vars_os() {
         let k = key.to_string_lossy();
         if matches!(
@@ -95,6 +97,7 @@ pub fn build(package: &str, target: &str, env: &[(&str, &OsStr)]) -> PathBuf {
                 | "RUSTDOCFLAGS"
                 | "CARGO_ENCODED_RUSTDOCFLAGS"
                 | "CARGO_TARGET_DIR"
+                | "CARGO_INCREMENTAL"
                 | "CARGO_MAKEFLAGS"
                 | "MAKEFLAGS"
                 | "MFLAGS"
