@@ -2,8 +2,8 @@
 //! pinned pixels, the S1 and S3 scene files give exactly the pixels of their Rust versions,
 //! the plan matches the library's, the debug views and animations are written, and every
 //! class of bad input is refused with its message and exit code, without a panic; `export`
-//! checks `fixel export` (the module for the committed scene file, its refusals, and the
-//! firmware image of an exported scene under QEMU against the simulator's PNG).
+//! checks `fixel export` (the module for the committed scene file and its refusals) and the
+//! simulator's PNG of that scene file that the firmware test expects of the exported image.
 //!
 //! Hashes are FNV-1a 64 of the PNG's packed RGB pixels. If a renderer change moves pixels on
 //! purpose, the failure prints the new hash to paste here (the S1/S3 equality tests do not

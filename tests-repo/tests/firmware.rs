@@ -2,22 +2,35 @@
 //!
 //! For each image (`firmware/m4`: S2 on a Cortex-M4F on QEMU `mps2-an386`; `firmware/m0`: S2 on
 //! a Cortex-M0 on QEMU `microbit`; `firmware/s4`: the seven S4 variants through the scene layer
-//! on the Cortex-M4F, in 64 KB of RAM) this test builds the image in release (`cargo build
-//! --release -p fixel-fw-… --target …` in `firmware/`), runs it under `qemu-system-arm` with
-//! semihosting and a timeout, and compares every frame file it wrote
-//! (`target/fw-out/<image>-<variant>-<frame>.raw`, the little-endian Rgb565 bytes of every
+//! on the Cortex-M4F, in 64 KB of RAM) this test builds the image in release (`qemu::build`: one
+//! `cargo build --release -p … --target …` in `firmware/` for all the images of a target), runs
+//! it under `qemu-system-arm` with semihosting and a timeout, and compares every frame file it
+//! wrote (`target/fw-out/<image>-<variant>-<frame>.raw`, the little-endian Rgb565 bytes of every
 //! flushed tile in flush order) byte for byte with the host's rendering of the same frame:
 //! [`render_s2_frame`] into a target that records the same bytes, or
 //! `fixel::host::render_scene_rgb565` for S4. It also checks the FNV-1a 64 hash and the
 //! shaded-pixel count the firmware printed.
 //!
+//! `firmware/export` (a scene module written by `fixel export`, on the Cortex-M4F) is checked
+//! against the simulator instead, through two committed files and three tests:
+//!
+//! 1. `cli/tests/export/mod.rs`: `fixel export cli/tests/cli_data/export.toml` writes the
+//!    committed module `firmware/export/src/exported.rs` byte for byte;
+//! 2. the same file: `fixel render cli/tests/cli_data/export.toml` writes the committed
+//!    `firmware/export/expected.png` byte for byte;
+//! 3. here ([`exported_scene_on_the_m4_is_the_simulators_png`]): the image, built with the
+//!    committed module, writes under QEMU a frame of 8-bit RGB rows equal byte for byte to that
+//!    PNG's pixels.
+//!
+//! So the exported module of the scene renders on the target exactly what the simulator renders
+//! for it, and the image shares the Cortex-M4F build of the other images.
+//!
 //! Missing tools are a failure, never a skip: the message says how to install them.
 //! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run. The build and QEMU helpers
-//! are in `qemu.rs`, shared with the CLI's test of `fixel export` and `firmware/export`
-//! (`cli/tests/export/mod.rs`: an exported scene on the Cortex-M4F against the simulator's PNG).
+//! are in `qemu.rs`.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::qemu;
 
@@ -114,15 +127,61 @@ fn s4_frames_on_the_m4_are_bit_identical_to_host() {
     check_image(&S4);
 }
 
-fn check_image(image: &Image) {
-    qemu::preflight(image.machine, image.target);
-    let elf = qemu::build(image.package, image.target, &[]);
+/// The committed simulator rendering of `cli/tests/cli_data/export.toml` (see the module docs).
+const EXPORT_EXPECTED: &str = "export/expected.png";
+
+#[test]
+fn exported_scene_on_the_m4_is_the_simulators_png() {
+    let (package, machine, target) = ("fixel-fw-export", "mps2-an386", "thumbv7em-none-eabihf");
+    qemu::preflight(machine, target);
+    let elf = qemu::build(package, target);
+    let (workdir, out_dir) = workdir(package);
+    let stdout = qemu::run("export", machine, &elf, &workdir);
+    let frame = out_dir.join("export-scene-0000.raw");
+    let firmware = std::fs::read(&frame)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}\n{stdout}", frame.display()));
+    let png = qemu::firmware_dir().join(EXPORT_EXPECTED);
+    let (w, h, expected) = fixel::host::read_png(&png)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", png.display()));
+    assert_eq!(
+        firmware.len(),
+        (w * h * 3) as usize,
+        "the firmware frame is not {w}x{h} RGB, the size of firmware/{EXPORT_EXPECTED}\n{stdout}"
+    );
+    let differing = (0..(w * h) as usize)
+        .filter(|&i| firmware[3 * i..3 * i + 3] != expected[3 * i..3 * i + 3])
+        .collect::<Vec<_>>();
+    if let Some(&first) = differing.first() {
+        panic!(
+            "{} of {} pixels of {} differ from firmware/{EXPORT_EXPECTED}, the first at x {}, \
+             y {}: firmware {:?}, simulator {:?}\n{stdout}",
+            differing.len(),
+            w * h,
+            frame.display(),
+            first % w as usize,
+            first / w as usize,
+            &firmware[3 * first..3 * first + 3],
+            &expected[3 * first..3 * first + 3]
+        );
+    }
+}
+
+/// The directory QEMU runs `package` in (semihosting's relative paths start there) and its
+/// empty `target/fw-out`, where the image writes its frames.
+fn workdir(package: &str) -> (PathBuf, PathBuf) {
     let workdir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("firmware_qemu")
-        .join(image.package);
+        .join(package);
     let out_dir = workdir.join("target/fw-out");
     let _ = std::fs::remove_dir_all(&out_dir);
     std::fs::create_dir_all(&out_dir).unwrap();
+    (workdir, out_dir)
+}
+
+fn check_image(image: &Image) {
+    qemu::preflight(image.machine, image.target);
+    let elf = qemu::build(image.package, image.target);
+    let (workdir, out_dir) = workdir(image.package);
     let stdout = qemu::run(image.name, image.machine, &elf, &workdir);
     let reports = parse_frames(&stdout);
 

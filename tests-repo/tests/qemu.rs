@@ -1,21 +1,25 @@
-//! Building a firmware image (`firmware/`, in release, in the firmware workspace's own target
+//! Building the firmware images (`firmware/`, in release, in the firmware workspace's own target
 //! directory `firmware/target`, so that the library is compiled once for each Cortex-M target)
-//! and running it under `qemu-system-arm` with semihosting, a deterministic instruction counter
-//! and a timeout. Shared by the firmware test of this package (`firmware.rs`) and the CLI's test
-//! of `fixel export` (`cli/tests/export/mod.rs` includes this file).
+//! and running one under `qemu-system-arm` with semihosting, a deterministic instruction counter
+//! and a timeout. Used by the firmware test of this package (`firmware.rs`).
+//!
+//! The images of a target are built by one `cargo build` ([`IMAGES`]), the first time a test of
+//! the process asks for any of them: the library is compiled once, then the images' crates (each
+//! one codegen unit with fat LTO, single-threaded in LLVM) compile and link in parallel on the
+//! cores, where one build per image would run them one after another.
 //!
 //! Missing tools are a failure, never a skip: the message says how to install them.
 //! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run.
 
-use std::ffi::{OsStr, OsString};
+use std::ffi::OsString;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-/// The firmware workspace, `firmware/` at the root of the repository (the including package is
-/// a directory beside it: `tests-repo/` or `cli/`).
+/// The firmware workspace, `firmware/` at the root of the repository (this package is
+/// `tests-repo/` beside it).
 pub fn firmware_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware")
 }
@@ -69,25 +73,61 @@ pub fn preflight(machine: &str, target: &str) {
     );
 }
 
-/// Serialises the firmware builds of a test process (they share `firmware/target`, and the two
-/// cores of a small machine are better used one build at a time).
-static BUILD: Mutex<()> = Mutex::new(());
+/// The firmware images by target, in build order. The Cortex-M4F images come first: their build
+/// keeps both cores busy, and the Cortex-M0 image's build (one crate, one core) then overlaps
+/// the Cortex-M4F images' QEMU runs.
+pub const IMAGES: [(&str, &[&str]); 2] = [
+    (
+        "thumbv7em-none-eabihf",
+        &["fixel-fw-m4", "fixel-fw-s4", "fixel-fw-export"],
+    ),
+    ("thumbv6m-none-eabi", &["fixel-fw-m0"]),
+];
 
-/// Builds `package` for `target` in release (`cargo build --release -p … --target …` in
-/// `firmware/`) with the environment variables `env` set for its build scripts, and returns the
-/// ELF.
-pub fn build(package: &str, target: &str, env: &[(&str, &OsStr)]) -> PathBuf {
-    let _guard = BUILD.lock().unwrap_or_else(|e| e.into_inner());
+/// The outcome of each target's build in [`IMAGES`], set once per test process.
+static BUILT: [OnceLock<Result<(), String>>; 2] = [OnceLock::new(), OnceLock::new()];
+
+/// Builds the images of `target` if this process has not (see [`IMAGES`]) and returns the ELF of
+/// `package`. The targets before `target` in [`IMAGES`] are built first, whatever their outcome:
+/// one build runs at a time (the builds share `firmware/target`), in the order of [`IMAGES`].
+pub fn build(package: &str, target: &str) -> PathBuf {
+    let index = IMAGES
+        .iter()
+        .position(|(t, packages)| *t == target && packages.contains(&package))
+        .unwrap_or_else(|| panic!("{package} for {target} is not in qemu::IMAGES"));
+    for (i, &(earlier, packages)) in IMAGES.iter().enumerate().take(index + 1) {
+        let built = BUILT[i].get_or_init(|| build_target(earlier, packages));
+        if i == index {
+            if let Err(e) = built {
+                panic!("{e}");
+            }
+        }
+    }
+    let elf = firmware_dir()
+        .join("target")
+        .join(target)
+        .join("release")
+        .join(package);
+    assert!(elf.is_file(), "the build produced no {}", elf.display());
+    elf
+}
+
+/// `cargo build --release -p <package>… --target <target>` in `firmware/`.
+fn build_target(target: &str, packages: &[&str]) -> Result<(), String> {
     let mut cmd = Command::new(cargo());
-    cmd.args(["build", "--release", "-p", package, "--target", target])
+    cmd.args(["build", "--release", "--target", target])
         .current_dir(firmware_dir());
+    for package in packages {
+        cmd.args(["-p", package]);
+    }
     // The outer `cargo test` exports settings meant for the host build; the firmware has its own
     // (firmware/.cargo/config.toml links with -Tlink.x through target rustflags, which RUSTFLAGS
     // would replace; CARGO_INCREMENTAL=1 would make the images incremental builds of several
     // times the code, the exported scene's beyond its 2 MB of flash). FIXEL_FW_M0_RAM_KB (a
     // diagnostic build with more RAM) is removed too: the test holds the M0 image to the
-    // micro:bit's real 16 KB; and the images' selections (FIXEL_S4_VARIANT,
-    // FIXEL_EXPORTED_SCENE) are the caller's `env` alone.
+    // micro:bit's real 16 KB, FIXEL_FW_S4_RAM_KB the S4 image to its 64 KB; and the images'
+    // selections are their defaults: all seven S4 variants (no FIXEL_S4_VARIANT) and the committed
+    // exported module (no FIXEL_EXPORTED_SCENE).
     for (key, _) in std::env::vars_os() {
         let k = key.to_string_lossy();
         if matches!(
@@ -112,31 +152,23 @@ pub fn build(package: &str, target: &str, env: &[(&str, &OsStr)]) -> PathBuf {
             cmd.env_remove(&key);
         }
     }
-    cmd.envs(env.iter().copied());
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run cargo: {e}"));
-    if !out.status.success() {
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let hint = if stderr.contains("may not be installed")
-            || stderr.contains("can't find crate for `core`")
-        {
-            format!("\nthe Rust target is missing: run `rustup target add {target}`")
-        } else {
-            String::new()
-        };
-        panic!(
-            "building {package} failed ({}):{hint}\n{stderr}",
-            out.status
-        );
+    let out = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if out.status.success() {
+        return Ok(());
     }
-    let elf = firmware_dir()
-        .join("target")
-        .join(target)
-        .join("release")
-        .join(package);
-    assert!(elf.is_file(), "the build produced no {}", elf.display());
-    elf
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let hint = if stderr.contains("may not be installed")
+        || stderr.contains("can't find crate for `core`")
+    {
+        format!("\nthe Rust target is missing: run `rustup target add {target}`")
+    } else {
+        String::new()
+    };
+    Err(format!(
+        "building {} for {target} failed ({}):{hint}\n{stderr}",
+        packages.join(", "),
+        out.status
+    ))
 }
 
 /// Runs `elf` on QEMU's `machine` in `workdir` (semihosting's relative paths start there) and

@@ -1,23 +1,23 @@
 //! `fixel export`: the module it writes for the committed scene file is the committed default
-//! module of `firmware/export` (so that it never goes stale) and rustfmt leaves it unchanged,
-//! its refusals have their exit codes and messages, and, on the target, the firmware image built with a freshly exported module
-//! renders under QEMU (Cortex-M4F, `mps2-an386`) exactly the pixels of the simulator's PNG of
-//! the same scene.
+//! module of `firmware/export` (so that it never goes stale) and rustfmt leaves it unchanged;
+//! `fixel render` of the same scene file writes the committed `firmware/export/expected.png`;
+//! and its refusals have their exit codes and messages.
 //!
-//! The firmware writes the frame as 8-bit RGB rows (`fixel_fw_common::RgbFile`: each colour,
-//! Rgb565 here, through embedded-graphics' `Into<Rgb888>`, the conversion of the simulator's
-//! PNG), and the test compares those bytes with the PNG's pixel data, byte for byte. The build
-//! and QEMU helpers are `tests-repo/tests/qemu.rs`, shared with the firmware images' tests.
+//! On the target, `tests-repo/tests/firmware.rs` (`cargo test -p fixel-tests-repo firmware`)
+//! runs the image `firmware/export`, built with the committed module, under QEMU (Cortex-M4F,
+//! `mps2-an386`) and compares its frame (8-bit RGB rows, `fixel_fw_common::RgbFile`: each
+//! Rgb565 colour through embedded-graphics' `Into<Rgb888>`, the conversion of the simulator's
+//! PNG) byte for byte with that PNG's pixels. With the two tests here, the chain says: the
+//! export of the scene file renders on the Cortex-M4F exactly the simulator's PNG of it. The
+//! image is built there with the other Cortex-M4F images, in one `cargo build`.
 
 use super::{fails, fixel, ok, out_dir, p, rgb, root, text};
-use std::ffi::OsStr;
-
-#[path = "../../../tests-repo/tests/qemu.rs"]
-mod qemu;
 
 /// The scene file of these tests and the module committed from it.
 const SCENE: &str = "cli/tests/cli_data/export.toml";
 const COMMITTED: &str = "firmware/export/src/exported.rs";
+/// The simulator's rendering of the scene file, the expected frame of the firmware test.
+const EXPECTED: &str = "firmware/export/expected.png";
 
 #[test]
 fn export_of_the_scene_file_is_the_committed_firmware_module() {
@@ -83,48 +83,31 @@ fn export_refusals_have_their_exit_codes() {
     );
 }
 
+/// The firmware test compares the image's frame under QEMU with this committed PNG.
 #[test]
-fn exported_scene_on_the_cortex_m4_is_the_simulators_png() {
-    let (machine, target) = ("mps2-an386", "thumbv7em-none-eabihf");
-    qemu::preflight(machine, target);
-    let d = out_dir("export_firmware");
+fn render_of_the_scene_file_is_the_committed_firmware_expectation() {
+    let d = out_dir("export_expected");
     let png = d.join("scene.png");
     ok(&["render", SCENE, "-o", p(&png), "-q"]);
-    // The module lives outside `d` and is rewritten only when the export changes: the image is
-    // then rebuilt only when its module is new.
-    let module = d.with_file_name("export_module.rs");
-    let text = ok(&["export", SCENE]);
-    if std::fs::read_to_string(&module).ok().as_deref() != Some(text.as_str()) {
-        std::fs::write(&module, &text).unwrap();
-    }
-    let elf = qemu::build(
-        "fixel-fw-export",
-        target,
-        &[("FIXEL_EXPORTED_SCENE", OsStr::new(p(&module)))],
-    );
-    let frames = d.join("target/fw-out");
-    std::fs::create_dir_all(&frames).unwrap();
-    let stdout = qemu::run("export", machine, &elf, &d);
-    let firmware = std::fs::read(frames.join("export-scene-0000.raw")).unwrap();
-    let (w, h, host) = rgb(&png);
+    let regenerate =
+        format!("regenerate it with\n  cargo run -p fixel-cli -- render {SCENE} -o {EXPECTED}");
+    let (w, h, rendered) = rgb(&png);
+    let (cw, ch, committed) = rgb(&root().join(EXPECTED));
     assert_eq!(
-        firmware.len(),
-        (w * h * 3) as usize,
-        "the firmware frame is not {w}x{h} RGB\n{stdout}"
+        (cw, ch),
+        (w, h),
+        "{EXPECTED} is not the size `fixel render {SCENE}` writes; {regenerate}"
     );
     let differing = (0..(w * h) as usize)
-        .filter(|&i| firmware[3 * i..3 * i + 3] != host[3 * i..3 * i + 3])
-        .collect::<Vec<_>>();
-    if let Some(&first) = differing.first() {
-        panic!(
-            "{} of {} pixels differ from the simulator's PNG, the first at x {}, y {}: firmware \
-             {:?}, simulator {:?}\n{stdout}",
-            differing.len(),
-            w * h,
-            first % w as usize,
-            first / w as usize,
-            &firmware[3 * first..3 * first + 3],
-            &host[3 * first..3 * first + 3]
-        );
-    }
+        .filter(|&i| rendered[3 * i..3 * i + 3] != committed[3 * i..3 * i + 3])
+        .count();
+    assert!(
+        differing == 0,
+        "{differing} pixels of {EXPECTED} differ from `fixel render {SCENE}`; {regenerate}"
+    );
+    // The file itself too: the simulator's PNG, not one of the same pixels written otherwise.
+    assert!(
+        std::fs::read(&png).unwrap() == std::fs::read(root().join(EXPECTED)).unwrap(),
+        "{EXPECTED} has the pixels of `fixel render {SCENE}` but not its bytes; {regenerate}"
+    );
 }

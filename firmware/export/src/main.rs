@@ -11,7 +11,9 @@
 //! buffers (`BUFFER_BYTES`). Output: the frame as 8-bit RGB rows, the pixel data of the PNG `fixel render` writes for the
 //! same scene (`target/fw-out/export-scene-0000.raw`, [`RgbFile`]), and the lines `plan …`,
 //! `frame … shaded N` and `done: ok` (or `FAIL: …` and `done: FAILED`).
-//! `cli/tests/export/mod.rs` compares the frame with the simulator's PNG byte for byte.
+//! `tests-repo/tests/firmware.rs` compares the frame of the committed module byte for byte with
+//! `expected.png`, the simulator's PNG of the module's scene file (`cli/tests/export/mod.rs`
+//! checks that the module and the PNG are what `fixel export` and `fixel render` write for it).
 #![no_std]
 #![no_main]
 #![deny(unsafe_code)]
