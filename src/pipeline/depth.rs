@@ -11,15 +11,18 @@
 //!
 //! | format | lane | lane range | stored | stored range |
 //! |---|---|---|---|---|
-//! | [`Depth16`] | `u32` Q16.16 | `[2^16, 2^32 - 2^17]` | `lane >> 16` (`u16`) | `[1, 65534]` |
-//! | [`Depth32`] | `u64` Q32.6 | `[2^15, 2^38 - 2^15]` | `lane >> 6` (`u32`) | `[512, 2^32 - 513]` |
+//! | [`Depth16`] | `u32` Q16.16 | `[2^16 + 2^14, 2^32 - 2^17]` | `lane >> 16` (`u16`) | `[1, 65534]` |
+//! | [`Depth32`] | `u64` Q32.6 | `[2^15 + 2^14, 2^38 - 2^15]` | `lane >> 6` (`u32`) | `[512, 2^32 - 513]` |
 //!
 //! The clear value is the format's maximum, so the far plane still passes `Less`.
-//! The margin of at least `2^16` (`2^15`) lane units at both ends is larger than the worst-case
-//! interpolation error at a covered pixel, `(W + H) / 2 + 2^-32·Δ + 1 < 2^14` lane units
-//! for any triangle the guard band admits (see [`crate::pipeline::raster`]), so a stored value never
-//! wraps and depth order between two surfaces is decided by their true depths to within that
-//! error.
+//! The worst-case interpolation error at a covered pixel is `(W + H) / 2 + 2^-32·Δ + 1 < 2^14`
+//! lane units for any triangle the guard band admits (see [`crate::pipeline::raster`]). At the
+//! far end the margin of `2^16` (`2^15`) lane units above the largest vertex lane exceeds it.
+//! At the near end a vertex's lane is at least `2^16 + 2^14` (`2^15 + 2^14`): the lanes of
+//! vertices within `2^-18` of the near plane are raised to that, so a pixel next to a vertex on
+//! the near plane whose interpolation error is negative still stores 1 (512), not 0. So a
+//! stored value is always in the range in the table, never wraps, and depth order between two
+//! surfaces is decided by their true depths to within that error.
 //!
 //! **Precision.** With a perspective projection (near `n`, far `f`), window depth as a
 //! function of eye distance `z_e` is `d = f/(f-n) · (1 - n/z_e)`, so `∂d/∂z_e = f·n / ((f-n)·z_e²)`.
@@ -84,6 +87,13 @@ const _: () = {
     assert!(core::mem::size_of::<()>() == 0 && NoDepth::BYTES == 0);
 };
 
+/// Smallest Depth16 lane value of a vertex: `2^16` (stored 1) plus the largest interpolation
+/// error.
+const LOW16: u64 = (1 << 16) + (1 << 14);
+/// Smallest Depth32 lane value of a vertex: `2^15` (stored 512) plus the largest interpolation
+/// error.
+const LOW32: u128 = (1 << 15) + (1 << 14);
+
 impl DepthFormat for Depth16 {
     type Stored = u16;
     type Lane = u32;
@@ -93,7 +103,9 @@ impl DepthFormat for Depth16 {
     fn lane_from_q32(q: u64) -> i64 {
         // q <= 2^32 and the factor < 2^32, so the product < 2^64.
         let q = q.min(1 << 32);
-        ((1u64 << 16) + ((q * ((1u64 << 32) - 3 * (1u64 << 16))) >> 32)) as i64
+        // At least 2^16 + 2^14: a negative interpolation error (below 2^14) at a vertex on
+        // the near plane still stores 1 (module docs).
+        ((1u64 << 16) + ((q * ((1u64 << 32) - 3 * (1u64 << 16))) >> 32)).max(LOW16) as i64
     }
     #[inline(always)]
     fn lane_from_i128(v: i128) -> u32 {
@@ -121,7 +133,8 @@ impl DepthFormat for Depth32 {
     #[inline]
     fn lane_from_q32(q: u64) -> i64 {
         let q = q.min(1 << 32) as u128;
-        ((1u128 << 15) + ((q * ((1u128 << 38) - (1u128 << 16))) >> 32)) as i64
+        // At least 2^15 + 2^14, as for Depth16.
+        ((1u128 << 15) + ((q * ((1u128 << 38) - (1u128 << 16))) >> 32)).max(LOW32) as i64
     }
     #[inline(always)]
     fn lane_from_i128(v: i128) -> u64 {
@@ -332,7 +345,7 @@ mod tests {
 
     #[test]
     fn lane_ranges_at_the_limits() {
-        assert_eq!(Depth16::lane_from_q32(0), 1 << 16);
+        assert_eq!(Depth16::lane_from_q32(0), (1 << 16) + (1 << 14));
         assert_eq!(Depth16::lane_from_q32(1 << 32), (1i64 << 32) - (1 << 17));
         assert_eq!(Depth16::lane_from_q32(u64::MAX), (1i64 << 32) - (1 << 17));
         assert_eq!(Depth16::store(Depth16::lane_from_q32(0) as u32), 1);
@@ -340,9 +353,11 @@ mod tests {
             Depth16::store(Depth16::lane_from_q32(1 << 32) as u32),
             65534
         );
-        assert_eq!(Depth32::lane_from_q32(0), 1 << 15);
+        assert_eq!(Depth32::lane_from_q32(0), (1 << 15) + (1 << 14));
         assert_eq!(Depth32::lane_from_q32(1 << 32), (1i64 << 38) - (1 << 15));
-        assert_eq!(Depth32::store(Depth32::lane_from_q32(0) as u64), 512);
+        // A vertex on the near plane stores 768: a pixel next to it, at most 2^14 lane units
+        // (256 stored) lower, still stores at least 512.
+        assert_eq!(Depth32::store(Depth32::lane_from_q32(0) as u64), 768);
         assert_eq!(
             Depth32::store(Depth32::lane_from_q32(1 << 32) as u64),
             u32::MAX - 511
