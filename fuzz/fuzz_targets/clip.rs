@@ -45,9 +45,10 @@ fuzz_target!(|inp: Input| {
         poly.len()
     );
     if planes & violated == 0 {
+        let back: Vec<_> = poly.iter().map(|v| v.input()).collect();
         assert_eq!(
-            &poly[..],
-            &tri[..],
+            back,
+            tri.map(Some).to_vec(),
             "a triangle inside every requested plane is unchanged"
         );
     }
@@ -73,7 +74,7 @@ fuzz_target!(|inp: Input| {
             assert!(x >= *vals.iter().min().unwrap() && x <= *vals.iter().max().unwrap());
         }
         if inp.pipeline_planes {
-            let s = vp.project(out);
+            let s = vp.project_clipped(out);
             assert!(
                 s.x.unsigned_abs() < 1 << 23 && s.y.unsigned_abs() < 1 << 23,
                 "{p:?} -> {s:?}"

@@ -55,9 +55,10 @@ pub fn clip_vertex(p: [i32; 4], a: [i32; 3]) -> ClipVertex<3> {
 }
 
 /// Signed distances (inside >= 0) of a clip position from the seven clip planes.
-pub fn distances(vp: &Viewport, p: [i32; 4]) -> [(u16, i64); 7] {
+pub fn distances(vp: &Viewport, p: [i128; 4]) -> [(u16, i128); 7] {
     let (kx, ky) = vp.guard_band();
-    let (x, y, z, w) = (p[0] as i64, p[1] as i64, p[2] as i64, p[3] as i64);
+    let (kx, ky) = (kx as i128, ky as i128);
+    let [x, y, z, w] = p;
     [
         (Outcode::NEAR, z + w),
         (Outcode::W_MIN, w - 1),
@@ -72,8 +73,9 @@ pub fn distances(vp: &Viewport, p: [i32; 4]) -> [(u16, i64); 7] {
 /// How far (raw units) a clipped vertex may lie outside a plane it was *not* clipped against
 /// but all inputs satisfy: each component of a new vertex is rounded by up to half a unit, so a
 /// distance `K·w ± x` moves by up to `(K + 1)/2`, `w ± z` by up to 1 (2 with margin).
-pub fn rounding_slack(vp: &Viewport, bit: u16) -> i64 {
+pub fn rounding_slack(vp: &Viewport, bit: u16) -> i128 {
     let (kx, ky) = vp.guard_band();
+    let (kx, ky) = (kx as i128, ky as i128);
     match bit {
         Outcode::GUARD_LEFT | Outcode::GUARD_RIGHT => kx + 2,
         Outcode::GUARD_BOTTOM | Outcode::GUARD_TOP => ky + 2,

@@ -277,7 +277,7 @@ fn clipped<const N: usize, D, Src, F, C>(
     let mut xy: heapless::Vec<(i32, i32), { crate::pipeline::clip::MAX_POLYGON }> =
         heapless::Vec::new();
     for v in poly.iter() {
-        let p = cx.vp.project(v);
+        let p = cx.vp.project_clipped(v);
         let _ = xy.push((p.x, p.y));
         let _ = screen.push(p);
     }

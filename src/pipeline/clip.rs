@@ -2,27 +2,58 @@
 //!
 //! **Input:** a triangle of [`ClipVertex`]es and the set of planes some vertex is outside of
 //! ([`Outcode::MUST_CLIP`] bits). **Output:** a convex polygon of at most [`MAX_POLYGON`]
-//! vertices, every one inside all requested planes, or an empty polygon.
+//! [`ClippedVertex`]es, every one inside all requested planes, or an empty polygon. An input
+//! vertex that survives is passed on unchanged; a new vertex is kept in wide homogeneous
+//! coordinates (below) and projected by [`Viewport::project_clipped`].
 //!
-//! Planes, each as a signed distance that is `>= 0` inside (all in `i64`: `|K·w| < 2^45`):
-//! near `z + w`, far `w - z`, eye `w - 2^-16`, and the guard band `K_x·w ± x`, `K_y·w ± y`
-//! (see [`crate::pipeline::viewport`]). The view-volume side planes `±x <= w`, `±y <= w` are only used
+//! Planes, each as a signed distance that is `>= 0` inside, in this order: eye `w - 2^-16`,
+//! near `z + w`, far `w - z`, and the guard band `K_x·w ± x`, `K_y·w ± y` (see
+//! [`crate::pipeline::viewport`]). The view-volume side planes `±x <= w`, `±y <= w` are only used
 //! for trivial rejection: inside the guard band the rasterizer's scissor does their job
 //! exactly, without creating new vertices.
 //!
-//! **Watertightness.** A new vertex on edge `(a, b)` is always computed from the inside end
-//! `a` towards the outside end `b`: `a + (b - a)·d_a / (d_a - d_b)`, exactly in `i128`
-//! (`|b - a| < 2^32`, `d_a < 2^46`). Two triangles sharing an edge therefore create
-//! bit-identical vertices on it, and an edge that is inside a plane is never touched by it.
+//! **The eye plane first.** Every plane but the eye plane is homogeneous (`d(λp) = λ·d(p)`),
+//! so for them a vertex may be stored at any positive scale. The eye plane `w >= 2^-16` is
+//! not: it is applied first, to the input vertices, whose scale is the true one, and every
+//! later vertex is a positive combination of vertices with `w >= 2^-16`, so it satisfies the
+//! eye plane exactly whatever its stored scale.
 //!
-//! **Precision.** Homogeneous coordinates are scale-invariant, so the exact new position is
-//! scaled by `2^k` (`k <= 30`) until its largest component has 30 significant bits, then each
-//! component is rounded: the projected point moves by a relative `2^-30`, not by up to `1/w`
-//! (without the scaling, a cut at `w ≈ 1` raw unit could move a vertex by hundreds of pixels and
-//! fold the polygon). Varyings use the parameter `d_a / (d_a - d_b)` along the stored edge.
-//! Rounding can leave a vertex one unit outside a plane; after the last plane every output
-//! vertex is moved onto every requested plane it is outside of (`z = max(z, -w)` and so on), so
-//! the output is inside all of them.
+//! **Wide vertices, bit budget.** A new vertex on edge `(a, b)` is computed from the inside
+//! end `a` towards the outside end `b` as the exact homogeneous point
+//! `P = a·(d_a - d_b) + (b - a)·d_a`, then scaled by a power of two (exact when the scale
+//! grows, rounded half up when it shrinks) so that its largest component has exactly 79
+//! significant bits; the stored components are `i128` below `2^80` (input vertices: `i32`).
+//! Distances are then below `2^95` (`K <= 2^14`) and the products below `2^80·2^96 +
+//! 2^81·2^95 < 2^178`, computed exactly in a 256-bit integer. There is no division: a
+//! homogeneous point needs no denominator.
+//!
+//! **Varyings.** A stored vertex is `λ` times its true point; `λ` (1 for an input vertex) is
+//! carried along as a fifth lane, combined like the position and scaled with it (`λ <= w`, as
+//! every point has `w >= 2^-16`, so it never sets the scale). The varyings of a new vertex are
+//! interpolated at the parameter of the true point along the true edge,
+//! `t = λ_b·d_a / (λ_a·(d_a - d_b) + λ_b·d_a)` (both terms exact in 256 bits, then shortened to
+//! 63 bits: relative error below `2^-62`; `λ` itself is rounded to a relative `2^-48` at worst,
+//! as a true component is below `2^31`): within one raw unit of the exact varying.
+//!
+//! **Exactness argument.** A vertex cut from two input vertices needs at most
+//! `2^31·2^47 + 2^32·2^46 < 2^79` (79 bits), so it is stored *exactly*: every vertex on an input
+//! edge, and every vertex of a triangle that crosses one plane, is the exact clipped vertex,
+//! and [`Viewport::project_clipped`] snaps it exactly (correctly rounded, half up). A vertex
+//! built on another new vertex (two or more planes cut the same edge chain) is rounded to a
+//! relative `2^-79` of its largest component; after the last plane `|x|, |y| <= K·w` and
+//! `|z| <= w`, and its inside end (an exact first cut or an input vertex) has all bits of its
+//! `w`, so the rounding moves the projection by far less than `2^-10` sub-pixel units: the
+//! snapped vertex is within `1/2 + 2^-10` units of the exact projection and is the correctly
+//! rounded one except next to a tie (tested against exact rational arithmetic in
+//! `tests/suite/pipeline/clip_exact.rs`, where the worst distance is reported).
+//!
+//! **Watertightness.** The cuts on an edge depend only on the edge's two end points and the
+//! planes in order (a plane cuts an edge only when an end point is outside it, so both
+//! triangles sharing the edge request it), and a new vertex is always computed from the inside
+//! end. Two triangles sharing an edge therefore create bit-identical vertices on it, and an
+//! edge that is inside a plane is never touched by it. Rounding can leave a new vertex just
+//! outside a plane; after the last plane every output vertex is moved onto every requested
+//! plane it is outside of (`z = max(z, -w)` and so on), so the output is inside all of them.
 //! A vertex exactly on a plane (`d = 0`) counts as inside and creates no new vertex.
 
 use crate::math::Scalar;
@@ -34,28 +65,182 @@ use heapless::Vec;
 /// Largest polygon the clipper can produce: a triangle cut by the seven clip planes.
 pub const MAX_POLYGON: usize = 3 + 7;
 
+/// Significant bits of the largest component of a new vertex.
+const WIDE_BITS: u32 = 79;
+
+/// A signed 256-bit integer `hi·2^128 + lo` (two's complement), for the products of
+/// [`intersect`].
+#[derive(Clone, Copy)]
+struct I256 {
+    hi: u128,
+    lo: u128,
+}
+
+impl I256 {
+    /// `a·b` exactly.
+    fn mul(a: i128, b: i128) -> I256 {
+        let (ua, ub) = (a.unsigned_abs(), b.unsigned_abs());
+        let (a1, a0) = (ua >> 64, ua & u64::MAX as u128);
+        let (b1, b0) = (ub >> 64, ub & u64::MAX as u128);
+        let (p00, p01, p10, p11) = (a0 * b0, a0 * b1, a1 * b0, a1 * b1);
+        let (mid, c1) = p01.overflowing_add(p10);
+        let (lo, c2) = p00.overflowing_add(mid << 64);
+        let hi = p11
+            .wrapping_add(mid >> 64)
+            .wrapping_add((c1 as u128) << 64)
+            .wrapping_add(c2 as u128);
+        let m = I256 { hi, lo };
+        if (a < 0) != (b < 0) {
+            m.neg()
+        } else {
+            m
+        }
+    }
+    fn neg(self) -> I256 {
+        let lo = (!self.lo).wrapping_add(1);
+        let hi = (!self.hi).wrapping_add((lo == 0) as u128);
+        I256 { hi, lo }
+    }
+    fn add(self, o: I256) -> I256 {
+        let (lo, c) = self.lo.overflowing_add(o.lo);
+        I256 {
+            hi: self.hi.wrapping_add(o.hi).wrapping_add(c as u128),
+            lo,
+        }
+    }
+    fn is_neg(self) -> bool {
+        self.hi >> 127 == 1
+    }
+    /// Sign and magnitude.
+    fn abs(self) -> (bool, I256) {
+        if self.is_neg() {
+            (true, self.neg())
+        } else {
+            (false, self)
+        }
+    }
+    /// Significant bits of a magnitude.
+    fn bits(self) -> u32 {
+        if self.hi != 0 {
+            256 - self.hi.leading_zeros()
+        } else {
+            128 - self.lo.leading_zeros()
+        }
+    }
+    /// A magnitude shifted right by `sh < 256`, truncated.
+    fn shr(self, sh: u32) -> I256 {
+        match sh {
+            0 => self,
+            1..=127 => I256 {
+                hi: self.hi >> sh,
+                lo: (self.lo >> sh) | (self.hi << (128 - sh)),
+            },
+            _ => I256 {
+                hi: 0,
+                lo: self.hi >> (sh - 128),
+            },
+        }
+    }
+    /// A magnitude shifted right by `1 <= sh < 256`, rounded half up.
+    fn shr_round(self, sh: u32) -> u128 {
+        let half = if sh - 1 >= 128 {
+            I256 {
+                hi: 1 << (sh - 1 - 128),
+                lo: 0,
+            }
+        } else {
+            I256 {
+                hi: 0,
+                lo: 1 << (sh - 1),
+            }
+        };
+        let v = self.add(half);
+        if sh >= 128 {
+            v.hi >> (sh - 128)
+        } else {
+            (v.lo >> sh) | (v.hi << (128 - sh))
+        }
+    }
+}
+
+/// A vertex of a clipped polygon: an input vertex unchanged, or a new vertex on a clip plane
+/// in homogeneous coordinates at some positive scale (module docs: components below `2^80`).
+///
+/// ```
+/// use fixel::math::Vec4;
+/// use fixel::pipeline::clip::clip_triangle;
+/// use fixel::pipeline::viewport::{Outcode, SubPixelBits, Viewport};
+/// use fixel::pipeline::ClipVertex;
+/// let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
+/// let v = |x: f32, z: f32| ClipVertex::<0> { position: Vec4::from_f32(x, 0.0, z, 1.0).unwrap(), varyings: [] };
+/// let poly = clip_triangle(&vp, [v(-0.5, 0.0), v(0.5, 0.0), v(0.0, -3.0)], Outcode::NEAR);
+/// assert!(poly[0].input().is_some());
+/// let [x, _, z, w] = poly[2].position_bits();
+/// assert!(poly[2].input().is_none() && z == -w && 3 * x == w); // x/w = 1/3 on z = -w
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClippedVertex<const N: usize> {
+    position: [i128; 4],
+    /// The stored scale `λ`: `position = λ·p` for the true point `p` (1 for an input vertex,
+    /// up to rounding for a new one). `λ <= w` because every point has `w >= 2^-16`.
+    scale: i128,
+    input: bool,
+    /// The varyings, interpolated along the clipped edges.
+    pub varyings: [Scalar; N],
+}
+
+impl<const N: usize> ClippedVertex<N> {
+    fn from_input(v: &ClipVertex<N>) -> Self {
+        let p = v.position_bits();
+        ClippedVertex {
+            position: [p[0] as i128, p[1] as i128, p[2] as i128, p[3] as i128],
+            scale: 1,
+            input: true,
+            varyings: v.varyings,
+        }
+    }
+
+    /// The homogeneous position `[x, y, z, w]`: raw Q16.16 for an input vertex, any positive
+    /// multiple of the exact point (up to rounding) for a new one.
+    pub fn position_bits(&self) -> [i128; 4] {
+        self.position
+    }
+
+    /// The input vertex this is, unchanged (`None` for a vertex the clipper created).
+    pub fn input(&self) -> Option<ClipVertex<N>> {
+        if !self.input {
+            return None;
+        }
+        let p = self.position.map(|c| c as i32);
+        Some(ClipVertex {
+            position: crate::math::Vec4::from_bits(p[0], p[1], p[2], p[3]),
+            varyings: self.varyings,
+        })
+    }
+}
+
 /// A clipped polygon: at most [`MAX_POLYGON`] vertices in order, or none. It reads as a
-/// slice of [`ClipVertex`]es (`len`, `iter`, indexing).
+/// slice of [`ClippedVertex`]es (`len`, `iter`, indexing).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Polygon<const N: usize>(Vec<ClipVertex<N>, MAX_POLYGON>);
+pub struct Polygon<const N: usize>(Vec<ClippedVertex<N>, MAX_POLYGON>);
 
 impl<const N: usize> Polygon<N> {
     /// The vertices.
-    pub fn as_slice(&self) -> &[ClipVertex<N>] {
+    pub fn as_slice(&self) -> &[ClippedVertex<N>] {
         &self.0
     }
 }
 
 impl<const N: usize> core::ops::Deref for Polygon<N> {
-    type Target = [ClipVertex<N>];
-    fn deref(&self) -> &[ClipVertex<N>] {
+    type Target = [ClippedVertex<N>];
+    fn deref(&self) -> &[ClippedVertex<N>] {
         &self.0
     }
 }
 
 impl<'p, const N: usize> IntoIterator for &'p Polygon<N> {
-    type Item = &'p ClipVertex<N>;
-    type IntoIter = core::slice::Iter<'p, ClipVertex<N>>;
+    type Item = &'p ClippedVertex<N>;
+    type IntoIter = core::slice::Iter<'p, ClippedVertex<N>>;
     fn into_iter(self) -> Self::IntoIter {
         self.0.iter()
     }
@@ -90,8 +275,8 @@ impl<'t> IntoIterator for &'t Triangulation {
 
 #[derive(Clone, Copy)]
 enum Plane {
-    Near,
     WMin,
+    Near,
     Far,
     Left,
     Right,
@@ -100,8 +285,8 @@ enum Plane {
 }
 
 const PLANES: [(u16, Plane); 7] = [
-    (Outcode::NEAR, Plane::Near),
     (Outcode::W_MIN, Plane::WMin),
+    (Outcode::NEAR, Plane::Near),
     (Outcode::FAR, Plane::Far),
     (Outcode::GUARD_LEFT, Plane::Left),
     (Outcode::GUARD_RIGHT, Plane::Right),
@@ -110,12 +295,14 @@ const PLANES: [(u16, Plane); 7] = [
 ];
 
 impl Plane {
+    /// Components below `2^80`, `K <= 2^14`: every distance is below `2^95`.
     #[inline]
-    fn distance(self, p: &[i32; 4], kx: i64, ky: i64) -> i64 {
-        let (x, y, z, w) = (p[0] as i64, p[1] as i64, p[2] as i64, p[3] as i64);
+    fn distance(self, p: &[i128; 4], kx: i128, ky: i128) -> i128 {
+        let [x, y, z, w] = *p;
         match self {
+            // Applied first, to input vertices only (module docs).
+            Plane::WMin => w - W_MIN as i128,
             Plane::Near => z + w,
-            Plane::WMin => w - W_MIN as i64,
             Plane::Far => w - z,
             Plane::Left => kx * w + x,
             Plane::Right => kx * w - x,
@@ -124,73 +311,100 @@ impl Plane {
         }
     }
 
-    /// Moves a vertex that rounding left just outside back onto the plane.
-    fn clamp(self, p: &mut [i32; 4], kx: i64, ky: i64) {
-        let w = p[3] as i64;
-        let sat = |v: i64| v.clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+    /// Moves a vertex that rounding left just outside back onto the plane; `true` when it
+    /// moved.
+    fn clamp(self, p: &mut [i128; 4], kx: i128, ky: i128) -> bool {
+        let w = p[3];
+        let old = *p;
         match self {
-            Plane::Near => p[2] = p[2].max(sat(-w)),
-            Plane::WMin => p[3] = p[3].max(W_MIN),
-            Plane::Far => p[2] = p[2].min(p[3]),
-            Plane::Left => p[0] = p[0].max(sat(-kx * w)),
-            Plane::Right => p[0] = p[0].min(sat(kx * w)),
-            Plane::Bottom => p[1] = p[1].max(sat(-ky * w)),
-            Plane::Top => p[1] = p[1].min(sat(ky * w)),
+            Plane::WMin => p[3] = p[3].max(W_MIN as i128),
+            Plane::Near => p[2] = p[2].max(-w),
+            Plane::Far => p[2] = p[2].min(w),
+            Plane::Left => p[0] = p[0].max(-kx * w),
+            Plane::Right => p[0] = p[0].min(kx * w),
+            Plane::Bottom => p[1] = p[1].max(-ky * w),
+            Plane::Top => p[1] = p[1].min(ky * w),
         }
+        *p != old
     }
 }
 
+/// `a + (b - a)·num/den` rounded to nearest, for `0 <= num <= den`, `den > 0`.
 #[inline]
-fn lerp(a: i32, b: i32, num: i128, den: i128) -> i32 {
-    // |b - a| < 2^32 and 0 <= num < den < 2^47: the product fits easily; the result lies
-    // between a and b, so it fits i32.
+fn lerp(a: i32, b: i32, num: I256, den: I256) -> i32 {
+    // Both shortened to 63 bits by the same shift (relative error of the parameter below
+    // 2^-62). Then |b - a| < 2^32 and 0 <= num <= den < 2^63: the products fit i128; the
+    // result lies between a and b, so it fits i32.
+    let sh = den.bits().saturating_sub(63);
+    let (num, den) = (num.shr(sh).lo as i128, den.shr(sh).lo as i128);
+    if den == 0 {
+        return a;
+    }
     let d = (b as i128 - a as i128) * num;
     let q = (2 * d + den).div_euclid(2 * den);
     (a as i128 + q) as i32
 }
 
+/// `p` (position and scale) scaled by a power of two so that its largest component has
+/// [`WIDE_BITS`] significant bits (magnitudes rounded half up when the scale shrinks).
+#[inline]
+fn normalize(p: [I256; 5]) -> [i128; 5] {
+    let parts = p.map(I256::abs);
+    let bits = parts.iter().map(|(_, m)| m.bits()).max().unwrap_or(0);
+    if bits == 0 {
+        return [0; 5];
+    }
+    let mut out = [0i128; 5];
+    for (o, (neg, m)) in out.iter_mut().zip(parts) {
+        let mag = if bits > WIDE_BITS {
+            m.shr_round(bits - WIDE_BITS)
+        } else {
+            m.lo << (WIDE_BITS - bits)
+        } as i128;
+        *o = if neg { -mag } else { mag };
+    }
+    out
+}
+
 fn intersect<const N: usize>(
-    a: &ClipVertex<N>,
-    b: &ClipVertex<N>,
-    da: i64,
-    db: i64,
+    a: &ClippedVertex<N>,
+    b: &ClippedVertex<N>,
+    da: i128,
+    db: i128,
     plane: Plane,
-    kx: i64,
-    ky: i64,
-) -> ClipVertex<N> {
-    let (num, den) = (da as i128, (da - db) as i128);
-    let pa = a.position_bits();
-    let pb = b.position_bits();
-    // Exact position numerators: p_i = P_i / den with P_i = a_i·den + (b_i - a_i)·num
-    // (|a_i·den| < 2^31·2^47, |(b_i - a_i)·num| < 2^32·2^46: |P_i| < 2^79).
-    let mut exact = [0i128; 4];
-    for i in 0..4 {
-        exact[i] = pa[i] as i128 * den + (pb[i] as i128 - pa[i] as i128) * num;
+    kx: i128,
+    ky: i128,
+) -> ClippedVertex<N> {
+    let (num, den) = (da, da - db);
+    // The exact homogeneous point, den times a + (b - a)·num/den (module docs: below 2^178),
+    // and its scale, the same combination of the ends' scales.
+    let mut exact = [I256 { hi: 0, lo: 0 }; 5];
+    for (i, e) in exact.iter_mut().enumerate() {
+        let (pa, pb) = if i < 4 {
+            (a.position[i], b.position[i])
+        } else {
+            (a.scale, b.scale)
+        };
+        *e = I256::mul(pa, den).add(I256::mul(pb - pa, num));
     }
-    // Homogeneous coordinates are scale-invariant: scale the new vertex by 2^k so that its
-    // largest component has about 30 significant bits before rounding. Rounding each component
-    // to a raw unit then moves its projection by a relative 2^-30 instead of up to 1/w, so a
-    // vertex with a tiny w cannot fold the polygon. k = 30 - bits(max |P_i| / den) <= 30, so
-    // |P_i·2^k| < 2^(bits + 47)·2^(30 - bits) = 2^77 and the result is below 2^31.
-    let largest =
-        exact.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0) / den.unsigned_abs().max(1);
-    let bits = 128 - largest.leading_zeros();
-    let k = 30u32.saturating_sub(bits);
-    let mut p = [0i32; 4];
-    for i in 0..4 {
-        let scaled = exact[i] << k;
-        p[i] = (2 * scaled + den).div_euclid(2 * den) as i32;
-    }
+    // The varyings' parameter along the true edge: the point is
+    // (λ_a·(den - num)·a_true + λ_b·num·b_true) / λ, with λ = λ_a·(den - num) + λ_b·num.
+    let t_num = I256::mul(num, b.scale);
+    let t_den = exact[4];
+    let n = normalize(exact);
+    let mut p = [n[0], n[1], n[2], n[3]];
     plane.clamp(&mut p, kx, ky);
     let mut varyings = a.varyings;
     for (v, (va, vb)) in varyings
         .iter_mut()
         .zip(a.varyings.iter().zip(b.varyings.iter()))
     {
-        *v = Scalar::from_bits(lerp(va.to_bits(), vb.to_bits(), num, den));
+        *v = Scalar::from_bits(lerp(va.to_bits(), vb.to_bits(), t_num, t_den));
     }
-    ClipVertex {
-        position: crate::math::Vec4::from_bits(p[0], p[1], p[2], p[3]),
+    ClippedVertex {
+        position: p,
+        scale: n[4].max(1),
+        input: false,
         varyings,
     }
 }
@@ -209,7 +423,7 @@ fn intersect<const N: usize>(
 /// // One vertex in front of the near plane (z < -w): the triangle becomes a quad.
 /// let poly = clip_triangle(&vp, [v(-0.5, 0.0), v(0.5, 0.0), v(0.0, -3.0)], Outcode::NEAR);
 /// assert_eq!(poly.len(), 4);
-/// assert!(poly.iter().all(|p| p.position.z >= -p.position.w));
+/// assert!(poly.iter().all(|p| p.position_bits()[2] >= -p.position_bits()[3]));
 /// ```
 pub fn clip_triangle<const N: usize>(
     viewport: &Viewport,
@@ -217,12 +431,13 @@ pub fn clip_triangle<const N: usize>(
     planes: u16,
 ) -> Polygon<N> {
     let (kx, ky) = viewport.guard_band();
-    let mut poly: Vec<ClipVertex<N>, MAX_POLYGON> = Vec::new();
-    for v in tri {
+    let (kx, ky) = (kx as i128, ky as i128);
+    let mut poly: Vec<ClippedVertex<N>, MAX_POLYGON> = Vec::new();
+    for v in &tri {
         // Capacity is MAX_POLYGON >= 3.
-        let _ = poly.push(v);
+        let _ = poly.push(ClippedVertex::from_input(v));
     }
-    let mut next: Vec<ClipVertex<N>, MAX_POLYGON> = Vec::new();
+    let mut next: Vec<ClippedVertex<N>, MAX_POLYGON> = Vec::new();
     for (bit, plane) in PLANES {
         if planes & bit == 0 || poly.is_empty() {
             continue;
@@ -232,8 +447,8 @@ pub fn clip_triangle<const N: usize>(
         for i in 0..n {
             let a = &poly[i];
             let b = &poly[(i + 1) % n];
-            let da = plane.distance(&a.position_bits(), kx, ky);
-            let db = plane.distance(&b.position_bits(), kx, ky);
+            let da = plane.distance(&a.position, kx, ky);
+            let db = plane.distance(&b.position, kx, ky);
             if da >= 0 {
                 let _ = next.push(*a);
             }
@@ -257,13 +472,11 @@ pub fn clip_triangle<const N: usize>(
     // plane again; clamping every output vertex against every requested plane restores the
     // invariant (per vertex and deterministic, so shared edges stay bit-identical).
     for v in poly.iter_mut() {
-        let mut p = v.position_bits();
         for (bit, plane) in PLANES {
-            if planes & bit != 0 {
-                plane.clamp(&mut p, kx, ky);
+            if planes & bit != 0 && plane.clamp(&mut v.position, kx, ky) {
+                v.input = false;
             }
         }
-        v.position = crate::math::Vec4::from_bits(p[0], p[1], p[2], p[3]);
     }
     Polygon(poly)
 }
@@ -278,10 +491,10 @@ pub fn clip_triangle<const N: usize>(
 ///
 /// `xy` are the snapped vertices (`|x|, |y| < 2^23`: every cross product is below `2^48` and
 /// the doubled area of ten vertices below `2^52`, in `i64`). Returns index triples, each with
-/// the polygon's orientation or zero area. A polygon that snapping made self-intersecting (a
-/// vertex moved across a nearly collinear edge, which takes vertices within a sub-pixel unit of
-/// another edge) has no exact answer; when no ear is left the rest falls back to the fan, whose
-/// pieces can then overlap by less than one sub-pixel unit's width.
+/// the polygon's orientation. Vertices collinear with their two neighbours are dropped first
+/// (above); a polygon of fewer than three vertices after that has zero area and no pieces. A
+/// polygon that snapping made properly self-intersecting (two non-adjacent edges crossing)
+/// has no exact answer; when no ear is left the rest falls back to the fan.
 pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
     let mut out = Vec::new();
     let n = xy.len().min(MAX_POLYGON);
@@ -299,6 +512,26 @@ pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
     }
     let sign = area.signum();
     let mut idx: Vec<u8, MAX_POLYGON> = (0..n as u8).collect();
+    // Vertices collinear with their neighbours go first: a vertex between them changes
+    // nothing, and a spike (the polygon doubling back along one line, when snapping puts three
+    // nearly collinear vertices onto one line) covers no area; its two overlapping edges would
+    // otherwise bound two pieces that overlap. Removing either keeps the signed area and the
+    // pixels on every remaining edge (the same line, the same direction).
+    while idx.len() >= 3 {
+        let m = idx.len();
+        let flat = (0..m).find(|&k| {
+            cross(
+                idx[(k + m - 1) % m] as usize,
+                idx[k] as usize,
+                idx[(k + 1) % m] as usize,
+            ) == 0
+        });
+        let Some(k) = flat else { break };
+        idx.remove(k);
+    }
+    if idx.len() < 3 {
+        return Triangulation(out);
+    }
     while idx.len() > 3 {
         let m = idx.len();
         let mut ear = None;

@@ -219,6 +219,60 @@ impl Viewport {
         Outcode(c)
     }
 
+    /// Projects a vertex of a clipped polygon ([`crate::pipeline::clip`]): an input vertex
+    /// exactly as [`Viewport::project`] does (so a vertex shared with an unclipped triangle
+    /// snaps to the same point), a new one from its wide homogeneous coordinates.
+    ///
+    /// New vertices (components below `2^80`, `w > 0`): `X = floor(((x + w)·W·2^s + w) / 2w)`,
+    /// the exact round-half-up of the projection of the stored point, with numerators below
+    /// `2^101` in `i128`; the window depth `floor((z + w)·2^32 / 2w)` is exact too. The result
+    /// is saturated to `|X|, |Y| <= 2^22` sub-pixel units, which the guard band guarantees
+    /// anyway for the planes [`Outcode::MUST_CLIP`] asks for.
+    ///
+    /// ```
+    /// use fixel::math::Vec4;
+    /// use fixel::pipeline::clip::clip_triangle;
+    /// use fixel::pipeline::viewport::{Outcode, SubPixelBits, Viewport};
+    /// use fixel::pipeline::ClipVertex;
+    /// let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
+    /// let v = |x: f32, z: f32| ClipVertex::<0> { position: Vec4::from_f32(x, 0.0, z, 1.0).unwrap(), varyings: [] };
+    /// let poly = clip_triangle(&vp, [v(-0.5, 0.0), v(0.5, 0.0), v(0.0, -3.0)], Outcode::NEAR);
+    /// let p = vp.project_clipped(&poly[2]); // x/w = 1/3 on the near plane
+    /// assert_eq!((p.x / 2, p.depth), (((4.0 / 3.0) * 32.0 * 256.0_f64).round() as i32, 0));
+    /// ```
+    pub fn project_clipped<const N: usize>(
+        &self,
+        v: &crate::pipeline::clip::ClippedVertex<N>,
+    ) -> ScreenVertex<N> {
+        if let Some(input) = v.input() {
+            return self.project(&input);
+        }
+        let [x, y, z, w] = v.position_bits();
+        let w = w.max(1);
+        let s = self.subpixel.get();
+        let (wide, high) = (
+            ((self.width as u32) << s) as i128,
+            ((self.height as u32) << s) as i128,
+        );
+        let lim = 1i128 << 22;
+        let sx = ((x + w) * wide + w).div_euclid(2 * w).clamp(-lim, lim);
+        let sy = ((w - y) * high + w).div_euclid(2 * w).clamp(-lim, lim);
+        let zc = z.clamp(-w, w);
+        let q = (((zc + w) << 32) / (2 * w)).min(u32::MAX as i128);
+        ScreenVertex {
+            x: (2 * sx) as i32,
+            y: (2 * sy) as i32,
+            depth: q as u32,
+            varyings: {
+                let mut out = [0; N];
+                for (o, l) in out.iter_mut().zip(v.varyings.iter()) {
+                    *o = l.to_bits();
+                }
+                out
+            },
+        }
+    }
+
     /// Projects a vertex whose outcode has none of [`Outcode::MUST_CLIP`] set.
     ///
     /// The caller guarantees `w >= W_MIN`, `-w <= z <= w` (up to rounding: `z` is clamped)

@@ -22,7 +22,7 @@ use fixel::math::Vec3;
 use fixel::math::{Scalar, Vec4};
 use fixel::mesh::VertexAttributes;
 use fixel::mesh::{Indices, Mesh};
-use fixel::pipeline::clip::clip_triangle;
+use fixel::pipeline::clip::{clip_triangle, ClippedVertex};
 use fixel::pipeline::viewport::{Outcode, ScreenVertex};
 use fixel::pipeline::DepthFormat;
 use fixel::pipeline::{ClipVertex, CullMode, DepthState, DepthTest, RenderState, Renderer, Stats};
@@ -191,6 +191,35 @@ pub fn project_checked<const N: usize>(scr: Screen, v: &ClipVertex<N>) -> Screen
     p
 }
 
+/// [`project_checked`] for a vertex of a clipped polygon (`Viewport::project_clipped`): the
+/// documented rounding of the stored homogeneous point (exact round-half-up for a new vertex).
+pub fn project_clipped_checked<const N: usize>(
+    scr: Screen,
+    v: &ClippedVertex<N>,
+) -> ScreenVertex<N> {
+    if let Some(input) = v.input() {
+        return project_checked(scr, &input);
+    }
+    let p = scr.viewport().project_clipped(v);
+    let [x, y, _, w] = v.position_bits();
+    let f = 1i128 << scr.s;
+    let (nx, ny, d) = ((x + w) * scr.w as i128 * f, (w - y) * scr.h as i128 * f, 2 * w);
+    let up = |n: i128| (2 * n + d).div_euclid(2 * d);
+    assert!(
+        p.x.unsigned_abs() < 1 << 23 && p.y.unsigned_abs() < 1 << 23,
+        "projected {p:?} outside the exact range"
+    );
+    assert_eq!(
+        (p.x as i128 / 2, p.y as i128 / 2),
+        (up(nx), up(ny)),
+        "{:?} projects to ({}, {})",
+        v.position_bits(),
+        p.x,
+        p.y
+    );
+    p
+}
+
 /// The pipeline's outcode rules, written from the docs: the planes a triangle is clipped
 /// against, or `None` when it is trivially rejected.
 pub fn planes_for(scr: Screen, tri: &[Clip; 3]) -> Option<u16> {
@@ -220,6 +249,22 @@ pub fn planes_for(scr: Screen, tri: &[Clip; 3]) -> Option<u16> {
         return None;
     }
     Some((c[0] | c[1] | c[2]) & Outcode::MUST_CLIP)
+}
+
+/// [`plane_distances`] of a clipped vertex's wide homogeneous position.
+pub fn plane_distances_wide(scr: Screen, p: &[i128; 4]) -> [(u16, i128); 7] {
+    let (kx, ky) = scr.guard();
+    let (kx, ky) = (kx as i128, ky as i128);
+    let [x, y, z, w] = *p;
+    [
+        (Outcode::NEAR, z + w),
+        (Outcode::W_MIN, w - 1),
+        (Outcode::FAR, w - z),
+        (Outcode::GUARD_LEFT, kx * w + x),
+        (Outcode::GUARD_RIGHT, kx * w - x),
+        (Outcode::GUARD_BOTTOM, ky * w + y),
+        (Outcode::GUARD_TOP, ky * w - y),
+    ]
 }
 
 /// Distance of a clip vertex from every clip plane (inside when `>= 0`), in raw units.
@@ -260,8 +305,8 @@ pub fn pipeline_pieces<const N: usize>(
         poly.len()
     );
     for v in &poly {
-        let b = v.position_bits().map(|c| c as i64);
-        for (bit, d) in plane_distances(scr, &b) {
+        let b = v.position_bits();
+        for (bit, d) in plane_distances_wide(scr, &b) {
             assert!(
                 planes & bit == 0 || d >= 0,
                 "clipped vertex {b:?} outside plane {bit} by {}",
@@ -269,7 +314,10 @@ pub fn pipeline_pieces<const N: usize>(
             );
         }
     }
-    let sv: Vec<ScreenVertex<N>> = poly.iter().map(|v| project_checked(scr, v)).collect();
+    let sv: Vec<ScreenVertex<N>> = poly
+        .iter()
+        .map(|v| project_clipped_checked(scr, v))
+        .collect();
     let xy: Vec<(i32, i32)> = sv.iter().map(|v| (v.x, v.y)).collect();
     fixel::pipeline::clip::triangulate(&xy)
         .iter()
@@ -292,7 +340,7 @@ pub fn snapped_polygon_is_simple(scr: Screen, tri: &[Clip; 3]) -> bool {
     let p: Vec<(i64, i64)> = poly
         .iter()
         .map(|v| {
-            let s = scr.viewport().project(v);
+            let s = scr.viewport().project_clipped(v);
             (s.x as i64, s.y as i64)
         })
         .collect();

@@ -33,8 +33,8 @@ fn regression_clipped_vertex_lies_outside_an_earlier_guard_plane() {
     let planes = planes_for(scr, &tri).unwrap();
     let poly = clip_triangle(&scr.viewport(), tri.map(|p| cv(p, [])), planes);
     for v in &poly {
-        let b = v.position_bits().map(|c| c as i64);
-        for (bit, d) in plane_distances(scr, &b) {
+        let b = v.position_bits();
+        for (bit, d) in plane_distances_wide(scr, &b) {
             assert!(
                 planes & bit == 0 || d >= 0,
                 "output vertex {b:?} is {} raw units outside plane {bit}",

@@ -318,8 +318,8 @@ fn clip_intersections_at_the_extremes_stay_between_their_endpoints() {
         let poly = clip_triangle(&scr.viewport(), tri.map(|(p, a)| cv(p, a)), planes);
         assert!(poly.is_empty() || (3..=10).contains(&poly.len()));
         for v in &poly {
-            let b = v.position_bits().map(|c| c as i64);
-            for (bit, d) in plane_distances(scr, &b) {
+            let b = v.position_bits();
+            for (bit, d) in plane_distances_wide(scr, &b) {
                 assert!(d >= 0, "{b:?} outside plane {bit}: {tri:?}");
             }
             for lane in 0..2 {
