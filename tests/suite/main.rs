@@ -28,6 +28,7 @@ mod golden;
 mod layers;
 
 mod pipeline {
+    mod clip_exact;
     mod clip_regressions;
     mod clip_space;
     mod clipping;

@@ -23,6 +23,7 @@
 //! projects onto exactly the same lines.
 #![allow(dead_code)]
 
+pub mod exact;
 pub mod hard;
 
 use embedded_graphics_core::geometry::Size;
