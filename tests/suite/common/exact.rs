@@ -255,10 +255,19 @@ struct BVert {
 fn meet(l: Line, m: Line) -> BVert {
     // α = (b_l c_m - b_m c_l) / D, β = (c_l a_m - c_m a_l) / D, D = a_l b_m - a_m b_l
     // (|coefficients| < 2^48: every product below 2^97).
-    let d = Big::from_i128(l.a).mul_i(m.b).sub(&Big::from_i128(m.a).mul_i(l.b));
-    let na = Big::from_i128(l.b).mul_i(m.c).sub(&Big::from_i128(m.b).mul_i(l.c));
-    let nb = Big::from_i128(l.c).mul_i(m.a).sub(&Big::from_i128(m.c).mul_i(l.a));
-    assert!(!d.is_zero(), "parallel constraint lines cross a polygon edge");
+    let d = Big::from_i128(l.a)
+        .mul_i(m.b)
+        .sub(&Big::from_i128(m.a).mul_i(l.b));
+    let na = Big::from_i128(l.b)
+        .mul_i(m.c)
+        .sub(&Big::from_i128(m.b).mul_i(l.c));
+    let nb = Big::from_i128(l.c)
+        .mul_i(m.a)
+        .sub(&Big::from_i128(m.c).mul_i(l.a));
+    assert!(
+        !d.is_zero(),
+        "parallel constraint lines cross a polygon edge"
+    );
     let ng = d.sub(&na).sub(&nb);
     let mut b = [na, nb, ng];
     if d.signum() < 0 {
@@ -270,10 +279,7 @@ fn meet(l: Line, m: Line) -> BVert {
 fn eval(l: Line, v: &BVert) -> Big {
     // a·α + b·β + c·(α + β + γ) in the homogeneous coordinates.
     let s = v.b[0].add(&v.b[1]).add(&v.b[2]);
-    v.b[0]
-        .mul_i(l.a)
-        .add(&v.b[1].mul_i(l.b))
-        .add(&s.mul_i(l.c))
+    v.b[0].mul_i(l.a).add(&v.b[1].mul_i(l.b)).add(&s.mul_i(l.c))
 }
 
 /// One snapped vertex of the exact clipped polygon.

@@ -203,7 +203,11 @@ pub fn project_clipped_checked<const N: usize>(
     let p = scr.viewport().project_clipped(v);
     let [x, y, _, w] = v.position_bits();
     let f = 1i128 << scr.s;
-    let (nx, ny, d) = ((x + w) * scr.w as i128 * f, (w - y) * scr.h as i128 * f, 2 * w);
+    let (nx, ny, d) = (
+        (x + w) * scr.w as i128 * f,
+        (w - y) * scr.h as i128 * f,
+        2 * w,
+    );
     let up = |n: i128| (2 * n + d).div_euclid(2 * d);
     assert!(
         p.x.unsigned_abs() < 1 << 23 && p.y.unsigned_abs() < 1 << 23,

@@ -41,7 +41,10 @@ pub fn assert_exact(scr: Screen, tri: [Clip; 3], what: &str) -> Vec<(u32, u32)> 
         .filter(|&k| wind[k] > 0)
         .map(|k| (k as u32 % scr.w, k as u32 / scr.w))
         .collect();
-    assert_eq!(drawn, want, "{what}: drawn pixels differ from the exact reference");
+    assert_eq!(
+        drawn, want,
+        "{what}: drawn pixels differ from the exact reference"
+    );
     assert_eq!(
         f.stats.fragments_passed,
         drawn.len() as u32,
@@ -70,9 +73,16 @@ fn eye_plane_is_applied_to_the_true_scale() {
     let tri = [[0, 0, 7, 1], [-1, 0, -2, 1], [12, 10, 24, -8]];
     assert_eq!(assert_exact(scr, tri, "zero-area visible part"), vec![]);
     let scr = Screen::new(8, 15, 5);
-    let tri = [[1, -18, 5, 19], [-1, -1, 1, 0], [58837, 40550, -172341, 57447]];
+    let tri = [
+        [1, -18, 5, 19],
+        [-1, -1, 1, 0],
+        [58837, 40550, -172341, 57447],
+    ];
     let drawn = assert_exact(scr, tri, "eye plane after the near plane");
-    assert!(!drawn.contains(&(2, 14)), "pixel (2, 14) is outside the visible part");
+    assert!(
+        !drawn.contains(&(2, 14)),
+        "pixel (2, 14) is outside the visible part"
+    );
 }
 
 /// A vertex the near plane creates with `w` tiny next to `x` keeps all of `w`'s bits (wide

@@ -320,10 +320,7 @@ fn near_plane_intersections_exactly_on_w_zero() {
         [h, -h, h, ONE],
     );
     let near = clip_triangle(&scr.viewport(), [a, b, c].map(|p| cv(p, [])), Outcode::NEAR);
-    let at_infinity: Vec<_> = near
-        .iter()
-        .filter(|v| v.position_bits()[3] == 0)
-        .collect();
+    let at_infinity: Vec<_> = near.iter().filter(|v| v.position_bits()[3] == 0).collect();
     assert_eq!(
         at_infinity.len(),
         2,
