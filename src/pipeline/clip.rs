@@ -143,7 +143,7 @@ impl I256 {
     }
     /// A magnitude shifted right by `1 <= sh < 256`, rounded half up.
     fn shr_round(self, sh: u32) -> u128 {
-        let half = if sh - 1 >= 128 {
+        let half = if sh > 128 {
             I256 {
                 hi: 1 << (sh - 1 - 128),
                 lo: 0,

@@ -61,8 +61,8 @@ fn add_mag(a: &[u32], b: &[u32]) -> Vec<u32> {
 fn sub_mag(a: &[u32], b: &[u32]) -> Vec<u32> {
     let mut out = Vec::with_capacity(a.len());
     let mut borrow = 0i64;
-    for k in 0..a.len() {
-        let mut d = a[k] as i64 - *b.get(k).unwrap_or(&0) as i64 - borrow;
+    for (k, &ak) in a.iter().enumerate() {
+        let mut d = ak as i64 - *b.get(k).unwrap_or(&0) as i64 - borrow;
         borrow = 0;
         if d < 0 {
             d += 1 << 32;
@@ -294,12 +294,15 @@ pub struct ExactVertex {
     pub tie: f64,
 }
 
+/// A clip plane's signed distance (inside `>= 0`) of a point, given `K_x` and `K_y`.
+type PlaneFn = fn(&[i128; 4], i128, i128) -> i128;
+
 /// The exact clipped polygon of `tri` (raw Q16.16 clip coordinates), snapped.
 pub fn exact_polygon(scr: Screen, tri: [Clip; 3]) -> Vec<ExactVertex> {
     let (kx, ky) = scr.guard();
     let t = tri.map(|v| v.map(|c| c as i128));
     let (kx, ky) = (kx as i128, ky as i128);
-    let planes: [fn(&[i128; 4], i128, i128) -> i128; 7] = [
+    let planes: [PlaneFn; 7] = [
         |p, _, _| p[3] - 1,
         |p, _, _| p[2] + p[3],
         |p, _, _| p[3] - p[2],
