@@ -1,12 +1,14 @@
 //! `fixel`: the host simulator. Renders a scene file (TOML, see `examples/scenes/README.md`)
 //! to PNG with the library's fixed-point renderer, exactly as a microcontroller would render
-//! it, and prints the render plan and the RAM it needs.
+//! it, prints the render plan and the RAM it needs, and writes the scene as a Rust module for a
+//! `no_std` firmware crate (`export`, docs/simulator.md).
 //!
 //! ```text
 //! fixel render scene.toml -o out.png [--size 320x240] [--tile 320x16] [--format rgb565]
 //!              [--frames 0..200] [--apng anim.png] [--debug depth,overdraw,tiles] [--plan]
 //!              [--eye X,Y,Z] [--target X,Y,Z] [--orbit DEGREES]
 //! fixel plan scene.toml [settings]
+//! fixel export scene.toml [-o module.rs] [--frame N] [settings]
 //! ```
 //!
 //! Exit codes: 0 success, 1 render failure, 2 usage, 3 scene file, 4 asset (OBJ, PNG),
@@ -17,6 +19,7 @@
 mod build;
 mod debug;
 mod error;
+mod export;
 mod load;
 mod progress;
 mod run;
@@ -27,8 +30,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// The fixel host simulator: renders scene files (TOML; reference in examples/scenes/README.md)
-/// to PNG with the fixed-point tile renderer, bit for bit as a microcontroller would, and
-/// prints the render plan and the RAM it needs there.
+/// to PNG with the fixed-point tile renderer, bit for bit as a microcontroller would, prints
+/// the render plan and the RAM it needs there, and writes a scene as a Rust module for firmware.
 #[derive(Debug, Parser)]
 #[command(name = "fixel", version)]
 struct Cli {
@@ -44,6 +47,10 @@ enum Command {
     /// Print the render plan (passes, varyings, buffers, RAM on a microcontroller) without
     /// rendering.
     Plan(PlanArgs),
+    /// Write the scene as a Rust module for a no_std firmware crate: its meshes, textures and
+    /// cube maps as static data, the Scene, a Profile of exactly the features its plan uses
+    /// (for fixel::scene::render_with) and the buffer sizes of the plan (docs/simulator.md).
+    Export(export::ExportArgs),
 }
 
 /// `fixel render`.
@@ -104,6 +111,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => run::render(&args),
         Command::Plan(args) => run::plan(&args.scene, &args.settings),
+        Command::Export(args) => {
+            let words: Vec<String> = std::env::args().skip(1).collect();
+            export::export(&args, &export::command_line(&words))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

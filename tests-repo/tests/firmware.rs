@@ -2,25 +2,37 @@
 //!
 //! For each image (`firmware/m4`: S2 on a Cortex-M4F on QEMU `mps2-an386`; `firmware/m0`: S2 on
 //! a Cortex-M0 on QEMU `microbit`; `firmware/s4`: the seven S4 variants through the scene layer
-//! on the Cortex-M4F, in 64 KB of RAM) this test builds the image in release (`cargo build
-//! --release -p fixel-fw-… --target …` in `firmware/`), runs it under `qemu-system-arm` with
-//! semihosting and a timeout, and compares every frame file it wrote
-//! (`target/fw-out/<image>-<variant>-<frame>.raw`, the little-endian Rgb565 bytes of every
+//! on the Cortex-M4F, in 64 KB of RAM) this test builds the image in release (`qemu::build`: one
+//! `cargo build --release -p … --target …` in `firmware/` for all the images of a target), runs
+//! it under `qemu-system-arm` with semihosting and a timeout, and compares every frame file it
+//! wrote (`target/fw-out/<image>-<variant>-<frame>.raw`, the little-endian Rgb565 bytes of every
 //! flushed tile in flush order) byte for byte with the host's rendering of the same frame:
 //! [`render_s2_frame`] into a target that records the same bytes, or
 //! `fixel::host::render_scene_rgb565` for S4. It also checks the FNV-1a 64 hash and the
 //! shaded-pixel count the firmware printed.
 //!
+//! `firmware/export` (a scene module written by `fixel export`, on the Cortex-M4F) is checked
+//! against the simulator instead, through two committed files and three tests:
+//!
+//! 1. `cli/tests/export/mod.rs`: `fixel export cli/tests/cli_data/export.toml` writes the
+//!    committed module `firmware/export/src/exported.rs` byte for byte;
+//! 2. the same file: `fixel render cli/tests/cli_data/export.toml` writes the committed
+//!    `firmware/export/expected.png` byte for byte;
+//! 3. here ([`exported_scene_on_the_m4_is_the_simulators_png`]): the image, built with the
+//!    committed module, writes under QEMU a frame of 8-bit RGB rows equal byte for byte to that
+//!    PNG's pixels.
+//!
+//! So the exported module of the scene renders on the target exactly what the simulator renders
+//! for it, and the image shares the Cortex-M4F build of the other images.
+//!
 //! Missing tools are a failure, never a skip: the message says how to install them.
-//! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run.
+//! `FIXEL_QEMU_TIMEOUT` (seconds, default 600) bounds each QEMU run. The build and QEMU helpers
+//! are in `qemu.rs`.
 
 use std::collections::BTreeMap;
-use std::ffi::OsString;
-use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+
+use crate::qemu;
 
 use embedded_graphics_core::draw_target::DrawTarget;
 use embedded_graphics_core::geometry::{OriginDimensions, Size};
@@ -62,6 +74,10 @@ const M4: Image = Image {
             HostFrame::S2(SphereShading::GouraudEvery16),
         ),
         ("gouraud-exact", HostFrame::S2(SphereShading::GouraudExact)),
+        (
+            "gouraud-adaptive",
+            HostFrame::S2(SphereShading::GouraudAdaptive),
+        ),
     ],
 };
 
@@ -90,7 +106,10 @@ const M0: Image = Image {
     package: "fixel-fw-m0",
     target: "thumbv6m-none-eabi",
     machine: "microbit",
-    variants: &[("flat", HostFrame::S2(SphereShading::Flat))],
+    variants: &[
+        ("flat", HostFrame::S2(SphereShading::Flat)),
+        ("gouraud", HostFrame::S2(SphereShading::Gouraud)),
+    ],
 };
 
 #[test]
@@ -108,16 +127,62 @@ fn s4_frames_on_the_m4_are_bit_identical_to_host() {
     check_image(&S4);
 }
 
-fn check_image(image: &Image) {
-    preflight(image);
-    let elf = build(image);
+/// The committed simulator rendering of `cli/tests/cli_data/export.toml` (see the module docs).
+const EXPORT_EXPECTED: &str = "export/expected.png";
+
+#[test]
+fn exported_scene_on_the_m4_is_the_simulators_png() {
+    let (package, machine, target) = ("fixel-fw-export", "mps2-an386", "thumbv7em-none-eabihf");
+    qemu::preflight(machine, target);
+    let elf = qemu::build(package, target);
+    let (workdir, out_dir) = workdir(package);
+    let stdout = qemu::run("export", machine, &elf, &workdir);
+    let frame = out_dir.join("export-scene-0000.raw");
+    let firmware = std::fs::read(&frame)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}\n{stdout}", frame.display()));
+    let png = qemu::firmware_dir().join(EXPORT_EXPECTED);
+    let (w, h, expected) = fixel::host::read_png(&png)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", png.display()));
+    assert_eq!(
+        firmware.len(),
+        (w * h * 3) as usize,
+        "the firmware frame is not {w}x{h} RGB, the size of firmware/{EXPORT_EXPECTED}\n{stdout}"
+    );
+    let differing = (0..(w * h) as usize)
+        .filter(|&i| firmware[3 * i..3 * i + 3] != expected[3 * i..3 * i + 3])
+        .collect::<Vec<_>>();
+    if let Some(&first) = differing.first() {
+        panic!(
+            "{} of {} pixels of {} differ from firmware/{EXPORT_EXPECTED}, the first at x {}, \
+             y {}: firmware {:?}, simulator {:?}\n{stdout}",
+            differing.len(),
+            w * h,
+            frame.display(),
+            first % w as usize,
+            first / w as usize,
+            &firmware[3 * first..3 * first + 3],
+            &expected[3 * first..3 * first + 3]
+        );
+    }
+}
+
+/// The directory QEMU runs `package` in (semihosting's relative paths start there) and its
+/// empty `target/fw-out`, where the image writes its frames.
+fn workdir(package: &str) -> (PathBuf, PathBuf) {
     let workdir = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("firmware_qemu")
-        .join(image.package);
+        .join(package);
     let out_dir = workdir.join("target/fw-out");
     let _ = std::fs::remove_dir_all(&out_dir);
     std::fs::create_dir_all(&out_dir).unwrap();
-    let stdout = run_qemu(image, &elf, &workdir);
+    (workdir, out_dir)
+}
+
+fn check_image(image: &Image) {
+    qemu::preflight(image.machine, image.target);
+    let elf = qemu::build(image.package, image.target);
+    let (workdir, out_dir) = workdir(image.package);
+    let stdout = qemu::run(image.name, image.machine, &elf, &workdir);
     let reports = parse_frames(&stdout);
 
     let mut failures = Vec::new();
@@ -172,201 +237,6 @@ fn check_image(image: &Image) {
         image.name,
         failures.join("\n")
     );
-}
-
-// ---- tools ----
-
-/// The firmware workspace, `firmware/` at the root of the repository (this package is `tests-repo/`).
-fn firmware_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware")
-}
-
-fn cargo() -> OsString {
-    std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into())
-}
-
-/// Fails (with install instructions) when QEMU, its machine or the Rust target is missing.
-fn preflight(image: &Image) {
-    let install_qemu =
-        "install QEMU 7 or newer: `apt-get install -y qemu-system-arm` (Debian/Ubuntu), \
-                        `dnf install qemu-system-arm` (Fedora) or `brew install qemu` (macOS)";
-    match Command::new("qemu-system-arm")
-        .args(["-machine", "help"])
-        .output()
-    {
-        Err(e) => panic!("qemu-system-arm cannot be started ({e}): {install_qemu}"),
-        Ok(o) if !o.status.success() => {
-            panic!(
-                "`qemu-system-arm -machine help` failed ({}): {install_qemu}",
-                o.status
-            )
-        }
-        Ok(o) => {
-            let machines = String::from_utf8_lossy(&o.stdout);
-            assert!(
-                machines
-                    .lines()
-                    .any(|l| l.split_whitespace().next() == Some(image.machine)),
-                "qemu-system-arm has no machine `{}`: {install_qemu}",
-                image.machine
-            );
-        }
-    }
-    // The toolchain the firmware build will use: rustup resolves rust-toolchain.toml from the
-    // firmware directory, as the nested `cargo build` will.
-    let sysroot = Command::new("rustc")
-        .args(["--print", "sysroot"])
-        .current_dir(firmware_dir())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run rustc: {e}"));
-    let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
-    assert!(
-        sysroot
-            .join("lib/rustlib")
-            .join(image.target)
-            .join("lib")
-            .is_dir(),
-        "the Rust target {t} is not installed in {}: run `rustup target add {t}`",
-        sysroot.display(),
-        t = image.target
-    );
-}
-
-/// Serialises the firmware builds of the two tests (they share `firmware/target`, and the two
-/// cores of a small machine are better used one build at a time).
-static BUILD: Mutex<()> = Mutex::new(());
-
-fn build(image: &Image) -> PathBuf {
-    let _guard = BUILD.lock().unwrap_or_else(|e| e.into_inner());
-    let mut cmd = Command::new(cargo());
-    cmd.args([
-        "build",
-        "--release",
-        "-p",
-        image.package,
-        "--target",
-        image.target,
-    ])
-    .current_dir(firmware_dir());
-    // The outer `cargo test` exports settings meant for the host build; the firmware has its own
-    // (firmware/.cargo/config.toml links with -Tlink.x through target rustflags, which RUSTFLAGS
-    // would replace). FIXEL_FW_M0_RAM_KB (a diagnostic build with more RAM) is removed too: the
-    // test holds the M0 image to the micro:bit's real 16 KB.
-    for (key, _) in std::env::vars_os() {
-        let k = key.to_string_lossy();
-        if matches!(
-            &*k,
-            "RUSTFLAGS"
-                | "CARGO_ENCODED_RUSTFLAGS"
-                | "RUSTDOCFLAGS"
-                | "CARGO_ENCODED_RUSTDOCFLAGS"
-                | "CARGO_TARGET_DIR"
-                | "CARGO_MAKEFLAGS"
-                | "MAKEFLAGS"
-                | "MFLAGS"
-                | "FIXEL_FW_M0_RAM_KB"
-                | "FIXEL_FW_S4_RAM_KB"
-                | "FIXEL_S4_VARIANT"
-        ) || k.starts_with("CARGO_BUILD_")
-            || k.starts_with("CARGO_PROFILE_")
-            || k.starts_with("CARGO_TARGET_")
-        {
-            cmd.env_remove(&key);
-        }
-    }
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run cargo: {e}"));
-    if !out.status.success() {
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let hint = if stderr.contains("may not be installed")
-            || stderr.contains("can't find crate for `core`")
-        {
-            format!(
-                "\nthe Rust target is missing: run `rustup target add {}`",
-                image.target
-            )
-        } else {
-            String::new()
-        };
-        panic!(
-            "building {} failed ({}):{hint}\n{stderr}",
-            image.package, out.status
-        );
-    }
-    let elf = firmware_dir()
-        .join("target")
-        .join(image.target)
-        .join("release")
-        .join(image.package);
-    assert!(elf.is_file(), "the build produced no {}", elf.display());
-    elf
-}
-
-fn run_qemu(image: &Image, elf: &Path, workdir: &Path) -> String {
-    let timeout = std::env::var("FIXEL_QEMU_TIMEOUT")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .map(Duration::from_secs)
-        .unwrap_or(Duration::from_secs(600));
-    let mut child = Command::new("qemu-system-arm")
-        .args(["-machine", image.machine, "-nographic", "-monitor", "none"])
-        .args(["-semihosting-config", "enable=on,target=native"])
-        .args(["-icount", "shift=0,align=off,sleep=off"])
-        .arg("-kernel")
-        .arg(elf)
-        .current_dir(workdir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start qemu-system-arm: {e}"));
-    let stdout = reader(&mut child, true);
-    let stderr = reader(&mut child, false);
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break Some(status);
-        }
-        if start.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let stdout = stdout.join().unwrap();
-    let stderr = stderr.join().unwrap();
-    match status {
-        None => panic!(
-            "{} did not finish within {timeout:?} under QEMU (FIXEL_QEMU_TIMEOUT raises it)\n{stdout}{stderr}",
-            image.name
-        ),
-        Some(s) if !s.success() || !stdout.contains("done: ok") => {
-            let hint = if stderr.contains("Lockup") || stdout.contains("Lockup") {
-                "\n(a lockup is a fault inside the HardFault handler, typically the stack running \
-                 past the start of RAM; `FIXEL_FW_M0_RAM_KB=32 firmware/run.sh` links the M0 image \
-                 with more RAM and reports what it needs)"
-            } else {
-                ""
-            };
-            panic!("{} failed under QEMU ({s}):{hint}\n{stdout}{stderr}", image.name)
-        }
-        Some(_) => stdout,
-    }
-}
-
-fn reader(child: &mut Child, stdout: bool) -> std::thread::JoinHandle<String> {
-    let mut pipe: Box<dyn Read + Send> = if stdout {
-        Box::new(child.stdout.take().unwrap())
-    } else {
-        Box::new(child.stderr.take().unwrap())
-    };
-    std::thread::spawn(move || {
-        let mut bytes = Vec::new();
-        let _ = pipe.read_to_end(&mut bytes);
-        String::from_utf8_lossy(&bytes).into_owned()
-    })
 }
 
 // ---- firmware output ----
