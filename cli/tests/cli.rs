@@ -276,10 +276,10 @@ fn s3_scene_file_gives_the_rust_pixels_in_bands_rgb565_and_with_effects_off() {
 fn shipped_scenes_render_to_their_pinned_hashes() {
     const PINNED: &[(&str, u32, u64)] = &[
         ("s1-flat", 0, 0xcdb1_002e_9116_6909),
-        ("s1-gouraud", 0, 0x6357_8d16_e370_6da8),
-        ("s3", 0, 0xd118_7c96_003e_bd21),
-        ("showcase", 0, 0xfc66_4c84_2b89_f7d8),
-        ("showcase", 30, 0xdefe_9f20_cd7a_9d52),
+        ("s1-gouraud", 0, 0xce8b_ad48_4914_e384),
+        ("s3", 0, 0x4b78_860d_02cc_fb1e),
+        ("showcase", 0, 0x6d45_9486_0cbe_2711),
+        ("showcase", 30, 0xf490_c813_93f7_9c57),
     ];
     let d = out_dir("hashes");
     let mut listed: Vec<String> = std::fs::read_dir(root().join("examples/scenes"))

@@ -23,14 +23,15 @@ struct Input {
     s: u8,
     planes: u16,
     pipeline_planes: bool,
-    v: [([i32; 4], [i32; 3]); 3],
+    /// Raw Q32.32 positions: the whole clip range.
+    v: [([i64; 4], [i32; 3]); 3],
 }
 
 fuzz_target!(|inp: Input| {
     let sub = SubPixelBits::new(inp.s % 9).unwrap();
     let vp = Viewport::new(inp.w as u32 % 4096 + 1, inp.h as u32 % 4096 + 1, sub).unwrap();
     let v = inp.v.map(|(p, a)| (p, a.map(|c| c.clamp(-L, L))));
-    let codes = v.map(|(p, _)| vp.outcode(&p).0);
+    let codes = v.map(|(p, _)| vp.outcode(&position(p)).0);
     let violated = (codes[0] | codes[1] | codes[2]) & Outcode::MUST_CLIP;
     let planes = if inp.pipeline_planes {
         violated

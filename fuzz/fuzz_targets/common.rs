@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use embedded_graphics_core::pixelcolor::PixelColor;
-use fixel::math::{Scalar, Vec4};
+use fixel::math::{ClipPosition, Scalar};
 use fixel::mesh::VertexAttributes;
 use fixel::pipeline::viewport::Outcode;
 use fixel::pipeline::{ClipVertex, CullMode, Viewport};
@@ -40,16 +40,23 @@ pub struct VTable<'a>(pub &'a [([i32; 4], [i32; 3])]);
 impl VertexShader<3> for VTable<'_> {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<3>> {
         let (p, a) = self.0.get(v.position.x.to_bits() as usize)?;
-        Some(ClipVertex {
-            position: Vec4::from_bits(p[0], p[1], p[2], p[3]),
-            varyings: a.map(Scalar::from_bits),
-        })
+        Some(clip_vertex(q16(*p), *a))
     }
 }
 
-pub fn clip_vertex(p: [i32; 4], a: [i32; 3]) -> ClipVertex<3> {
+/// Raw Q16.16 clip coordinates as raw Q32.32, exactly.
+pub fn q16(p: [i32; 4]) -> [i64; 4] {
+    p.map(|c| (c as i64) << 16)
+}
+
+/// Any raw Q32.32 position (`i64::MIN`, outside the format, becomes `i64::MIN + 1`).
+pub fn position(p: [i64; 4]) -> ClipPosition {
+    ClipPosition::from_bits(p.map(|c| c.max(i64::MIN + 1))).unwrap()
+}
+
+pub fn clip_vertex(p: [i64; 4], a: [i32; 3]) -> ClipVertex<3> {
     ClipVertex {
-        position: Vec4::from_bits(p[0], p[1], p[2], p[3]),
+        position: position(p),
         varyings: a.map(Scalar::from_bits),
     }
 }
@@ -61,7 +68,7 @@ pub fn distances(vp: &Viewport, p: [i128; 4]) -> [(u16, i128); 7] {
     let [x, y, z, w] = p;
     [
         (Outcode::NEAR, z + w),
-        (Outcode::W_MIN, w - 1),
+        (Outcode::W_MIN, w - (1 << 16)),
         (Outcode::FAR, w - z),
         (Outcode::GUARD_LEFT, kx * w + x),
         (Outcode::GUARD_RIGHT, kx * w - x),

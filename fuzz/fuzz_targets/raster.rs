@@ -106,14 +106,17 @@ fuzz_target!(|inp: Input| {
             );
         }
     }
-    let codes: Vec<u16> = table.iter().map(|t| vp.outcode(&t.0).0).collect();
+    let codes: Vec<u16> = table
+        .iter()
+        .map(|t| vp.outcode(&position(q16(t.0))).0)
+        .collect();
     if (codes[0] | codes[1] | codes[2]) & Outcode::MUST_CLIP == 0
         && codes[0] & codes[1] & codes[2] & Outcode::REJECT == 0
     {
         let sv: Vec<[i128; 2]> = table
             .iter()
             .map(|t| {
-                let s = vp.project(&clip_vertex(t.0, t.1));
+                let s = vp.project(&clip_vertex(q16(t.0), t.1));
                 assert!(s.x.unsigned_abs() < 1 << 23 && s.y.unsigned_abs() < 1 << 23);
                 [s.x as i128, s.y as i128]
             })

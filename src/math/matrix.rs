@@ -1,6 +1,8 @@
 //! 4x4 matrices: built and multiplied in `f32` ([`Mat4F`]), validated once into Q16.16 ([`Mat4`]).
 
-use super::{check, round_shr, sin_cos, sqrt_f32, to_scalar, FloatError, Scalar, Vec3, Vec4};
+use super::{
+    check, round_shr, sin_cos, sqrt_f32, to_scalar, ClipPosition, FloatError, Scalar, Vec3, Vec4,
+};
 
 /// A 4x4 matrix in `f32`, row-major, column vectors (`p' = M·p`): the form in which matrices
 /// are built and multiplied before being validated into a fixed-point [`Mat4`].
@@ -294,6 +296,40 @@ impl Mat4 {
             z: row(&self.rows[2])?,
             w: row(&self.rows[3])?,
         })
+    }
+
+    /// `M·(p, 1)` exactly, in Q32.32 ([`ClipPosition`]): the clip position the pipeline
+    /// projects, with no rounding at all. `None` when `p` is beyond
+    /// [`POSITION_LIMIT`](super::POSITION_LIMIT) (there the `i64` accumulator could overflow;
+    /// inside it cannot: module docs).
+    ///
+    /// ```
+    /// use fixel::math::{Mat4F, Vec3};
+    /// let m = Mat4F::translation([1.0, 2.0, 3.0]).unwrap().to_fixed().unwrap();
+    /// let p = Vec3::from_bits(1, 0, 0); // 2^-16
+    /// let c = m.transform_clip(p).unwrap();
+    /// assert_eq!(c.to_bits(), [(1 << 32) + (1 << 16), 2 << 32, 3 << 32, 1 << 32]);
+    /// ```
+    #[inline(always)]
+    pub fn transform_clip(&self, p: Vec3) -> Option<ClipPosition> {
+        if !p.within_position_limit() {
+            return None;
+        }
+        let (x, y, z) = (
+            p.x.to_bits() as i64,
+            p.y.to_bits() as i64,
+            p.z.to_bits() as i64,
+        );
+        let row = |r: &[i32; 4]| {
+            r[0] as i64 * x + r[1] as i64 * y + r[2] as i64 * z + ((r[3] as i64) << 16)
+        };
+        // |sum| < 3·2^61 + 2^47 < 2^63 - 1: never i64::MIN.
+        ClipPosition::from_bits([
+            row(&self.rows[0]),
+            row(&self.rows[1]),
+            row(&self.rows[2]),
+            row(&self.rows[3]),
+        ])
     }
 
     /// `M·(v, 0)` for directions (normals through an orthonormal model matrix).

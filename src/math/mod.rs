@@ -9,14 +9,18 @@
 //! |---|---|---|---|
 //! | model positions, normals | [`Vec3`] | `|c| <= 16384` ([`POSITION_LIMIT`]) | see the product below |
 //! | matrix entries | [`Mat4`] | any `I16F16` (`|m| < 32768`) | |
-//! | clip coordinates | [`Vec4`] | any `I16F16` | result of the product, checked |
+//! | clip coordinates | [`ClipPosition`] (Q32.32 in `i64`) | `|c| < 2^31` | the exact product |
+//! | other homogeneous points (light space) | [`Vec4`] | any `I16F16` | rounded product, checked |
 //!
-//! A matrix-vector product `M·(x, y, z, 1)` is accumulated exactly in `i64` and rounded once:
-//! each term is `m_raw · p_raw` with `|m_raw| < 2^31` and `|p_raw| <= 2^30`, so `|term| < 2^61`;
-//! three terms plus the translation (`|t_raw| << 16 < 2^47`) stay below `3·2^61 + 2^47 < 2^63`.
-//! The rounded result is converted back to `I16F16` with a range check; a clip coordinate
-//! that does not fit is reported as `None` by [`Mat4::transform_point`] (the vertex stage turns
-//! that into a rejected triangle, counted in the statistics), never wrapped.
+//! A matrix-vector product `M·(x, y, z, 1)` is accumulated exactly in `i64`: each term is
+//! `m_raw · p_raw` with `|m_raw| <= 2^31` and `|p_raw| <= 2^30`, so `|term| <= 2^61`; three
+//! terms plus the translation (`|t_raw| << 16 <= 2^47`) stay below `3·2^61 + 2^47 < 2^63`.
+//! [`Mat4::transform_clip`] keeps that sum as it is: a [`ClipPosition`] has 32 fraction bits,
+//! exactly the fraction bits of the products, so the clip position the pipeline projects is the
+//! true `M·p` of the fixed-point operands and no model position inside the limit can produce a
+//! clip coordinate the pipeline cannot hold. [`Mat4::transform_point`] rounds the sum once to
+//! `I16F16` with a range check (`None` when it does not fit), for the shaders that need a
+//! Q16.16 point.
 //! `Mat4 × Mat4` products are formed in `f32` by the constructors' users through
 //! [`Mat4F`], then converted once with validation, so no fixed-point matrix product can
 //! overflow either.
@@ -41,7 +45,7 @@ mod wide;
 
 pub use matrix::{Mat4, Mat4F, MatrixError};
 pub use trig::{sin_cos, sqrt_f32};
-pub use vector::{Vec3, Vec4};
+pub use vector::{ClipPosition, Vec3, Vec4};
 pub(crate) use wide::{
     div_capped, mul_i64_u64, mul_shr_wrapping, recip63, recip63_restoring, recip94, round_shr,
     SOFT_DIVIDE,

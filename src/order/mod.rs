@@ -310,8 +310,8 @@ fn classify<const N: usize, Src: VertexSource<N>>(
     ) else {
         return Class::Outside;
     };
+    let oc = [&a, &b, &c].map(|v| vp.outcode(&v.position).0);
     let p = [a.position_bits(), b.position_bits(), c.position_bits()];
-    let oc = p.map(|p| vp.outcode(&p).0);
     if oc[0] & oc[1] & oc[2] & Outcode::REJECT != 0 {
         return Class::Outside;
     }
@@ -344,16 +344,19 @@ fn classify<const N: usize, Src: VertexSource<N>>(
         DepthKey::Centroid => ((depths[0] as u64 + depths[1] as u64 + depths[2] as u64) / 3) as u32,
         DepthKey::Farthest => depths[0].max(depths[1]).max(depths[2]),
         DepthKey::CentroidW => {
-            let sum = p[0][3] as i64 + p[1][3] as i64 + p[2][3] as i64;
-            (sum.div_euclid(3) as i32 as u32) ^ (1 << 31)
+            // The mean w in Q16.16 (floor), saturated to i32, as an order-preserving u32.
+            let sum = p[0][3] as i128 + p[1][3] as i128 + p[2][3] as i128;
+            let mean = (sum.div_euclid(3) >> 16).clamp(i32::MIN as i128, i32::MAX as i128);
+            (mean as i32 as u32) ^ (1 << 31)
         }
     })
 }
 
 /// Window depth (Q0.32) of a clip position that may need clipping, clamped to the view
 /// volume's depth range (bounds in the module docs).
-fn clip_depth(p: [i32; 4]) -> u32 {
-    let (z, w) = (p[2] as i64, p[3] as i64);
+fn clip_depth(p: [i64; 4]) -> u32 {
+    // Components below 2^63: z + w < 2^64 and (z + w)·2^31 < 2^95 in i128.
+    let (z, w) = (p[2] as i128, p[3] as i128);
     if w <= 0 || z <= -w {
         0
     } else if z >= w {
@@ -415,16 +418,20 @@ mod tests {
 
     #[test]
     fn clip_depth_limits() {
-        let one = 1 << 16;
+        let one = 1i64 << 32;
         assert_eq!(clip_depth([0, 0, -one, one]), 0); // near plane
         assert_eq!(clip_depth([0, 0, -2 * one, one]), 0); // in front of it
         assert_eq!(clip_depth([0, 0, 5, -one]), 0); // behind the eye
         assert_eq!(clip_depth([0, 0, 0, 0]), 0);
         assert_eq!(clip_depth([0, 0, one, one]), u32::MAX); // far plane
         assert_eq!(clip_depth([0, 0, 0, one]), 1 << 31); // z = 0: half way
-                                                         // The largest numerator: z + w = 2w - 1 with w = i32::MAX.
-        let w = i32::MAX;
+                                                         // Next to the far and near planes: z + w = 2w - 1 and 1 with w = 2^31 - 1.
+        let w = i32::MAX as i64;
         assert_eq!(clip_depth([0, 0, w - 1, w]), u32::MAX - 1);
         assert_eq!(clip_depth([0, 0, 1 - w, w]), 1);
+        // The largest components: the numerator is below 2^95.
+        let w = i64::MAX;
+        assert_eq!(clip_depth([0, 0, w - 1, w]), u32::MAX);
+        assert_eq!(clip_depth([0, 0, 1 - w, w]), 0);
     }
 }

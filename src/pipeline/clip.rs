@@ -18,33 +18,33 @@
 //! later vertex is a positive combination of vertices with `w >= 2^-16`, so it satisfies the
 //! eye plane exactly whatever its stored scale.
 //!
-//! **Wide vertices, bit budget.** A new vertex on edge `(a, b)` is computed from the inside
-//! end `a` towards the outside end `b` as the exact homogeneous point
-//! `P = a·(d_a - d_b) + (b - a)·d_a`, then scaled by a power of two (exact when the scale
-//! grows, rounded half up when it shrinks) so that its largest component has exactly 79
-//! significant bits; the stored components are `i128` below `2^80` (input vertices: `i32`).
-//! Distances are then below `2^95` (`K <= 2^14`) and the products below `2^80·2^96 +
-//! 2^81·2^95 < 2^178`, computed exactly in a 256-bit integer. There is no division: a
-//! homogeneous point needs no denominator.
+//! **Wide vertices, bit budget.** Input vertices are Q32.32 ([`crate::math::ClipPosition`]):
+//! components below `2^63`. A new vertex on edge `(a, b)` is computed from the inside end `a`
+//! towards the outside end `b` as the exact homogeneous point `P = a·(d_a - d_b) + (b - a)·d_a`,
+//! then scaled by a power of two (exact when the scale grows, rounded half up when it shrinks)
+//! so that its largest component has exactly 79 significant bits; the stored components are
+//! `i128` below `2^80`. Distances are then below `2^95` (`K <= 2^14`) and the products below
+//! `2^80·2^96 + 2^81·2^95 < 2^178`, computed exactly in a 256-bit integer. There is no
+//! division: a homogeneous point needs no denominator.
 //!
 //! **Varyings.** A stored vertex is `λ` times its true point; `λ` (1 for an input vertex) is
 //! carried along as a fifth lane, combined like the position and scaled with it (`λ <= w`, as
-//! every point has `w >= 2^-16`, so it never sets the scale). The varyings of a new vertex are
-//! interpolated at the parameter of the true point along the true edge,
+//! every point has `w >= 2^-16`, raw `2^16`, so it never sets the scale). The varyings of a new
+//! vertex are interpolated at the parameter of the true point along the true edge,
 //! `t = λ_b·d_a / (λ_a·(d_a - d_b) + λ_b·d_a)` (both terms exact in 256 bits, then shortened to
-//! 63 bits: relative error below `2^-62`; `λ` itself is rounded to a relative `2^-48` at worst,
-//! as a true component is below `2^31`): within one raw unit of the exact varying.
+//! 63 bits: relative error below `2^-62`; `λ` itself is rounded to a relative `2^-63` at worst,
+//! as a true component is below `2^63` and the stored one has 79 bits): within one raw unit of
+//! the exact varying.
 //!
-//! **Exactness argument.** A vertex cut from two input vertices needs at most
-//! `2^31·2^47 + 2^32·2^46 < 2^79` (79 bits), so it is stored *exactly*: every vertex on an input
-//! edge, and every vertex of a triangle that crosses one plane, is the exact clipped vertex,
-//! and [`Viewport::project_clipped`] snaps it exactly (correctly rounded, half up). A vertex
-//! built on another new vertex (two or more planes cut the same edge chain) is rounded to a
-//! relative `2^-79` of its largest component; after the last plane `|x|, |y| <= K·w` and
-//! `|z| <= w`, and its inside end (an exact first cut or an input vertex) has all bits of its
-//! `w`, so the rounding moves the projection by far less than `2^-10` sub-pixel units: the
-//! snapped vertex is within `1/2 + 2^-10` units of the exact projection and is the correctly
-//! rounded one except next to a tie (tested against exact rational arithmetic in
+//! **Exactness argument.** Every new vertex is the exact clipped vertex rounded to a relative
+//! `2^-79` of its largest component (a vertex built on another new vertex, when two or more
+//! planes cut the same edge chain, accumulates one such rounding per plane, at most seven).
+//! After the last plane `|x|, |y| <= K·w` and `|z| <= w`, so the largest component is at most
+//! `K·w <= 2^14·w` and `w` keeps at least 64 significant bits: the roundings move the
+//! projection by less than `7·2^-64·(1 + K)·W·2^s < 2^-30` sub-pixel units, and
+//! [`Viewport::project_clipped`] snaps the stored point exactly (correctly rounded, half up).
+//! The snapped vertex is therefore within `1/2 + 2^-30` units of the exact projection and is
+//! the correctly rounded one except next to a tie (tested against exact rational arithmetic in
 //! `tests/suite/pipeline/clip_exact.rs`, where the worst distance is reported).
 //!
 //! **Watertightness.** The cuts on an edge depend only on the edge's two end points and the
@@ -167,12 +167,12 @@ impl I256 {
 /// in homogeneous coordinates at some positive scale (module docs: components below `2^80`).
 ///
 /// ```
-/// use fixel::math::Vec4;
+/// use fixel::math::ClipPosition;
 /// use fixel::pipeline::clip::clip_triangle;
 /// use fixel::pipeline::viewport::{Outcode, SubPixelBits, Viewport};
 /// use fixel::pipeline::ClipVertex;
 /// let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
-/// let v = |x: f32, z: f32| ClipVertex::<0> { position: Vec4::from_f32(x, 0.0, z, 1.0).unwrap(), varyings: [] };
+/// let v = |x: f32, z: f32| ClipVertex::<0> { position: ClipPosition::from_f32([x, 0.0, z, 1.0]).unwrap(), varyings: [] };
 /// let poly = clip_triangle(&vp, [v(-0.5, 0.0), v(0.5, 0.0), v(0.0, -3.0)], Outcode::NEAR);
 /// assert!(poly[0].input().is_some());
 /// let [x, _, z, w] = poly[2].position_bits();
@@ -193,14 +193,14 @@ impl<const N: usize> ClippedVertex<N> {
     fn from_input(v: &ClipVertex<N>) -> Self {
         let p = v.position_bits();
         ClippedVertex {
-            position: [p[0] as i128, p[1] as i128, p[2] as i128, p[3] as i128],
+            position: p.map(|c| c as i128),
             scale: 1,
             input: true,
             varyings: v.varyings,
         }
     }
 
-    /// The homogeneous position `[x, y, z, w]`: raw Q16.16 for an input vertex, any positive
+    /// The homogeneous position `[x, y, z, w]`: raw Q32.32 for an input vertex, any positive
     /// multiple of the exact point (up to rounding) for a new one.
     pub fn position_bits(&self) -> [i128; 4] {
         self.position
@@ -211,9 +211,10 @@ impl<const N: usize> ClippedVertex<N> {
         if !self.input {
             return None;
         }
-        let p = self.position.map(|c| c as i32);
+        // An input vertex keeps its i64 components (and the ClipPosition invariant).
+        let position = crate::math::ClipPosition::from_bits(self.position.map(|c| c as i64))?;
         Some(ClipVertex {
-            position: crate::math::Vec4::from_bits(p[0], p[1], p[2], p[3]),
+            position,
             varyings: self.varyings,
         })
     }
@@ -415,11 +416,11 @@ fn intersect<const N: usize>(
 ///
 /// ```
 /// use fixel::pipeline::clip::clip_triangle;
-/// use fixel::math::Vec4;
+/// use fixel::math::ClipPosition;
 /// use fixel::pipeline::ClipVertex;
 /// use fixel::pipeline::viewport::{Outcode, SubPixelBits, Viewport};
 /// let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
-/// let v = |x: f32, z: f32| ClipVertex::<0> { position: Vec4::from_f32(x, 0.0, z, 1.0).unwrap(), varyings: [] };
+/// let v = |x: f32, z: f32| ClipVertex::<0> { position: ClipPosition::from_f32([x, 0.0, z, 1.0]).unwrap(), varyings: [] };
 /// // One vertex in front of the near plane (z < -w): the triangle becomes a quad.
 /// let poly = clip_triangle(&vp, [v(-0.5, 0.0), v(0.5, 0.0), v(0.0, -3.0)], Outcode::NEAR);
 /// assert_eq!(poly.len(), 4);

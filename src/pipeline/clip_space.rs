@@ -8,9 +8,11 @@
 //! draws exactly the pixels of the same triangle produced by a vertex shader (tested against
 //! [`crate::shade::TransformVs`] on the S1 sphere).
 //!
-//! **Ranges.** A clip coordinate is Q16.16 ([`crate::math::Vec4`]): `[-32768, 32768)`, kept to
-//! `2^-16`. [`ClipVertex::from_f32`] and [`ClipVertex::from_f64`] round to nearest and reject
-//! NaN, infinities and coordinates beyond `±32767`. A varying must stay within
+//! **Ranges.** A clip coordinate is Q32.32 ([`ClipPosition`]): magnitude below `2^31`, kept to
+//! `2^-32`. [`ClipVertex::from_f32`] and [`ClipVertex::from_f64`] round to nearest and reject
+//! NaN, infinities and coordinates of `2^31` or more. Inside that range every triangle draws
+//! its visible part, however far its vertices reach: clipping and projection are exact for
+//! every representable position ([`crate::pipeline::clip`], [`crate::pipeline::viewport`]). A varying must stay within
 //! `±2^`[`VARYING_LIMIT_BITS`] (the rasterizer's interpolation headroom,
 //! [`crate::pipeline::raster`]); [`ClipSpaceMesh::new`] rejects a vertex whose varyings do
 //! not, so no lane can overflow.
@@ -43,7 +45,7 @@
 //! # }
 //! ```
 
-use crate::math::{FloatError, Scalar, Vec4, VARYING_LIMIT_BITS};
+use crate::math::{ClipPosition, FloatError, Scalar, VARYING_LIMIT_BITS};
 use crate::mesh::Indices;
 use crate::pipeline::shader::ClipVertex;
 use crate::pipeline::vertex::{PostVertex, VertexSource};
@@ -116,55 +118,52 @@ impl core::error::Error for ClipSpaceError {}
 const VARYING_LIMIT_RAW: i32 = 1 << (VARYING_LIMIT_BITS + 16);
 
 impl<const N: usize> ClipVertex<N> {
-    /// A clip-space vertex from `f32` values: the position `[x, y, z, w]` (each within
-    /// `±32767`) and `N` varyings (each within `±2^`[`VARYING_LIMIT_BITS`]), rounded to
-    /// nearest Q16.16.
+    /// A clip-space vertex from `f32` values: the position `[x, y, z, w]` (each of magnitude
+    /// below [`ClipPosition::LIMIT`], `2^31`, kept to `2^-32`: exact for `|c| >= 2^-9`) and `N`
+    /// varyings (each within `±2^`[`VARYING_LIMIT_BITS`], rounded to nearest Q16.16).
     ///
     /// ```
     /// use fixel::math::FloatError;
     /// use fixel::pipeline::ClipVertex;
-    /// let v = ClipVertex::from_f32([0.5, -0.25, 0.0, 1.0], [1.5]).unwrap();
-    /// assert_eq!(v.position_bits(), [1 << 15, -(1 << 14), 0, 1 << 16]);
+    /// let v = ClipVertex::from_f32([0.5, -0.25, 3e5, 1.0], [1.5]).unwrap();
+    /// assert_eq!(v.position_bits(), [1 << 31, -(1 << 30), 300000 << 32, 1 << 32]);
     /// assert_eq!(ClipVertex::<0>::from_f32([f32::NAN, 0.0, 0.0, 1.0], []), Err(FloatError::NotANumber));
-    /// assert_eq!(ClipVertex::<0>::from_f32([4e4, 0.0, 0.0, 1.0], []), Err(FloatError::OutOfRange));
+    /// assert_eq!(ClipVertex::<0>::from_f32([3e9, 0.0, 0.0, 1.0], []), Err(FloatError::OutOfRange));
     /// assert_eq!(ClipVertex::<1>::from_f32([0.0; 4], [2e4]), Err(FloatError::OutOfRange));
     /// ```
     pub fn from_f32(position: [f32; 4], varyings: [f32; N]) -> Result<Self, FloatError> {
-        let [x, y, z, w] = position;
         let limit = (1u32 << VARYING_LIMIT_BITS) as f32;
         let mut out = [Scalar::ZERO; N];
         for (o, v) in out.iter_mut().zip(varyings) {
             *o = crate::math::to_scalar(v, limit)?;
         }
         Ok(ClipVertex {
-            position: Vec4::from_f32(x, y, z, w)?,
+            position: ClipPosition::from_f32(position)?,
             varyings: out,
         })
     }
 
-    /// [`ClipVertex::from_f32`] from `f64` values, rounded once from `f64` to Q16.16 (no
+    /// [`ClipVertex::from_f32`] from `f64` values: each clip coordinate rounded once to the
+    /// nearest multiple of `2^-32` (exact for `|c| >= 2^20`), each varying to Q16.16 (no
     /// intermediate `f32`).
     ///
     /// ```
     /// use fixel::pipeline::ClipVertex;
-    /// // 1.5 units of 2^-16, less 2^-45: one unit. Through f32 the 2^-45 is lost, and the
+    /// // 1.5 units of 2^-32, less 2^-70: one unit. Through f32 the 2^-70 is lost, and the
     /// // tie rounds to two units.
-    /// let x = 3.0 / 131072.0 - 1.0 / 35184372088832.0;
+    /// let x = 3.0 / 8589934592.0 - 1.0 / 1180591620717411303424.0;
     /// assert_eq!(ClipVertex::<0>::from_f64([x, 0.0, 0.0, 1.0], []).unwrap().position_bits()[0], 1);
     /// assert_eq!(ClipVertex::<0>::from_f32([x as f32, 0.0, 0.0, 1.0], []).unwrap().position_bits()[0], 2);
     /// ```
     pub fn from_f64(position: [f64; 4], varyings: [f64; N]) -> Result<Self, FloatError> {
-        let mut p = [0i32; 4];
-        for (o, v) in p.iter_mut().zip(position) {
-            *o = raw_from_f64(v, 32767.0)?;
-        }
+        let position = ClipPosition::from_f64(position)?;
         let limit = (1u32 << VARYING_LIMIT_BITS) as f64;
         let mut out = [Scalar::ZERO; N];
         for (o, v) in out.iter_mut().zip(varyings) {
             *o = Scalar::from_bits(raw_from_f64(v, limit)?);
         }
         Ok(ClipVertex {
-            position: Vec4::from_bits(p[0], p[1], p[2], p[3]),
+            position,
             varyings: out,
         })
     }

@@ -15,30 +15,31 @@
 //! hands to a fragment shader are within `2^-1` of the vertex range, far from the `2^15`
 //! edge of the format. The shipped shaders keep colours in `0..=255`.
 
-use crate::math::Scalar;
+use crate::math::{ClipPosition, Scalar};
 use crate::mesh::VertexAttributes;
 
 /// A vertex after the vertex shader: clip position and `N` varyings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ClipVertex<const N: usize> {
-    /// Homogeneous clip-space position (OpenGL convention, visible when `-w <= x, y, z <= w`).
-    pub position: crate::math::Vec4,
+    /// Homogeneous clip-space position (OpenGL convention, visible when `-w <= x, y, z <= w`),
+    /// Q32.32 ([`ClipPosition`]).
+    pub position: ClipPosition,
     /// Attributes to interpolate.
     pub varyings: [Scalar; N],
 }
 
 impl<const N: usize> ClipVertex<N> {
-    /// The raw Q16.16 bits of the position, `[x, y, z, w]`.
+    /// The raw Q32.32 bits of the position, `[x, y, z, w]`.
     #[inline(always)]
-    pub fn position_bits(&self) -> [i32; 4] {
-        let p = &self.position;
-        [p.x.to_bits(), p.y.to_bits(), p.z.to_bits(), p.w.to_bits()]
+    pub fn position_bits(&self) -> [i64; 4] {
+        self.position.to_bits()
     }
 }
 
 /// Turns a mesh vertex into a clip-space vertex with `N` varyings.
 ///
-/// Return `None` when the vertex cannot be represented (a clip coordinate outside `I16F16`);
+/// Return `None` when the vertex cannot be represented (a clip coordinate beyond
+/// [`ClipPosition::LIMIT`], or a model position beyond [`crate::math::POSITION_LIMIT`]);
 /// the triangles using it are rejected and counted in [`crate::pipeline::Stats::triangles_rejected`].
 pub trait VertexShader<const N: usize> {
     /// Shades one vertex.

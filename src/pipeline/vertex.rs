@@ -75,7 +75,7 @@ impl<const N: usize> PostVertex<N> {
     /// Runs the post-transform stage on a shaded vertex.
     #[inline(never)]
     pub fn new(vp: &Viewport, clip: &ClipVertex<N>) -> Self {
-        let outcode = vp.outcode(&clip.position_bits());
+        let outcode = vp.outcode(&clip.position);
         let screen = if outcode.0 & Outcode::MUST_CLIP == 0 {
             vp.project(clip)
         } else {

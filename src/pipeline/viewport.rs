@@ -1,6 +1,6 @@
 //! Viewport transform, sub-pixel snapping, outcodes and the guard band.
 //!
-//! **Input:** clip-space vertices (Q16.16). **Output:** [`ScreenVertex`]es with snapped
+//! **Input:** clip-space vertices (Q32.32, [`ClipPosition`]). **Output:** [`ScreenVertex`]es with snapped
 //! integer coordinates, a Q0.32 window depth and the varyings, for vertices inside the guard
 //! band with `w > 0`; an [`Outcode`] for every vertex, which tells primitive assembly whether a
 //! triangle is trivially rejected, needs clipping, or can be projected directly.
@@ -24,14 +24,35 @@
 //!
 //! # Projection arithmetic
 //!
-//! `X = round((x + w)·W·2^s / (2w))`: `|x + w| < 2^32`, `W <= 2^12`, `2^s <= 2^8`, so the
-//! numerator is below `2^52` in `i64`; `w >= 1` (raw) is guaranteed before the division.
-//! There is one reciprocal per vertex, `r = floor(2^63 / w)` (relative error below `2^-32`);
-//! `floor((num + w)·r / 2^64)` is within one of the exact quotient and one exact comparison
-//! each way corrects it, so `X` is exactly `round(num / 2w)`, ties half up, for every `w`. The window depth is `q = (z + w)·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
-//! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`.
+//! Clip positions are Q32.32 ([`ClipPosition`]): the exact product of the vertex shader, up to
+//! `2^63` raw. Projection is scale-invariant (`x/w`), so a vertex is first *normalized*: all
+//! four components are multiplied by the same power of two `2^j` so that `w' = w·2^j` lies in
+//! `[2^30, 2^31)`. A left shift is exact; a right shift rounds each component half up, by at
+//! most half a unit of the normalized format (`w'` by one unit where the rounding would carry
+//! it to `2^31`). A position with 16 or more zero low bits (any Q16.16 value,
+//! [`ClipPosition::from_vec4`]) is normalized exactly, as `w < 2^47` then needs `j >= -16`.
+//! Under the caller's guarantees (`w >= 2^-16`, the guard band `|x| <= K·w`, `|z| <= w`)
+//! every normalized component is below `2^45`.
+//!
+//! *Error of the normalization.* With `|δx'| <= 1/2`, `|δw'| <= 1` and `w' >= 2^30`,
+//! `|δ(x/w)| <= (1/2 + K)/2^30`, which moves `X` (below) by at most
+//! `(1/2 + K)·W·2^s/2^31 <= (2^14 + 2^11)·2^8/2^31 < 2^-8` sub-pixel units (`K·W <= 2^14`). So
+//! the snapped vertex is within `1/2 + 2^-8` sub-pixel units of the exact projection of the
+//! exact clip position, and is its correctly rounded value unless that lies within `2^-8` of
+//! a rounding tie (tested against exact rational arithmetic in
+//! `tests/suite/pipeline/snapping.rs`).
+//!
+//! `X = round((x' + w')·W·2^s / (2w'))`: `|x' + w'| <= (K + 1)·w'`, `K·W <= 2^14`,
+//! `W <= 2^12`, `2^s <= 2^8`, so the numerator is below `(2^14 + 2^12)·2^31·2^8 < 2^54` in
+//! `i64`. There is one reciprocal per vertex, `r = floor(2^63 / w')` (relative error below
+//! `2^-32`); `floor((num + w')·r / 2^64)` is within one of the exact quotient and one exact
+//! comparison each way corrects it, so `X` is exactly `round(num / 2w')`, ties half up, for
+//! every `w'`. The window depth is `q = (z' + w')·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
+//! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`. The clamps to the guard band and
+//! to `|z'| <= w'` change nothing under the guarantees and keep every product in range for
+//! any other input.
 
-use crate::math::{mul_i64_u64, recip63};
+use crate::math::{mul_i64_u64, recip63, ClipPosition};
 use crate::pipeline::ClipVertex;
 use core::fmt;
 
@@ -200,9 +221,14 @@ impl Viewport {
     }
 
     /// Classifies a clip position against the view volume and the guard band.
+    ///
+    /// Exact: every test is a comparison of two components or of a component with
+    /// `±K·w` (saturated to the `i64` range, beyond which it cannot decide a comparison), so
+    /// no sum can overflow and the outcode agrees with the clipper's exact distances.
     #[inline]
-    pub fn outcode(&self, p: &[i32; 4]) -> Outcode {
-        let (x, y, z, w) = (p[0] as i64, p[1] as i64, p[2] as i64, p[3] as i64);
+    pub fn outcode(&self, p: &ClipPosition) -> Outcode {
+        // No component is i64::MIN (the ClipPosition invariant): the negations cannot overflow.
+        let [x, y, z, w] = p.to_bits();
         let mut c = 0u16;
         c |= (x < -w) as u16 * Outcode::LEFT;
         c |= (x > w) as u16 * Outcode::RIGHT;
@@ -210,12 +236,13 @@ impl Viewport {
         c |= (y > w) as u16 * Outcode::TOP;
         c |= (z < -w) as u16 * Outcode::NEAR;
         c |= (z > w) as u16 * Outcode::FAR;
-        c |= (w < W_MIN as i64) as u16 * Outcode::W_MIN;
+        c |= (w < W_MIN) as u16 * Outcode::W_MIN;
         let (gx, gy) = self.guard_band();
-        c |= (x < -gx * w) as u16 * Outcode::GUARD_LEFT;
-        c |= (x > gx * w) as u16 * Outcode::GUARD_RIGHT;
-        c |= (y < -gy * w) as u16 * Outcode::GUARD_BOTTOM;
-        c |= (y > gy * w) as u16 * Outcode::GUARD_TOP;
+        let (gxw, gyw) = (w.saturating_mul(gx), w.saturating_mul(gy));
+        c |= (x < gxw.saturating_neg()) as u16 * Outcode::GUARD_LEFT;
+        c |= (x > gxw) as u16 * Outcode::GUARD_RIGHT;
+        c |= (y < gyw.saturating_neg()) as u16 * Outcode::GUARD_BOTTOM;
+        c |= (y > gyw) as u16 * Outcode::GUARD_TOP;
         Outcode(c)
     }
 
@@ -230,12 +257,12 @@ impl Viewport {
     /// anyway for the planes [`Outcode::MUST_CLIP`] asks for.
     ///
     /// ```
-    /// use fixel::math::Vec4;
+    /// use fixel::math::ClipPosition;
     /// use fixel::pipeline::clip::clip_triangle;
     /// use fixel::pipeline::viewport::{Outcode, SubPixelBits, Viewport};
     /// use fixel::pipeline::ClipVertex;
     /// let vp = Viewport::new(64, 64, SubPixelBits::DEFAULT).unwrap();
-    /// let v = |x: f32, z: f32| ClipVertex::<0> { position: Vec4::from_f32(x, 0.0, z, 1.0).unwrap(), varyings: [] };
+    /// let v = |x: f32, z: f32| ClipVertex::<0> { position: ClipPosition::from_f32([x, 0.0, z, 1.0]).unwrap(), varyings: [] };
     /// let poly = clip_triangle(&vp, [v(-0.5, 0.0), v(0.5, 0.0), v(0.0, -3.0)], Outcode::NEAR);
     /// let p = vp.project_clipped(&poly[2]); // x/w = 1/3 on the near plane
     /// assert_eq!((p.x / 2, p.depth), (((4.0 / 3.0) * 32.0 * 256.0_f64).round() as i32, 0));
@@ -275,23 +302,34 @@ impl Viewport {
 
     /// Projects a vertex whose outcode has none of [`Outcode::MUST_CLIP`] set.
     ///
-    /// The caller guarantees `w >= W_MIN`, `-w <= z <= w` (up to rounding: `z` is clamped)
-    /// and the guard band; under those the arithmetic below cannot overflow (module docs).
+    /// The caller guarantees `w >= W_MIN`, `-w <= z <= w` and the guard band; the arithmetic
+    /// cannot overflow for any input (module docs: the position is normalized, then clamped
+    /// to the guard band and the depth range, which changes nothing under the guarantees).
     #[inline(always)]
     pub fn project<const N: usize>(&self, v: &ClipVertex<N>) -> ScreenVertex<N> {
-        let p = &v.position;
-        let (x, y, z, w) = (
-            p.x.to_bits() as i64,
-            p.y.to_bits() as i64,
-            p.z.to_bits() as i64,
-            (p.w.to_bits() as i64).max(W_MIN as i64),
-        );
+        let [x, y, z, w] = v.position.to_bits();
+        let w = w.max(W_MIN);
+        // Normalize: w' = w·2^j in [2^30, 2^31) (module docs, "Projection arithmetic").
+        // W_MIN <= w < 2^63: 1 <= lz <= 47.
+        let lz = w.leading_zeros();
+        let (x, y, z, w) = if lz < 33 {
+            let j = 33 - lz;
+            // Rounding can carry w' up to 2^31; one unit less keeps the reciprocal's range.
+            let w = shr_round(w, j).min((1 << 31) - 1);
+            (shr_round(x, j), shr_round(y, j), shr_round(z, j), w)
+        } else {
+            // j <= 14 and, in the guard band, |x|, |y| <= 2^14·2^30: no bit is lost.
+            let j = lz - 33;
+            (x << j, y << j, z << j, w << j)
+        };
+        let (gx, gy) = self.guard_band();
+        let (x, y) = (x.clamp(-gx * w, gx * w), y.clamp(-gy * w, gy * w));
         let s = self.subpixel.get();
-        // One reciprocal per vertex: r = floor(2^63 / w) (`recip63`), 2^32 < r <= 2^63 for
-        // 1 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
-        // |num + w| < 2^53: the high word of the exact 128-bit product (`mul_i64_u64`).
+        // One reciprocal per vertex: r = floor(2^63 / w) (`recip63`), 2^32 < r <= 2^33 for
+        // 2^30 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
+        // |num + w| < 2^54: the high word of the exact 128-bit product (`mul_i64_u64`).
         let r = recip63(w as u32);
-        // W·2^s and H·2^s are below 2^20: 32-bit shifts.
+        // W·2^s and H·2^s are below 2^21: 32-bit shifts.
         let (wide, high) = (
             ((self.width as u32) << s) as i64,
             ((self.height as u32) << s) as i64,
@@ -300,7 +338,7 @@ impl Viewport {
         let sy = snap((w - y) * high + w, w, r);
         let zc = z.clamp(-w, w);
         // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with 0 <= z + w <= 2w < 2^32, so the
-        // product is below 2^95 and q = product >> 32 is below 2^63 before the clamp to 2^32.
+        // product is below 2^65 and q = product >> 32 is below 2^33 before the clamp to 2^32.
         let (qh, ql) = mul_i64_u64(zc + w, r);
         let q = (((qh as u64) << 32) | (ql >> 32)).min(1 << 32);
         ScreenVertex {
@@ -317,6 +355,12 @@ impl Viewport {
             },
         }
     }
+}
+
+/// `v / 2^j` rounded half up, for `1 <= j <= 33` (no intermediate sum, so no overflow).
+#[inline(always)]
+fn shr_round(v: i64, j: u32) -> i64 {
+    (v >> j) + ((v >> (j - 1)) & 1)
 }
 
 /// `floor(t / 2w)` from the reciprocal estimate `floor(t·r / 2^64)`, `r = floor(2^63 / w)`.
@@ -340,8 +384,8 @@ fn snap(t: i64, w: i64, r: u64) -> i64 {
     q
 }
 
-/// Smallest admitted `w` (one Q16.16 unit): clipping enforces `w >= W_MIN`.
-pub const W_MIN: i32 = 1;
+/// Smallest admitted `w`, `2^-16` (raw Q32.32): clipping enforces `w >= W_MIN`.
+pub const W_MIN: i64 = 1 << 16;
 
 /// Which clip planes and guard-band planes a vertex is outside of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -401,11 +445,17 @@ pub struct ScreenVertex<const N: usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::Vec4;
 
     fn cv(x: f32, y: f32, z: f32, w: f32) -> ClipVertex<0> {
         ClipVertex {
-            position: Vec4::from_f32(x, y, z, w).unwrap(),
+            position: ClipPosition::from_f32([x, y, z, w]).unwrap(),
+            varyings: [],
+        }
+    }
+
+    fn raw(p: [i64; 4]) -> ClipVertex<0> {
+        ClipVertex {
+            position: ClipPosition::from_bits(p).unwrap(),
             varyings: [],
         }
     }
@@ -419,6 +469,11 @@ mod tests {
         assert_eq!((c.x, c.y, c.depth), (320 * 512, 240 * 512, u32::MAX));
         let c = vp.project(&cv(0.0, 0.0, 0.0, 2.0));
         assert_eq!((c.x, c.y, c.depth), (160 * 512, 120 * 512, 1 << 31));
+        // The same corner at the smallest and the largest w: normalization is exact here.
+        for w in [W_MIN, 1 << 40, i64::MAX / 2] {
+            let c = vp.project(&raw([w, -w, 0, w]));
+            assert_eq!((c.x, c.y), (320 * 512, 240 * 512), "w = {w}");
+        }
     }
 
     #[test]
@@ -427,15 +482,47 @@ mod tests {
             for s in 0..=8 {
                 let vp = Viewport::new(size, size, SubPixelBits::new(s).unwrap()).unwrap();
                 let (k, _) = vp.guard_band();
-                let w = i32::MAX as i64 / k.max(1);
-                for (x, w) in [(k * w, w), (-k * w, w), (k, 1), (-k, 1)] {
-                    let v = ClipVertex::<0> {
-                        position: Vec4::from_bits(x as i32, x as i32, 0, w as i32),
-                        varyings: [],
-                    };
-                    assert_eq!(vp.outcode(&v.position_bits()).0 & Outcode::MUST_CLIP, 0);
+                for w in [
+                    W_MIN,
+                    W_MIN + 1,
+                    1 << 29,
+                    (1 << 30) - 1,
+                    1 << 32,
+                    i64::MAX / k,
+                ] {
+                    for x in [k * w, -k * w] {
+                        let v = raw([x, x, 0, w]);
+                        assert_eq!(vp.outcode(&v.position).0 & Outcode::MUST_CLIP, 0);
+                        let p = vp.project(&v);
+                        assert!(p.x.unsigned_abs() < 1 << 23 && p.y.unsigned_abs() < 1 << 23);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn projection_of_any_position_does_not_overflow() {
+        // Outside the caller's guarantees the result is meaningless, but nothing overflows
+        // (overflow checks are on in tests).
+        let vp = Viewport::new(4096, 1, SubPixelBits::DEFAULT).unwrap();
+        let c = [
+            i64::MIN + 1,
+            -(1 << 62),
+            -1,
+            0,
+            1,
+            1 << 16,
+            1 << 40,
+            i64::MAX,
+        ];
+        for x in c {
+            for z in c {
+                for w in c {
+                    let v = raw([x, -x, z, w]);
+                    let _ = vp.outcode(&v.position);
                     let p = vp.project(&v);
-                    assert!(p.x.unsigned_abs() < 1 << 23 && p.y.unsigned_abs() < 1 << 23);
+                    assert!(p.x.unsigned_abs() <= 1 << 23 && p.y.unsigned_abs() <= 1 << 23);
                 }
             }
         }
@@ -444,7 +531,7 @@ mod tests {
     #[test]
     fn outcodes() {
         let vp = Viewport::new(100, 100, SubPixelBits::DEFAULT).unwrap();
-        let o = |x: f32, y: f32, z: f32, w: f32| vp.outcode(&cv(x, y, z, w).position_bits()).0;
+        let o = |x: f32, y: f32, z: f32, w: f32| vp.outcode(&cv(x, y, z, w).position).0;
         assert_eq!(o(0.0, 0.0, 0.0, 1.0), 0);
         assert_eq!(o(2.0, 0.0, 0.0, 1.0), Outcode::RIGHT);
         assert_eq!(o(0.0, 0.0, -2.0, 1.0), Outcode::NEAR);
@@ -453,5 +540,15 @@ mod tests {
             o(-200.0, 0.0, 0.0, 1.0),
             Outcode::LEFT | Outcode::GUARD_LEFT
         );
+        // The largest components: far outside on two sides, and (with the product K·w past
+        // the i64 range, saturated) inside.
+        let big = raw([i64::MAX, i64::MIN + 1, 0, 1 << 40]);
+        let c = vp.outcode(&big.position).0;
+        assert_eq!(
+            c & (Outcode::GUARD_RIGHT | Outcode::GUARD_BOTTOM),
+            Outcode::GUARD_RIGHT | Outcode::GUARD_BOTTOM
+        );
+        let huge_w = raw([i64::MAX, 0, 0, i64::MAX]);
+        assert_eq!(vp.outcode(&huge_w.position).0 & Outcode::MUST_CLIP, 0);
     }
 }

@@ -710,7 +710,7 @@ impl<P: Profile, const N: usize> VertexShader<N> for SurfaceVs<'_, P, N> {
     #[inline]
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<N>> {
         let s = self.0;
-        let position = s.transforms.mvp().transform_point(v.position)?;
+        let position = s.transforms.mvp().transform_clip(v.position)?;
         let mut lanes = [0i32; N];
         let p = s.transforms.world_position(v.position)?;
         match s.kind {
@@ -761,7 +761,7 @@ impl<P: Profile, const N: usize> VertexShader<N> for SurfaceVs<'_, P, N> {
             }
         }
         if let Some(w) = lanes.last_mut() {
-            *w = position.w.to_bits();
+            *w = position.w_scalar().to_bits();
         }
         Some(ClipVertex {
             position,

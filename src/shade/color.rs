@@ -20,7 +20,7 @@ impl VertexShader<0> for TransformVs {
     #[inline]
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<0>> {
         Some(ClipVertex {
-            position: self.mvp.transform_point(v.position)?,
+            position: self.mvp.transform_clip(v.position)?,
             varyings: [],
         })
     }
@@ -54,7 +54,7 @@ impl VertexShader<3> for GouraudVs {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<3>> {
         let c = v.color.unwrap_or(Rgb888::WHITE);
         Some(ClipVertex {
-            position: self.mvp.transform_point(v.position)?,
+            position: self.mvp.transform_clip(v.position)?,
             varyings: [
                 Scalar::from_num(c.r()),
                 Scalar::from_num(c.g()),

@@ -275,7 +275,7 @@ fn is_linear<const N: usize>(v: &[Scalar; N]) -> bool {
 #[inline(always)]
 pub fn with_clip_w<const N: usize>(mut v: ClipVertex<N>) -> ClipVertex<N> {
     if let Some(l) = v.varyings.last_mut() {
-        *l = v.position.w;
+        *l = v.position.w_scalar();
     }
     v
 }

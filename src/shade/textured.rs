@@ -136,7 +136,7 @@ impl VertexShader<3> for TexturedVs {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<3>> {
         let [u, t] = v.uv?;
         Some(with_clip_w(ClipVertex {
-            position: self.mvp.transform_point(v.position)?,
+            position: self.mvp.transform_clip(v.position)?,
             varyings: [u, t, Scalar::ZERO],
         }))
     }
@@ -252,7 +252,7 @@ impl<const K: usize> VertexShader<9> for TexturedLitVs<K> {
         let (d, s) = self.lighting.evaluate_split(n, p);
         let z = Scalar::ZERO;
         Some(with_clip_w(ClipVertex {
-            position: self.transforms.mvp().transform_point(v.position)?,
+            position: self.transforms.mvp().transform_clip(v.position)?,
             varyings: [
                 u,
                 t,

@@ -18,9 +18,9 @@ use fixel::scenes::{render_s2_frame, SphereShading};
 use std::path::PathBuf;
 
 const S1_FLAT_HASH: u64 = 0xcdb1_002e_9116_6909;
-const S1_GOURAUD_HASH: u64 = 0xb7ba_1147_f523_cece;
+const S1_GOURAUD_HASH: u64 = 0xbb5f_937a_91af_1af4;
 const S2_FLAT_HASH: u64 = 0xcb13_93f3_004a_56c5;
-const S2_GOURAUD_HASH: u64 = 0xdef6_365d_a993_3531;
+const S2_GOURAUD_HASH: u64 = 0x09cc_d287_5ded_a181;
 /// Non-black pixels of S1 frame 0 (`docs/scenes.md`: "covers about 35,150 pixels").
 const S1_COVERED: usize = 35_156;
 
@@ -132,44 +132,44 @@ fn s2_frame0_hashes() {
 /// and `examples/profile_s3.rs` use, the effects, the dynamic reflection, and the FNV-1a 64
 /// hash of the frame's packed RGB bytes.
 const S3_GOLDEN: [(&str, Effects, bool, u64); 8] = [
-    ("all", Effects::ALL, false, 0xd118_7c96_003e_bd21),
+    ("all", Effects::ALL, false, 0x4b78_860d_02cc_fb1e),
     (
         "all-dynamic-reflection",
         Effects::ALL,
         true,
-        0xb451_cafa_582b_f711,
+        0xfffe_cf6a_4561_1c07,
     ),
     (
         "no-shadow",
         Effects::ALL.with_shadows(false),
         false,
-        0x32cb_cdbc_e193_12ce,
+        0x4599_9dc9_5f11_1d49,
     ),
     (
         "no-reflection",
         Effects::ALL.with_reflections(false),
         false,
-        0xb2ea_45a0_d5b9_ebfa,
+        0xa8a0_fdef_58f5_39fb,
     ),
     (
         "no-transparency",
         Effects::ALL.with_transparency(false),
         false,
-        0xb87c_3513_4b13_21b4,
+        0x9239_c7a7_72a2_c513,
     ),
     (
         "no-texture",
         Effects::ALL.with_textures(false),
         false,
-        0x3d20_6d56_49a8_238f,
+        0xdf15_f0e5_4ec9_326a,
     ),
     (
         "no-phong",
         Effects::ALL.with_phong(false),
         false,
-        0x5b50_f895_b2e9_a3a0,
+        0xcb48_31be_11de_70c2,
     ),
-    ("none", Effects::NONE, false, 0x0a5a_b118_4182_60d2),
+    ("none", Effects::NONE, false, 0x8507_d616_95c5_db9d),
 ];
 
 #[test]

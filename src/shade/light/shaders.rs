@@ -57,7 +57,7 @@ impl VertexShader<3> for FlatLitVs {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<3>> {
         let p = self.transforms.world_position(v.position)?;
         Some(ClipVertex {
-            position: self.transforms.mvp.transform_point(v.position)?,
+            position: self.transforms.mvp.transform_clip(v.position)?,
             varyings: p.map(Scalar::from_bits),
         })
     }
@@ -159,7 +159,7 @@ impl<const K: usize> VertexShader<3> for GouraudLitVs<K> {
         let n = self.transforms.world_normal(v.normal?);
         let c = self.lighting.light_unit(self.lighting.base(), 255, n, p);
         Some(ClipVertex {
-            position: self.transforms.mvp.transform_point(v.position)?,
+            position: self.transforms.mvp.transform_clip(v.position)?,
             varyings: color_lanes(c).map(Scalar::from_bits),
         })
     }
@@ -182,7 +182,7 @@ impl VertexShader<7> for PhongVs {
         let n = self.transforms.world_normal(v.normal?).to_vec3();
         let z = Scalar::ZERO;
         Some(with_clip_w(ClipVertex {
-            position: self.transforms.mvp.transform_point(v.position)?,
+            position: self.transforms.mvp.transform_clip(v.position)?,
             varyings: [
                 n.x,
                 n.y,

@@ -56,7 +56,7 @@ use super::filter::ShadowFilter;
 use super::light_space::LightSpace;
 use super::view::ShadowView;
 use super::{ShadowBias, ShadowError, CLEAR};
-use crate::math::{Mat4, Scalar, Vec4};
+use crate::math::{Mat4, Scalar};
 use crate::mesh::{Mesh, VertexAttributes};
 use crate::pipeline::assemble::draw;
 use crate::pipeline::raster::TileView;
@@ -83,7 +83,7 @@ impl VertexShader<0> for CasterVs {
     #[inline]
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<0>> {
         let world = LightSpace::world_position(&self.model, v.position)?;
-        let position: Vec4 = self.light.transform_point(world)?;
+        let position = self.light.transform_clip(world)?;
         Some(ClipVertex {
             position,
             varyings: [],

@@ -14,12 +14,13 @@
 //!   pixel centres as certainly in, certainly out, or within the rounding margin of an edge.
 #![allow(dead_code)]
 
+use crate::common::clip_position;
 use crate::common::{raster_ref, Clip, Screen};
 use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::PixelColor;
 use fixel::host::StrictTarget;
+use fixel::math::Scalar;
 use fixel::math::Vec3;
-use fixel::math::{Scalar, Vec4};
 use fixel::mesh::VertexAttributes;
 use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::clip::{clip_triangle, ClippedVertex};
@@ -66,9 +67,8 @@ pub struct VTable<'a, const N: usize>(pub &'a [(Clip, [i32; N])]);
 impl<const N: usize> VertexShader<N> for VTable<'_, N> {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<N>> {
         let (p, a) = self.0.get(v.position.x.to_bits() as usize)?;
-        let p = p.map(|c| i32::try_from(c).expect("clip coordinate fits Q16.16"));
         Some(ClipVertex {
-            position: Vec4::from_bits(p[0], p[1], p[2], p[3]),
+            position: clip_position(*p),
             varyings: a.map(Scalar::from_bits),
         })
     }
@@ -76,9 +76,8 @@ impl<const N: usize> VertexShader<N> for VTable<'_, N> {
 
 /// A clip vertex with varyings, as the library's clipper takes it.
 pub fn cv<const N: usize>(p: Clip, a: [i32; N]) -> ClipVertex<N> {
-    let p = p.map(|c| i32::try_from(c).expect("clip coordinate fits Q16.16"));
     ClipVertex {
-        position: Vec4::from_bits(p[0], p[1], p[2], p[3]),
+        position: clip_position(p),
         varyings: a.map(Scalar::from_bits),
     }
 }
@@ -173,7 +172,8 @@ pub fn snap_ok(got: i128, n: i128, d: i128) -> bool {
 /// position; returns it in half sub-pixel units.
 pub fn project_checked<const N: usize>(scr: Screen, v: &ClipVertex<N>) -> ScreenVertex<N> {
     let p = scr.viewport().project(v);
-    let b = v.position_bits().map(|c| c as i64);
+    // Q32.32: exact_sub is scale-invariant.
+    let b = v.position_bits();
     let (nx, ny, d) = exact_sub(scr, &b);
     assert!(
         p.x % 2 == 0

@@ -30,7 +30,6 @@ use embedded_graphics_core::geometry::Size;
 use embedded_graphics_core::pixelcolor::{Rgb888, RgbColor};
 use fixel::host::StrictTarget;
 use fixel::math::Vec3;
-use fixel::math::Vec4;
 use fixel::mesh::VertexAttributes;
 use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::ClipVertex;
@@ -45,6 +44,16 @@ pub const ONE: i64 = 1 << 16;
 
 /// A clip-space position as raw Q16.16 integers `[x, y, z, w]`.
 pub type Clip = [i64; 4];
+
+/// A test clip position (raw Q16.16 in `i64`, `|c| < 2^47`: clip coordinates below `2^31`) as
+/// the library's Q32.32 [`ClipPosition`], exactly.
+pub fn clip_position(p: Clip) -> fixel::math::ClipPosition {
+    assert!(
+        p.iter().all(|c| c.unsigned_abs() < 1 << 47),
+        "clip coordinate {p:?} beyond 2^31"
+    );
+    fixel::math::ClipPosition::from_bits(p.map(|c| c << 16)).unwrap()
+}
 
 /// Screen size and snapping precision of a test.
 #[derive(Debug, Clone, Copy)]
@@ -115,9 +124,8 @@ pub struct ClipTable<'a>(pub &'a [Clip]);
 impl VertexShader<0> for ClipTable<'_> {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<0>> {
         let p = self.0.get(v.position.x.to_bits() as usize)?;
-        let p = p.map(|c| i32::try_from(c).expect("clip coordinate fits Q16.16"));
         Some(ClipVertex {
-            position: Vec4::from_bits(p[0], p[1], p[2], p[3]),
+            position: clip_position(*p),
             varyings: [],
         })
     }

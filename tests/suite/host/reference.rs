@@ -606,9 +606,9 @@ fn s1_clip(frame: u32) -> Vec<[f64; 4]> {
 }
 
 /// S1 clip positions as fixel's vertex stage outputs them: `M·p` of the Q16.16 matrix and
-/// positions, computed exactly (`i128`) and rounded once to Q16.16, half up (the format's
-/// rounding rule, recomputed here rather than taken from `Mat4::transform_point`).
-fn s1_clip_q16(frame: u32) -> Vec<[f64; 4]> {
+/// positions, computed exactly (`i128`, recomputed here rather than taken from
+/// `Mat4::transform_clip`) and kept exactly (Q32.32; below `2^53` raw here, so exact in `f64`).
+fn s1_clip_exact(frame: u32) -> Vec<[f64; 4]> {
     let m = s1_mvp(frame, 320, 240).unwrap().to_bits();
     SPHERE_POSITIONS
         .iter()
@@ -617,7 +617,8 @@ fn s1_clip_q16(frame: u32) -> Vec<[f64; 4]> {
             m.map(|r| {
                 let acc = (0..3).map(|c| i128::from(r[c]) * v[c]).sum::<i128>()
                     + (i128::from(r[3]) << 16);
-                (acc + (1 << 15)).div_euclid(1 << 16) as f64 / 65536.0
+                assert!(acc.unsigned_abs() < 1 << 53);
+                acc as f64 / 4294967296.0
             })
         })
         .collect()
@@ -757,13 +758,13 @@ fn s1_coverage_mismatches_are_all_within_snapping_distance() {
 
 #[test]
 fn s1_coverage_equals_the_snapped_reference_on_every_frame() {
-    // The same input (the vertex stage's Q16.16 clip positions) and the same rule (snap to
+    // The same input (the vertex stage's exact clip positions) and the same rule (snap to
     // 1/256 px, half up; top-left rule): the fixed-point rasterizer must then cover exactly
     // the centres the f64 reference covers, on every one of the 200 frames. The unsnapped
     // reference of the test above differs by 222 pixels over the same frames.
     let mut covered_total = 0;
     for frame in 0..200 {
-        let reference = s1_reference_of(&s1_clip_q16(frame), Interpolation::Perspective, Some(8));
+        let reference = s1_reference_of(&s1_clip_exact(frame), Interpolation::Perspective, Some(8));
         let image = reference.shade([0.0; 3], |_| [255.0, 128.0, 0.0]);
         let rgb = s1_fixel(frame, false);
         let covered = mask_not_clear(&rgb, [0, 0, 0]);

@@ -102,12 +102,13 @@ fn s1_sort_is_back_to_front_by_the_documented_key() {
                 .map(|&i| vs.shade(&mesh.vertex(i).unwrap()).unwrap())
                 .collect();
             let d: Vec<u64> = clip.iter().map(|c| vp.project(c).depth as u64).collect();
-            let w: Vec<i64> = clip.iter().map(|c| c.position.w.to_bits() as i64).collect();
+            let w: Vec<i128> = clip.iter().map(|c| c.position_bits()[3] as i128).collect();
             let want = match key {
                 DepthKey::Centroid => ((d[0] + d[1] + d[2]) / 3) as u32,
                 DepthKey::Farthest => d[0].max(d[1]).max(d[2]) as u32,
                 DepthKey::CentroidW => {
-                    ((w[0] + w[1] + w[2]).div_euclid(3) as i32 as u32) ^ (1 << 31)
+                    // The mean w in Q16.16, floored.
+                    (((w[0] + w[1] + w[2]).div_euclid(3) >> 16) as i32 as u32) ^ (1 << 31)
                 }
                 k => panic!("no reference key for {k:?}"),
             };
@@ -203,7 +204,9 @@ fn clipped_triangles_are_kept_with_clamped_depth() {
         fn shade(&self, v: &fixel::mesh::VertexAttributes) -> Option<ClipVertex<0>> {
             let [x, y, z, w] = *CLIP.get(v.position.x.to_bits() as usize)?;
             Some(ClipVertex {
-                position: fixel::math::Vec4::from_bits(x, y, z, w),
+                position: fixel::math::ClipPosition::from_vec4(fixel::math::Vec4::from_bits(
+                    x, y, z, w,
+                )),
                 varyings: [],
             })
         }

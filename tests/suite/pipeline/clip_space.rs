@@ -104,15 +104,28 @@ fn bad_clip_space_input_is_a_typed_error() {
             Err(FloatError::Infinite)
         );
     }
+    // The clip range ends at 2^31, exclusive; just inside it every coordinate is exact.
+    for bad in [2147483648.0, -2147483648.0, 1e300] {
+        assert_eq!(
+            ClipVertex::<0>::from_f64([0.0, 0.0, bad, 1.0], []),
+            Err(FloatError::OutOfRange)
+        );
+    }
+    let edge = 2147483647.0;
     assert_eq!(
-        ClipVertex::<0>::from_f64([0.0, 0.0, 32767.5, 1.0], []),
-        Err(FloatError::OutOfRange)
-    );
-    assert_eq!(
-        ClipVertex::<0>::from_f64([-32767.0, 32767.0, 0.0, 1.0], [])
+        ClipVertex::<0>::from_f64([-edge, edge, 32767.5, 1.0], [])
             .unwrap()
             .position_bits(),
-        [-32767 << 16, 32767 << 16, 0, 1 << 16]
+        [
+            -2147483647 << 32,
+            2147483647 << 32,
+            32767 << 32 | 1 << 31,
+            1 << 32
+        ]
+    );
+    assert_eq!(
+        ClipVertex::<0>::from_f32([-2147483600.0, 0.0, 0.0, 1.0], []),
+        Err(FloatError::OutOfRange) // rounds to 2^31 as an f32
     );
     // Ties round away from zero, like the f32 path.
     assert_eq!(

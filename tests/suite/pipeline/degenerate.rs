@@ -259,8 +259,9 @@ fn nan_and_infinite_floats_are_typed_errors() {
 }
 
 #[test]
-fn vertices_the_shader_cannot_represent_reject_the_triangle() {
-    // Scale 20000 maps x = 2 to 40000: outside Q16.16, so the vertex shader returns None.
+fn vertices_far_beyond_the_screen_draw_their_visible_part() {
+    // Scale 20000 maps x = 2 to a clip coordinate of 40000, beyond any 16-bit integer part:
+    // the clip format holds it, and the triangle is clipped to the guard band like any other.
     static POS: [Vec3; 4] = [
         Vec3::from_bits(0, 0, 0),
         Vec3::from_bits(2 << 16, 0, 0),
@@ -286,26 +287,32 @@ fn vertices_the_shader_cannot_represent_reject_the_triangle() {
     .unwrap();
     let s = *r.stats();
     assert_eq!(s.triangles_in, 2);
-    assert_eq!(s.triangles_rejected, 1, "{s:?}");
-    // The other triangle, (0, 0), (1250, 1250), (0, 1250) in clip space (w = 1), crosses the
-    // guard band (K = 512) and is clipped: on screen it is x >= 16 px, x + y <= 32 px, whose
-    // diagonal is a right edge: centres with i >= 16 and i + j <= 30, 15 + 14 + ... + 0 = 120.
-    assert_eq!(s.triangles_clipped, 1, "{s:?}");
-    assert_eq!(s.fragments_passed, 120, "{s:?}");
+    assert_eq!(s.triangles_rejected, 0, "{s:?}");
+    // Both cross the guard band (K = 512) and are clipped; the drawn pixels are the union of
+    // the two exact reference coverages.
+    assert_eq!(s.triangles_clipped, 2, "{s:?}");
     let scr = Screen::new(32, 32, 8);
+    let big = 40000 * ONE;
     let k = 1250 * ONE;
-    let want = reference(
-        scr,
+    let mut want = vec![0u32; scr.pixels()];
+    for tri in [
+        [[0, 0, 0, ONE], [big, 0, 0, ONE], [0, k, 0, ONE]],
         [[0, 0, 0, ONE], [k, k, 0, ONE], [0, k, 0, ONE]],
-        CullMode::None,
-    )
-    .expect("exact: the guard cuts land on whole pixels");
+    ] {
+        let (wind, tie) = crate::common::exact::exact_cover(scr, tri);
+        assert!(tie > 1.0 / 256.0);
+        for (w, c) in want.iter_mut().zip(wind) {
+            *w |= (c != 0) as u32;
+        }
+    }
     let got: Vec<bool> = st
         .frame
         .pixels()
         .iter()
         .map(|c| *c == Rgb888::WHITE)
         .collect();
-    assert_same_coverage(scr, &got, &want, "rejected + clipped pair");
+    assert_same_coverage(scr, &got, &want, "two triangles reaching x = 40000");
+    // More than the 120 centres of the second triangle alone.
+    assert!(want.iter().filter(|&&c| c > 0).count() > 120);
     assert!(st.complete());
 }

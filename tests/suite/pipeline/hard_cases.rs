@@ -451,7 +451,7 @@ fn vertices_exactly_on_each_clip_plane() {
         let poly = clip_triangle(&scr.viewport(), tri.map(|v| cv(v, [])), Outcode::MUST_CLIP);
         let back: Vec<Clip> = poly
             .iter()
-            .map(|v| v.position_bits().map(|c| c as i64))
+            .map(|v| v.position_bits().map(|c| c as i64 >> 16))
             .collect();
         assert_eq!(back, tri.to_vec(), "{what}: no new vertex");
     }

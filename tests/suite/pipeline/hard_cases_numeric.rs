@@ -273,7 +273,7 @@ fn projection_at_the_guard_band_limits_matches_exact_rounding() {
                 ] {
                     let v = cv::<0>([x, y, z, w], []);
                     assert_eq!(
-                        scr.viewport().outcode(&v.position_bits()).0 & Outcode::MUST_CLIP,
+                        scr.viewport().outcode(&v.position).0 & Outcode::MUST_CLIP,
                         0
                     );
                     let p = project_checked(scr, &v);
@@ -339,7 +339,7 @@ struct F32Vs<'a>(&'a [[f32; 4]]);
 impl VertexShader<0> for F32Vs<'_> {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<0>> {
         let p = self.0.get(v.position.x.to_bits() as usize)?;
-        let position = Vec4::from_f32(p[0], p[1], p[2], p[3]).ok()?;
+        let position = fixel::math::ClipPosition::from_f32(*p).ok()?;
         Some(ClipVertex {
             position,
             varyings: [],
@@ -389,8 +389,9 @@ fn non_finite_input_is_rejected_and_the_next_draw_is_clean() {
         [f32::NAN, 0.0, 0.0, 1.0],
         [0.0, f32::INFINITY, 0.0, 1.0],
         [0.0, 0.0, f32::NEG_INFINITY, 1.0],
-        [1e6, 0.0, 0.0, 1.0],
-        [0.0, 0.0, 0.0, -1e9],
+        // Beyond the clip range of 2^31.
+        [3e9, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0, -1e10],
     ];
     let table: Vec<[f32; 4]> = good.iter().chain(bad.iter()).copied().collect();
     let mut tris: Vec<[u32; 3]> = vec![[0, 1, 2]];

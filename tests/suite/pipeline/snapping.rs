@@ -2,13 +2,12 @@
 //! every `w` (stored in half sub-pixel units, so the result is `2X`).
 
 use crate::common::*;
-use fixel::math::Vec4;
 use fixel::pipeline::ClipVertex;
 use fixel::pipeline::{SubPixelBits, Viewport};
 
 fn project(vp: &Viewport, p: Clip) -> (i64, i64) {
     let v = ClipVertex::<0> {
-        position: Vec4::from_bits(p[0] as i32, p[1] as i32, p[2] as i32, p[3] as i32),
+        position: clip_position(p),
         varyings: [],
     };
     let s = vp.project(&v);

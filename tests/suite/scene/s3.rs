@@ -100,7 +100,7 @@ fn each_effect_off_removes_its_pass_its_lanes_its_memory_and_its_work() {
     // With shadows the pass writes texels.
     let s = s3::scene(Effects::ALL).unwrap();
     let on = render_scene(&s.scene()).unwrap();
-    assert_eq!(on.stats.shadow_texels_written, 2_914, "{:?}", on.stats);
+    assert_eq!(on.stats.shadow_texels_written, 2_915, "{:?}", on.stats);
     assert_eq!(on.stats.cube_faces_rendered, 0);
     assert_eq!(on.stats.sort_entries, 2);
 
@@ -288,7 +288,7 @@ fn shadows_fall_where_the_geometry_says_and_the_floor_has_no_acne() {
     );
     assert_eq!(
         (in_shadow, clear_of_shadow),
-        (1_195, 26_422),
+        (1_195, 26_421),
         "floor pixels in shadow, with a clear view of the light"
     );
     assert_eq!(
@@ -443,8 +443,8 @@ fn interpolated_colour_is_screen_linear_only_at_the_affine_setting() {
     let exact = frame(&s.scene());
     s.settings.perspective = PerspectiveChoice::Every16;
     let every16 = frame(&s.scene());
-    // Measured: 2,473 pixels differ between affine and exact; every 16 px is 1 LSB off exact
-    // in 26.
-    assert_eq!(diff(&affine, &exact).0, 2_473);
-    assert_eq!(diff(&every16, &exact), (26, 1));
+    // Measured: 2,472 pixels differ between affine and exact; every 16 px is 1 LSB off exact
+    // in 24.
+    assert_eq!(diff(&affine, &exact).0, 2_472);
+    assert_eq!(diff(&every16, &exact), (24, 1));
 }

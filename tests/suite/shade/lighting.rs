@@ -1240,7 +1240,7 @@ fn phong_vertex_lanes() {
     let out = vs.shade(&attrs).unwrap();
     let lanes = out.varyings.map(|l| l.to_bits());
     assert_eq!(&lanes[..6], &[1 << 16, 0, 0, 2 << 16, 1 << 16, 0]);
-    assert_eq!(lanes[6], out.position.w.to_bits());
+    assert_eq!(lanes[6], out.position.w_scalar().to_bits());
     assert!(vs
         .shade(&VertexAttributes {
             normal: None,

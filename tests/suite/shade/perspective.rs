@@ -59,7 +59,7 @@ impl VertexShader<3> for UvVs {
     fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<3>> {
         let uv = v.uv?;
         Some(with_clip_w(ClipVertex {
-            position: self.0.transform_point(v.position)?,
+            position: self.0.transform_clip(v.position)?,
             varyings: [uv[0], uv[1], Scalar::ZERO],
         }))
     }
@@ -278,7 +278,12 @@ impl RandomTriangle {
             let x = (2 * sx - (1 << 14)) * w * 4;
             let y = ((1 << 14) - 2 * sy) * w * 4;
             ClipVertex {
-                position: fixel::math::Vec4::from_bits(x as i32, y as i32, 0, (w << 16) as i32),
+                position: fixel::math::ClipPosition::from_vec4(fixel::math::Vec4::from_bits(
+                    x as i32,
+                    y as i32,
+                    0,
+                    (w << 16) as i32,
+                )),
                 varyings: [
                     Scalar::from_bits(self.a[i] as i32),
                     Scalar::from_bits((w << 16) as i32),

@@ -459,7 +459,7 @@ fn no_acne_on_a_lit_floor_with_the_default_bias() {
     assert_eq!(
         acne,
         [
-            (0.7, 28_698, 56_722),
+            (0.7, 28_733, 56_755),
             (1.05, 28_765, 56_997),
             (1.3, 28_700, 56_597),
             (1.45, 28_202, 54_663)
@@ -534,7 +534,7 @@ fn front_culling_needs_no_bias_on_closed_casters() {
             }
         }
     }
-    assert_eq!(acne, [0, 5_478]);
+    assert_eq!(acne, [0, 5_468]);
 }
 
 #[test]
@@ -613,7 +613,7 @@ impl VertexShader<4> for LitVs {
         let world = LightSpace::world_position(&Mat4::IDENTITY, v.position)?;
         let [u, vv, d] = self.light.lanes(world);
         Some(with_clip_w(ClipVertex {
-            position: self.mvp.transform_point(v.position)?,
+            position: self.mvp.transform_clip(v.position)?,
             varyings: [u, vv, d, Scalar::ZERO],
         }))
     }

@@ -776,7 +776,7 @@ mod pipeline {
     impl VertexShader<2> for UvVs {
         fn shade(&self, v: &VertexAttributes) -> Option<ClipVertex<2>> {
             Some(ClipVertex {
-                position: self.0.transform_point(v.position)?,
+                position: self.0.transform_clip(v.position)?,
                 varyings: v.uv?,
             })
         }
