@@ -925,13 +925,13 @@ fn main() -> Result<(), String> {
         md,
         "1. **Exact settings give zero coverage mismatches on S1 and S3: {}.** Default \
          settings (8 sub-pixel bits, exact perspective), against the reference that follows \
-         fixel's rasterization rules (the vertex stage's Q16.16 clip positions, snapped to \
+         fixel's rasterization rules (the vertex stage's exact Q32.32 clip positions, snapped to \
          1/256 px, top-left rule): S1 frame 0 {} (flat), {} (gouraud); over the 20 frames {} \
          in each variant (the same geometry): {}; S3: {}. `tests/suite/host/reference.rs` checks the same \
          on all 200 S1 frames. Against the *ideal* geometry (unrounded clip positions, no \
          snapping) fixel's core path has {} mismatches over the 20 S1 frames and S3 {}, every \
-         one within a few thousandths of a pixel of an edge: that is what the 1/256 grid and \
-         the Q16.16 clip coordinates cost, and euc, which rasterizes unsnapped `f32` \
+         one within a few thousandths of a pixel of an edge: that is what the 1/256 grid \
+         costs, and euc, which rasterizes unsnapped `f32` \
          vertices, has {} there. Fewer sub-pixel bits multiply the mismatches (table).",
         if zero_cov { "met" } else { "not met" },
         s1_frame0.mismatches(),

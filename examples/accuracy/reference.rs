@@ -6,8 +6,8 @@
 //!
 //! - **Geometry.** World positions `model·p` and normals (cofactor matrix of the model) in
 //!   `f64`. Clip positions are the vertex stage's output: `M·p` of the Q16.16 matrix fixel
-//!   uses ([`super::shading::fixel_mvp`]), computed exactly and rounded once to Q16.16
-//!   ([`super::shading::clip_q16`]); the reference re-derives everything after that point.
+//!   uses ([`super::shading::fixel_mvp`]) and the Q16.16 positions, computed and kept exactly
+//!   ([`super::shading::clip_fixed`]); the reference re-derives everything after that point.
 //!   Vertices are snapped to the 1/256-pixel grid (half up), the rule of fixel's exact
 //!   settings and of Direct3D: coverage is then exact rasterization of the snapped triangles.
 //!   A second, coverage-only frame of the *ideal* geometry (unrounded clip positions, no
@@ -40,8 +40,8 @@
 //! effect switches other than all on. None of the scenes measured uses them.
 
 use super::shading::{
-    blend, clip_exact as clip_exact_of, clip_q16, cross, dot, fixel_mvp, light, normalize, reflect,
-    sub, v2, v3, CubeF, DirLight, LitMaterial, TexF, Wrap, V3,
+    blend, clip_exact as clip_exact_of, clip_fixed, cross, dot, fixel_mvp, light, normalize,
+    reflect, sub, v2, v3, CubeF, DirLight, LitMaterial, TexF, Wrap, V3,
 };
 use fixel::host::reference::{ClipMesh, DepthMode, DrawOptions, Mat4d, ReferenceFrame};
 use fixel::mesh::Indices;
@@ -145,7 +145,7 @@ fn wrap(w: WrapMode) -> Result<Wrap, String> {
 /// One object ready for the reference: clip positions, attributes, triangles and, for casters,
 /// world triangles.
 struct Prepared {
-    /// Q16.16 clip positions (the vertex stage's output).
+    /// Exact clip positions (the vertex stage's output).
     clip: Vec<[f64; 4]>,
     /// Unrounded clip positions (ideal geometry).
     clip_exact: Vec<[f64; 4]>,
@@ -178,7 +178,7 @@ fn prepare(scene: &Scene<'_>, o: &Object<'_>) -> Result<Prepared, String> {
     for i in 0..n as u32 {
         let v = mesh.vertex(i).ok_or("vertex out of range")?;
         let p = v3(&v.position);
-        clip.push(clip_q16(&mvp, &v.position));
+        clip.push(clip_fixed(&mvp, &v.position));
         clip_exact.push(clip_exact_of(&mvp, &v.position));
         let w = model.transform_point(p);
         let wp = [w[0], w[1], w[2]];

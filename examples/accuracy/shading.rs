@@ -73,14 +73,20 @@ pub fn clip_exact(m: &Mat4, p: &Vec3) -> [f64; 4] {
     Mat4d::from_fixed(m).transform_point(v3(p))
 }
 
-/// The clip position in the vertex stage's output format: `M·(p, 1)` computed exactly
-/// (`i128`) and rounded once to Q16.16, half up (the format's rule, recomputed here). This is
-/// the input of the rasterization stage, the part of the pipeline the reference re-derives.
-pub fn clip_q16(m: &Mat4, p: &Vec3) -> [f64; 4] {
+/// The clip position in the vertex stage's output format: `M·(p, 1)` of the Q16.16 operands
+/// computed exactly (`i128`, recomputed here) and kept exactly, as Q32.32 does. This is the
+/// input of the rasterization stage, the part of the pipeline the reference re-derives. Exact
+/// in `f64` while the raw sum is below `2^53` (clip coordinates below `2^21`), which the
+/// scenes measured keep.
+pub fn clip_fixed(m: &Mat4, p: &Vec3) -> [f64; 4] {
     let v = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()].map(i128::from);
     m.to_bits().map(|r| {
         let acc = (0..3).map(|c| i128::from(r[c]) * v[c]).sum::<i128>() + (i128::from(r[3]) << 16);
-        (acc + (1 << 15)).div_euclid(1 << 16) as f64 / 65536.0
+        assert!(
+            acc.unsigned_abs() < 1 << 53,
+            "clip coordinate not exact in f64"
+        );
+        acc as f64 / 4294967296.0
     })
 }
 

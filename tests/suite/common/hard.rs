@@ -156,8 +156,8 @@ fn exact_sub(scr: Screen, v: &Clip) -> (i128, i128, i128) {
 }
 
 /// True when the library's snapped coordinate `got` (sub-pixel units) is the documented result
-/// for `n / d`: rounded half up, or rounded down when `n / d` lies within `2^-9` of a tie
-/// (`crate::viewport`: the reciprocal projection).
+/// for `n / d`: rounded half up, or either neighbour when `n / d` lies within `2^-8` of a tie
+/// (`fixel::pipeline::viewport`: the normalization of the clip position).
 pub fn snap_ok(got: i128, n: i128, d: i128) -> bool {
     let up = (2 * n + d).div_euclid(2 * d);
     if got == up {
@@ -165,7 +165,8 @@ pub fn snap_ok(got: i128, n: i128, d: i128) -> bool {
     }
     // Distance of n/d from the tie floor(n/d) + 1/2, in units of 1/(2d).
     let dist = (2 * n.rem_euclid(d) - d).abs();
-    got == n.div_euclid(d) && dist * 512 <= 2 * d
+    let floor = n.div_euclid(d);
+    (got == floor || got == floor + 1) && dist * 256 <= 2 * d
 }
 
 /// Projects with the library and asserts the result is the documented rounding of the exact

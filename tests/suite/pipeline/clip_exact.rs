@@ -144,37 +144,42 @@ fn depth16_at_the_near_plane_stays_in_range() {
     }
 }
 
-/// A clip coordinate from one of the extreme classes: a few raw units, the scale of `w`, or
-/// anywhere in `i32`.
+/// The largest raw Q16.16 test coordinate, `2^46` (clip coordinates up to `2^30`).
+const WIDE: i64 = 1 << 46;
+
+/// A clip coordinate from one of the extreme classes: a few raw units, the scale of `w`,
+/// anywhere in `i32`, or anywhere up to `2^46` raw (clip coordinates up to `2^30`).
 fn extreme(rng: &mut Rng, w: i64) -> i64 {
     let m = w.unsigned_abs().max(1) as i64;
-    let v = match rng.range(0, 3) {
+    let v = match rng.range(0, 4) {
         0 => rng.range(-4, 4),
         1 => rng.range(-2 * m, 2 * m),
         2 => rng.range(-(m / 64).max(1), (m / 64).max(1)),
-        _ => rng.range(i32::MIN as i64 + 1, i32::MAX as i64),
+        3 => rng.range(i32::MIN as i64 + 1, i32::MAX as i64),
+        _ => rng.range(-WIDE, WIDE),
     };
-    v.clamp(i32::MIN as i64 + 1, i32::MAX as i64)
+    v.clamp(-WIDE, WIDE)
 }
 
 /// A random clip-space vertex with extreme coordinates: `w` within a few raw units of 0, of
 /// ordinary size or huge, or negative; `z` on or next to the near or far plane, inside, or
 /// anywhere.
 fn extreme_vertex(rng: &mut Rng) -> Clip {
-    let w = match rng.range(0, 4) {
+    let w = match rng.range(0, 5) {
         0 => rng.range(-4, 4),
         1 => rng.range(1, 1 << 17),
         2 => rng.range(1 << 17, 1 << 24),
         3 => rng.range(1 << 24, i32::MAX as i64),
-        _ => -rng.range(1, i32::MAX as i64),
+        4 => rng.range(1 << 31, WIDE),
+        _ => -rng.range(1, WIDE),
     };
     let z = match rng.range(0, 3) {
         0 => -w + rng.range(-4, 4),
         1 => w + rng.range(-4, 4),
         2 => rng.range(-w.abs(), w.abs()),
-        _ => rng.range(i32::MIN as i64 + 1, i32::MAX as i64),
+        _ => rng.range(-WIDE, WIDE),
     }
-    .clamp(i32::MIN as i64 + 1, i32::MAX as i64);
+    .clamp(-WIDE, WIDE);
     [extreme(rng, w), extreme(rng, w), z, w]
 }
 
@@ -287,4 +292,72 @@ fn random_extreme_triangles_and_fans_are_exact() {
     eprintln!("{cases} cases ({fans} fans): {t:?}");
     let double: u64 = t.double_hit.iter().sum();
     assert!((t.not_simple + double) * 100 <= t.triangles, "{t:?}");
+}
+
+/// A random clip coordinate scale: `10^lo..10^hi` clip units, log-uniform, as raw Q16.16.
+fn log_uniform(rng: &mut Rng, lo: f64, hi: f64) -> i64 {
+    let e = lo + (hi - lo) * rng.range(0, 1_000_000) as f64 / 1e6;
+    (10f64.powf(e) * 65536.0) as i64
+}
+
+/// Big triangles with clip coordinates of `10^5`–`10^7` (far beyond the screen, the guard band
+/// and any 16-bit integer part) and `w` from `0.1` to `10^3`, each with one vertex near the
+/// view volume, drawn pixel for pixel as the exact reference draws them (8, 4 and 0 sub-pixel
+/// bits; 64x64 and smaller screens, every tenth case 256x256).
+#[test]
+fn big_triangles_far_beyond_the_screen_draw_their_exact_visible_part() {
+    let mut rng = Rng::new(0xb16_7a1);
+    let (mut compared, mut drawn, mut skipped) = (0u32, 0usize, 0u32);
+    for case in 0..240u32 {
+        let s = [8u8, 4, 0][(case % 3) as usize];
+        let scr = if case % 10 == 0 {
+            Screen::new(256, 256, s)
+        } else {
+            Screen::new(rng.range(8, 64) as u32, rng.range(8, 64) as u32, s)
+        };
+        let signed = |rng: &mut Rng, m: i64| if rng.coin() { m } else { -m };
+        // The near vertex: inside or just outside the view volume.
+        let w0 = log_uniform(&mut rng, -1.0, 3.0);
+        let near = [
+            w0 / 1000 * rng.range(-1200, 1200),
+            w0 / 1000 * rng.range(-1200, 1200),
+            w0 / 1000 * rng.range(-999, 999),
+            w0,
+        ];
+        let far = |rng: &mut Rng| -> Clip {
+            let w = match rng.range(0, 3) {
+                0 => -log_uniform(rng, -1.0, 3.0), // behind the eye
+                _ => log_uniform(rng, -1.0, 3.0),
+            };
+            let big = log_uniform(rng, 5.0, 7.0);
+            let other = big / 1000 * rng.range(-1000, 1000);
+            let (x, y) = if rng.coin() {
+                (big, other)
+            } else {
+                (other, big)
+            };
+            let z = match rng.range(0, 2) {
+                0 => w.abs() / 1000 * rng.range(-999, 999),
+                1 => {
+                    let m = log_uniform(rng, 5.0, 7.0); // beyond the near or far plane
+                    signed(rng, m)
+                }
+                _ => -w,
+            };
+            [signed(rng, x), signed(rng, y), z, w]
+        };
+        let tri = [near, far(&mut rng), far(&mut rng)];
+        let (wind, tie) = crate::common::exact::exact_cover(scr, tri);
+        if tie <= 1.0 / 256.0 || !wind.iter().all(|&w| w == 0 || w == 1) {
+            skipped += 1;
+            continue;
+        }
+        let got = assert_exact(scr, tri, &format!("case {case}: {tri:?} at {scr:?}"));
+        drawn += got.len();
+        compared += 1;
+    }
+    eprintln!("{compared} big triangles compared ({skipped} next to a tie), {drawn} pixels drawn");
+    assert!(compared >= 200, "{compared} compared");
+    // They are not just off screen: together they draw a good share of their screens.
+    assert!(drawn > 50_000, "{drawn} pixels");
 }
