@@ -323,13 +323,13 @@ impl Mat4 {
         let row = |r: &[i32; 4]| {
             r[0] as i64 * x + r[1] as i64 * y + r[2] as i64 * z + ((r[3] as i64) << 16)
         };
-        // |sum| < 3·2^61 + 2^47 < 2^63 - 1: never i64::MIN.
-        ClipPosition::from_bits([
+        // |sum| <= 3·2^61 + 2^47 < 2^63 - 1: never i64::MIN.
+        Some(ClipPosition::from_bits_in_range([
             row(&self.rows[0]),
             row(&self.rows[1]),
             row(&self.rows[2]),
             row(&self.rows[3]),
-        ])
+        ]))
     }
 
     /// `M·(v, 0)` for directions (normals through an orthonormal model matrix).

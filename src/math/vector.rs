@@ -131,6 +131,12 @@ impl ClipPosition {
         Some(ClipPosition(bits))
     }
 
+    /// A position whose components the caller has proven to be other than `i64::MIN`.
+    #[inline(always)]
+    pub(crate) const fn from_bits_in_range(bits: [i64; 4]) -> ClipPosition {
+        ClipPosition(bits)
+    }
+
     /// A Q16.16 position, exactly.
     pub const fn from_vec4(v: Vec4) -> ClipPosition {
         ClipPosition([

@@ -48,7 +48,7 @@
 //! `2^-32`); `floor((num + w')·r / 2^64)` is within one of the exact quotient and one exact
 //! comparison each way corrects it, so `X` is exactly `round(num / 2w')`, ties half up, for
 //! every `w'`. The window depth is `q = (z' + w')·r / 2^32 ≈ 2^32·(z + w)/(2w)`,
-//! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`. The clamps to the guard band and
+//! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`. The clamps to `|x'| <= K·2^31` (the guard band) and
 //! to `|z'| <= w'` change nothing under the guarantees and keep every product in range for
 //! any other input.
 
@@ -222,9 +222,9 @@ impl Viewport {
 
     /// Classifies a clip position against the view volume and the guard band.
     ///
-    /// Exact: every test is a comparison of two components or of a component with
-    /// `±K·w` (saturated to the `i64` range, beyond which it cannot decide a comparison), so
-    /// no sum can overflow and the outcode agrees with the clipper's exact distances.
+    /// Exact: every test is a comparison of two components or of a component with `±K·w`
+    /// (in `i64` when `|w| < 2^47`, so `|K·w| < 2^61`; in `i128` otherwise), so nothing can
+    /// overflow and the outcode agrees with the clipper's exact distances.
     #[inline]
     pub fn outcode(&self, p: &ClipPosition) -> Outcode {
         // No component is i64::MIN (the ClipPosition invariant): the negations cannot overflow.
@@ -237,12 +237,20 @@ impl Viewport {
         c |= (z < -w) as u16 * Outcode::NEAR;
         c |= (z > w) as u16 * Outcode::FAR;
         c |= (w < W_MIN) as u16 * Outcode::W_MIN;
+        // Inside the view volume (the common case) is inside the guard band (`K >= 1`): the
+        // products K·w are needed only outside it.
+        if c & (Outcode::LEFT | Outcode::RIGHT | Outcode::BOTTOM | Outcode::TOP | Outcode::W_MIN)
+            == 0
+        {
+            return Outcode(c);
+        }
         let (gx, gy) = self.guard_band();
-        let (gxw, gyw) = (w.saturating_mul(gx), w.saturating_mul(gy));
-        c |= (x < gxw.saturating_neg()) as u16 * Outcode::GUARD_LEFT;
-        c |= (x > gxw) as u16 * Outcode::GUARD_RIGHT;
-        c |= (y < gyw.saturating_neg()) as u16 * Outcode::GUARD_BOTTOM;
-        c |= (y > gyw) as u16 * Outcode::GUARD_TOP;
+        let (l, r) = outside_guard(x, w, gx);
+        let (b, t) = outside_guard(y, w, gy);
+        c |= l as u16 * Outcode::GUARD_LEFT;
+        c |= r as u16 * Outcode::GUARD_RIGHT;
+        c |= b as u16 * Outcode::GUARD_BOTTOM;
+        c |= t as u16 * Outcode::GUARD_TOP;
         Outcode(c)
     }
 
@@ -322,8 +330,11 @@ impl Viewport {
             let j = lz - 33;
             (x << j, y << j, z << j, w << j)
         };
+        // |x'| <= K·w' < K·2^31 in the guard band; clamping to that bound (a shift, no
+        // product) changes nothing there and keeps any other input in range.
         let (gx, gy) = self.guard_band();
-        let (x, y) = (x.clamp(-gx * w, gx * w), y.clamp(-gy * w, gy * w));
+        let (lx, ly) = (gx << 31, gy << 31);
+        let (x, y) = (x.clamp(-lx, lx), y.clamp(-ly, ly));
         let s = self.subpixel.get();
         // One reciprocal per vertex: r = floor(2^63 / w) (`recip63`), 2^32 < r <= 2^33 for
         // 2^30 <= w < 2^31. Then X = floor((num + w)·r / 2^64) ≈ round(num / 2w), with
@@ -334,8 +345,10 @@ impl Viewport {
             ((self.width as u32) << s) as i64,
             ((self.height as u32) << s) as i64,
         );
-        let sx = snap((x + w) * wide + w, w, r);
-        let sy = snap((w - y) * high + w, w, r);
+        // In the guard band |X| <= 12288·2^8 < 2^22 sub-pixel units; other input is held there.
+        let lim = 1 << 22;
+        let sx = snap((x + w) * wide + w, w, r).clamp(-lim, lim);
+        let sy = snap((w - y) * high + w, w, r).clamp(-lim, lim);
         let zc = z.clamp(-w, w);
         // q = (z + w)/(2w) in Q0.32 = (z + w)·r / 2^32, with 0 <= z + w <= 2w < 2^32, so the
         // product is below 2^65 and q = product >> 32 is below 2^33 before the clamp to 2^32.
@@ -360,7 +373,21 @@ impl Viewport {
 /// `v / 2^j` rounded half up, for `1 <= j <= 33` (no intermediate sum, so no overflow).
 #[inline(always)]
 fn shr_round(v: i64, j: u32) -> i64 {
-    (v >> j) + ((v >> (j - 1)) & 1)
+    let t = v >> (j - 1);
+    (t >> 1) + (t & 1)
+}
+
+/// `(c < -K·w, c > K·w)` exactly, for `0 < K <= 2^14` and components other than `i64::MIN`.
+#[inline(always)]
+fn outside_guard(c: i64, w: i64, k: i64) -> (bool, bool) {
+    if w >> 47 == w >> 63 {
+        // |w| < 2^47: |K·w| < 2^61.
+        let kw = k * w;
+        (c < -kw, c > kw)
+    } else {
+        let kw = k as i128 * w as i128;
+        ((c as i128) < -kw, c as i128 > kw)
+    }
 }
 
 /// `floor(t / 2w)` from the reciprocal estimate `floor(t·r / 2^64)`, `r = floor(2^63 / w)`.
