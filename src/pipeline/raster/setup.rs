@@ -201,6 +201,20 @@ fn round_shl_hi(g: u64, k: u32) -> u32 {
     ((h << k) | (l >> (32 - k))).wrapping_add((l << k) >> 31)
 }
 
+/// The signed area `(b.x - a.x)(c.y - a.y) - (c.x - a.x)(b.y - a.y)` of snapped vertices
+/// (module docs, "Culling"): the differences are below `2^24` in magnitude (`|X|, |Y| < 2^23`),
+/// so they are exact in `i32` and each product is one `i32 x i32 -> i64` multiply.
+#[inline(always)]
+fn signed_area<const N: usize>(
+    a: &ScreenVertex<N>,
+    b: &ScreenVertex<N>,
+    c: &ScreenVertex<N>,
+) -> i64 {
+    let (dx1, dy1) = (b.x.wrapping_sub(a.x), b.y.wrapping_sub(a.y));
+    let (dx2, dy2) = (c.x.wrapping_sub(a.x), c.y.wrapping_sub(a.y));
+    dx1 as i64 * dy2 as i64 - dx2 as i64 * dy1 as i64
+}
+
 /// What triangle bins need, exactly as [`setup`] decides it: whether the triangle is
 /// front-facing and its pixel rows `y0..y1`, or `None` when it has zero area after snapping or
 /// covers no pixel row of the screen (then setup reports it degenerate or empty; one that
@@ -210,8 +224,7 @@ pub(crate) fn coarse<const N: usize>(
     vp: &Viewport,
     [a, b, c]: [&ScreenVertex<N>; 3],
 ) -> Option<(bool, i32, i32)> {
-    let area = (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
-        - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64);
+    let area = signed_area(a, b, c);
     let s = vp.subpixel().get();
     let (half, step, sh) = (1i32 << s, 1i32 << (s + 1), s + 1);
     let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
@@ -241,8 +254,7 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         // Each product below 2^30 in magnitude, the difference below 2^31.
         ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y)) as i64
     } else {
-        (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
-            - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)
+        signed_area(a, b, c)
     };
     if area == 0 {
         return Setup::Degenerate;
