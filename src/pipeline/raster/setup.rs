@@ -90,6 +90,9 @@ struct Planes {
     shift: u32,
     /// `s + 1`.
     step_shift: u32,
+    /// `dy1 - dy2` and `dx2 - dx1` (`|·| < 2^25`), for [`Planes::numerators32`].
+    ddy: i32,
+    ddx: i32,
 }
 
 impl Planes {
@@ -99,6 +102,18 @@ impl Planes {
         let (d1, d2) = (a1 - a0, a2 - a0);
         let nx = d1 * self.dy2 as i64 - d2 * self.dy1 as i64;
         let ny = d2 * self.dx1 as i64 - d1 * self.dx2 as i64;
+        (nx, ny)
+    }
+
+    /// [`Planes::numerators`] of `i32` lanes, regrouped by vertex so that every product is
+    /// one `i32 x i32 -> i64` multiply: `nx = a0·(dy1 - dy2) + a1·dy2 - a2·dy1`,
+    /// `ny = a0·(dx2 - dx1) + a2·dx1 - a1·dx2`. Each product is below `2^31·2^25 = 2^56` in
+    /// magnitude and each sum below `2^58`: the same exact integers, whatever the lanes.
+    #[inline(always)]
+    fn numerators32(&self, a0: i32, a1: i32, a2: i32) -> (i64, i64) {
+        let m = |a: i32, b: i32| a as i64 * b as i64;
+        let nx = m(a0, self.ddy) + m(a1, self.dy2) - m(a2, self.dy1);
+        let ny = m(a0, self.ddx) + m(a2, self.dx1) - m(a1, self.dx2);
         (nx, ny)
     }
 
@@ -112,8 +127,7 @@ impl Planes {
     /// 128-bit product's bits are picked by constant shifts. The step shift `s + 1` (1 to 9)
     /// is applied with 32-bit shifts by [`round_shl_hi`].
     #[inline(always)]
-    fn plane32(&self, a0: i64, a1: i64, a2: i64, shift: u32) -> (u32, u32, u32) {
-        let (nx, ny) = self.numerators(a0, a1, a2);
+    fn plane32(&self, a0: i64, (nx, ny): (i64, i64), shift: u32) -> (u32, u32, u32) {
         let gx = mul_shr_wrapping(nx, self.recip, shift);
         let gy = mul_shr_wrapping(ny, self.recip, shift);
         let half = 1u64 << 31;
@@ -144,7 +158,7 @@ impl Planes {
         if core::mem::size_of::<D::Lane>() <= 4 {
             // The lane is at most 32 bits wide and `lane_from_i128` truncates modulo its
             // width, so the low 32 bits of the exact plane decide it.
-            let (z, zx, zy) = self.plane32(a0, a1, a2, shift);
+            let (z, zx, zy) = self.plane32(a0, self.numerators(a0, a1, a2), shift);
             t.z = D::lane_from_i128(z as i128);
             t.zx = D::lane_from_i128(zx as i128);
             t.zy = D::lane_from_i128(zy as i128);
@@ -155,12 +169,8 @@ impl Planes {
             t.zy = D::lane_from_i128(zy);
         }
         for i in 0..N {
-            let (c0, sx, sy) = self.plane32(
-                a.varyings[i] as i64,
-                b.varyings[i] as i64,
-                c.varyings[i] as i64,
-                shift,
-            );
+            let (a0, a1, a2) = (a.varyings[i], b.varyings[i], c.varyings[i]);
+            let (c0, sx, sy) = self.plane32(a0 as i64, self.numerators32(a0, a1, a2), shift);
             t.v[i] = c0 as i32;
             t.vx_[i] = sx as i32;
             t.vy_[i] = sy as i32;
@@ -305,6 +315,8 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         recip,
         shift,
         step_shift: sh,
+        ddy: (b.y - a.y) - (c.y - a.y),
+        ddx: (c.x - a.x) - (b.x - a.x),
     };
     (t.x0, t.y0, t.x1, t.y1) = (px0 as i16, py0 as i16, px1 as i16, py1 as i16);
     (t.vx, t.vy) = ([a.x, b.x, c.x], [a.y, b.y, c.y]);
