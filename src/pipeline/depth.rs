@@ -327,14 +327,30 @@ where
     D: DepthFormat,
     T: DepthCompare,
 {
+    // Two pixels per step: one loop counter and branch for both.
     let mut run = 0;
-    for d in ds.iter_mut() {
-        let Some(zs) = test::<D, T>(z, d) else {
+    let mut pairs = ds.chunks_exact_mut(2);
+    for pair in &mut pairs {
+        let [d0, d1] = pair else {
             break;
         };
-        write::<WRITE, _>(d, zs);
+        let Some(zs) = test::<D, T>(z, d0) else {
+            return run;
+        };
+        write::<WRITE, _>(d0, zs);
         z = D::add(z, zx);
-        run += 1;
+        let Some(zs) = test::<D, T>(z, d1) else {
+            return run + 1;
+        };
+        write::<WRITE, _>(d1, zs);
+        z = D::add(z, zx);
+        run += 2;
+    }
+    if let Some(d) = pairs.into_remainder().first_mut() {
+        if let Some(zs) = test::<D, T>(z, d) {
+            write::<WRITE, _>(d, zs);
+            run += 1;
+        }
     }
     run
 }
