@@ -108,7 +108,9 @@ impl Planes {
     /// [`Planes::numerators`] of `i32` lanes, regrouped by vertex so that every product is
     /// one `i32 x i32 -> i64` multiply: `nx = a0·(dy1 - dy2) + a1·dy2 - a2·dy1`,
     /// `ny = a0·(dx2 - dx1) + a2·dx1 - a1·dx2`. Each product is below `2^31·2^25 = 2^56` in
-    /// magnitude and each sum below `2^58`: the same exact integers, whatever the lanes.
+    /// magnitude and each sum below `2^58`: the same exact integers, whatever the lanes. The
+    /// coefficients add up to 0, so lanes offset by a common constant give the same numerators
+    /// (32-bit depth lanes in `[0, 2^32)` come here offset by `-2^31`).
     #[inline(always)]
     fn numerators32(&self, a0: i32, a1: i32, a2: i32) -> (i64, i64) {
         let m = |a: i32, b: i32| a as i64 * b as i64;
@@ -158,7 +160,11 @@ impl Planes {
         if core::mem::size_of::<D::Lane>() <= 4 {
             // The lane is at most 32 bits wide and `lane_from_i128` truncates modulo its
             // width, so the low 32 bits of the exact plane decide it.
-            let (z, zx, zy) = self.plane32(a0, self.numerators(a0, a1, a2), shift);
+            // Those lanes are in `[0, 2^32)` (the depth module's table), so `a - 2^31` is an
+            // `i32`; the offsets cancel in the numerators, whose three coefficients add up to 0.
+            debug_assert!([a0, a1, a2].iter().all(|a| (0..1 << 32).contains(a)));
+            let m = |a: i64| (a as u32 ^ 1 << 31) as i32;
+            let (z, zx, zy) = self.plane32(a0, self.numerators32(m(a0), m(a1), m(a2)), shift);
             t.z = D::lane_from_i128(z as i128);
             t.zx = D::lane_from_i128(zx as i128);
             t.zy = D::lane_from_i128(zy as i128);
