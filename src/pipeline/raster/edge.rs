@@ -222,7 +222,9 @@ pub(super) fn clip_span_stepped<E: EdgeInt>(
 #[inline(always)]
 pub(super) fn edge<E: EdgeInt>(a: (i32, i32), b: (i32, i32), ox: i32, oy: i32, sh: u32) -> [E; 3] {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let top_left = dy < 0 || (dy == 0 && dx > 0);
+    // `dy < 0 || (dy == 0 && dx > 0)`: `dy - 1` is negative for `dy <= 0`, `dy | -dx` for
+    // `dy < 0` or `dx > 0`.
+    let top_left = (dy.wrapping_sub(1) & (dy | dx.wrapping_neg())) < 0;
     let e = E::mul(dx, oy - a.1)
         .step(E::mul(-dy, ox - a.0))
         .bias(!top_left);
