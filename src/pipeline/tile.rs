@@ -586,7 +586,7 @@ fn skip<I: Iterator>(it: &mut I, n: usize) {
 #[inline(never)]
 fn clear<C: Copy, S: Copy>(color: &mut [C], c: C, depth: &mut [S], d: S) {
     fill(color, c);
-    fill(depth, d);
+    fill_constant(depth, d);
 }
 
 // The colour sizes quoted below.
@@ -595,25 +595,54 @@ const _: () = {
     assert!(core::mem::size_of::<Rgb565>() == 2 && core::mem::size_of::<Rgb888>() == 4);
 };
 
-/// Fills `buf` with `v`. Two-byte values (Rgb565, 16-bit depth) are stored four per loop step
-/// (a constant becomes a `memset`); on the Cortex-M4 that is 1.5 instructions per pixel,
-/// against 3 for `slice::fill` with a runtime colour and 2.2 for doubling copies through the
-/// runtime's `memcpy`. Other sizes use doubling copies: after the first element, each step
-/// copies the filled prefix behind itself (`copy_from_slice` between the two halves of a
-/// split); for `Rgb888` (4 bytes: 24 bits of colour in a `u32`), a plain `fill` stores one
-/// element at a time and is several times slower.
+/// Fills `buf` with `v`. Two-byte values (Rgb565) are stored sixteen per loop step: on the
+/// Cortex-M4 that is 18 instructions per 16 pixels (`llvm-objdump -d` of `tile::clear` in the
+/// firmware image), against 3 per pixel for `slice::fill` with a runtime colour and 2.2 for
+/// doubling copies through the runtime's `memcpy`. Other sizes use doubling copies
+/// ([`fill_doubling`]); for `Rgb888` (4 bytes: 24 bits of colour in a `u32`), a plain `fill`
+/// stores one element at a time and is several times slower.
 fn fill<T: Copy>(buf: &mut [T], v: T) {
     if core::mem::size_of::<T>() == 2 {
-        let mut chunks = buf.chunks_exact_mut(4);
+        let mut chunks = buf.chunks_exact_mut(16);
+        for c in &mut chunks {
+            macro_rules! store {
+                ($($i:literal)*) => { $(c[$i] = v;)* };
+            }
+            store!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15);
+        }
+        chunks.into_remainder().fill(v);
+        return;
+    }
+    fill_doubling(buf, v);
+}
+
+/// [`fill`] for values that are a constant where it is inlined (the depth buffer's clear
+/// value): eight two-byte values per loop step, which the optimizer turns into four 32-bit
+/// stores (7 instructions per 8 depths on the Cortex-M4, as above); sixteen would become a
+/// `memset` call per step.
+#[inline(always)]
+fn fill_constant<T: Copy>(buf: &mut [T], v: T) {
+    if core::mem::size_of::<T>() == 2 {
+        let mut chunks = buf.chunks_exact_mut(8);
         for c in &mut chunks {
             c[0] = v;
             c[1] = v;
             c[2] = v;
             c[3] = v;
+            c[4] = v;
+            c[5] = v;
+            c[6] = v;
+            c[7] = v;
         }
         chunks.into_remainder().fill(v);
         return;
     }
+    fill_doubling(buf, v);
+}
+
+/// Fills `buf` with `v` by doubling copies: after the first element, each step copies the
+/// filled prefix behind itself (`copy_from_slice` between the two halves of a split).
+fn fill_doubling<T: Copy>(buf: &mut [T], v: T) {
     let Some(first) = buf.first_mut() else { return };
     *first = v;
     let mut done = 1;
@@ -627,6 +656,17 @@ fn fill<T: Copy>(buf: &mut [T], v: T) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn two_byte_fills_fill_every_length() {
+        for len in 0..70 {
+            let (mut a, mut b) = ([0u16; 70], [0u16; 70]);
+            super::fill(&mut a[..len], 7);
+            super::fill_constant(&mut b[..len], u16::MAX);
+            assert!(a[..len].iter().all(|v| *v == 7) && a[len..].iter().all(|v| *v == 0));
+            assert!(b[..len].iter().all(|v| *v == u16::MAX) && b[len..].iter().all(|v| *v == 0));
+        }
+    }
+
     #[test]
     fn doubling_fill_fills_every_length() {
         for len in 0..70 {
