@@ -231,13 +231,17 @@ where
 }
 
 /// Shades a run of pixels that all passed the depth test ([`depth::depth_run`], for shaders
-/// that never discard) with [`FragmentShader::shade_span`]. Out of line: a loop of its own,
-/// with the lanes, their steps, the colour pointer and the shader's tables in registers.
+/// that never discard) with [`FragmentShader::shade_span`]; the run starts `lo` pixels right
+/// of the row start, whose lanes are `vr`. Out of line: a loop of its own, with the lanes,
+/// their steps, the colour pointer and the shader's tables in registers (and the lanes at the
+/// run's first pixel formed here, not in the row loop).
 #[inline(never)]
-fn shade_run<const N: usize, C, F>(cs: &mut [C], v: [i32; N], vx: &[i32; N], fs: &F)
+fn shade_run<const N: usize, C, F>(cs: &mut [C], vr: &[i32; N], lo: i32, vx: &[i32; N], fs: &F)
 where
     F: FragmentShader<N, C>,
 {
+    let mut v = *vr;
+    lanes_mul_add(&mut v, vx, lo);
     fs.shade_span(cs, scalars(v), scalars(*vx));
 }
 
@@ -329,8 +333,12 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
         if covered && lo < hi {
             tested += (hi - lo) as u32;
             let z = D::mul_add(zr, t.zx, lo);
-            let mut v = vr;
-            lanes_mul_add(&mut v, &t.vx_, lo);
+            // The lanes at the span's first pixel.
+            let at_lo = |vr: &[i32; N]| {
+                let mut v = *vr;
+                lanes_mul_add(&mut v, &t.vx_, lo);
+                v
+            };
             let (a, b) = (row + lo as usize, row + hi as usize);
             // The range is inside the tile by construction; `get_mut` keeps a logic error
             // from ever becoming a panic.
@@ -338,20 +346,21 @@ pub(crate) fn rasterize<E, D, T, const WRITE: bool, const N: usize, C, F>(
                 passed += if N == 0 {
                     // No lanes: the loop needs few registers, and a frame fewer matters on the
                     // Cortex-M0.
-                    span_simple::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
+                    span_simple::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, at_lo(&vr), &t.vx_, fs)
                 } else if !F::MAY_DISCARD && !F::READS_TARGET {
                     // Depth first, up to the first fragment that fails the test, then shade
                     // that run: two small loops that keep their values in registers. Pixels
                     // of a span are distinct, so the order of the writes does not matter.
                     let run = depth::depth_run::<D, T, WRITE>(ds, z, t.zx);
-                    shade_run::<N, C, F>(&mut cs[..run], v, &t.vx_, fs);
+                    shade_run::<N, C, F>(&mut cs[..run], &vr, lo, &t.vx_, fs);
                     if run == cs.len() {
                         run as u32
                     } else {
+                        let v = at_lo(&vr);
                         run as u32 + span_rest::<D, T, WRITE, N, C, F>(cs, ds, run, z, v, t, fs)
                     }
                 } else {
-                    span::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, v, &t.vx_, fs)
+                    span::<D, T, WRITE, N, C, F>(cs, ds, z, t.zx, at_lo(&vr), &t.vx_, fs)
                 };
             }
         }
