@@ -164,7 +164,14 @@ impl Planes {
             // `i32`; the offsets cancel in the numerators, whose three coefficients add up to 0.
             debug_assert!([a0, a1, a2].iter().all(|a| (0..1 << 32).contains(a)));
             let m = |a: i64| (a as u32 ^ 1 << 31) as i32;
-            let (z, zx, zy) = self.plane32(a0, self.numerators32(m(a0), m(a1), m(a2)), shift);
+            // Where a 64-bit product is a runtime call (ARMv6-M, the cores `SOFT_DIVIDE`
+            // names), the four products of `numerators` cost less than the six here.
+            let n = if SOFT_DIVIDE {
+                self.numerators(a0, a1, a2)
+            } else {
+                self.numerators32(m(a0), m(a1), m(a2))
+            };
+            let (z, zx, zy) = self.plane32(a0, n, shift);
             t.z = D::lane_from_i128(z as i128);
             t.zx = D::lane_from_i128(zx as i128);
             t.zy = D::lane_from_i128(zy as i128);
@@ -176,7 +183,13 @@ impl Planes {
         }
         for i in 0..N {
             let (a0, a1, a2) = (a.varyings[i], b.varyings[i], c.varyings[i]);
-            let (c0, sx, sy) = self.plane32(a0 as i64, self.numerators32(a0, a1, a2), shift);
+            // As for the depth lane above.
+            let n = if SOFT_DIVIDE {
+                self.numerators(a0 as i64, a1 as i64, a2 as i64)
+            } else {
+                self.numerators32(a0, a1, a2)
+            };
+            let (c0, sx, sy) = self.plane32(a0 as i64, n, shift);
             t.v[i] = c0 as i32;
             t.vx_[i] = sx as i32;
             t.vy_[i] = sy as i32;
