@@ -14,6 +14,7 @@
 //! RAM: `tile_w · tile_h · (size_of::<C>() + D::BYTES)` bytes, e.g. 240x16 with Rgb565 and
 //! 16-bit depth is 15,360 bytes.
 
+use crate::math::SOFT_DIVIDE;
 use crate::pipeline::assemble::draw;
 use crate::pipeline::raster::TileView;
 use crate::pipeline::DepthFormat;
@@ -595,6 +596,17 @@ const _: () = {
     assert!(core::mem::size_of::<Rgb565>() == 2 && core::mem::size_of::<Rgb888>() == 4);
 };
 
+/// `buf.fill(v)` for two-byte values, the listed number of stores per loop step.
+macro_rules! fill_chunks {
+    ($buf:expr, $v:expr, $($i:literal)*) => {{
+        let mut chunks = $buf.chunks_exact_mut([$($i),*].len());
+        for c in &mut chunks {
+            $(c[$i] = $v;)*
+        }
+        chunks.into_remainder().fill($v);
+    }};
+}
+
 /// Fills `buf` with `v`. Two-byte values (Rgb565) are stored sixteen per loop step: on the
 /// Cortex-M4 that is 18 instructions per 16 pixels (`llvm-objdump -d` of `tile::clear` in the
 /// firmware image), against 3 per pixel for `slice::fill` with a runtime colour and 2.2 for
@@ -603,41 +615,26 @@ const _: () = {
 /// stores one element at a time and is several times slower.
 fn fill<T: Copy>(buf: &mut [T], v: T) {
     if core::mem::size_of::<T>() == 2 {
-        let mut chunks = buf.chunks_exact_mut(16);
-        for c in &mut chunks {
-            macro_rules! store {
-                ($($i:literal)*) => { $(c[$i] = v;)* };
-            }
-            store!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15);
-        }
-        chunks.into_remainder().fill(v);
-        return;
+        fill_chunks!(buf, v, 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15);
+    } else {
+        fill_doubling(buf, v);
     }
-    fill_doubling(buf, v);
 }
 
 /// [`fill`] for values that are a constant where it is inlined (the depth buffer's clear
 /// value): eight two-byte values per loop step, which the optimizer turns into four 32-bit
-/// stores (7 instructions per 8 depths on the Cortex-M4, as above); sixteen would become a
-/// `memset` call per step.
+/// stores (7 instructions per 8 depths on the Cortex-M4, as above). More per step become a
+/// `memset` call per step: sixteen on the Cortex-M4, eight on ARMv6-M (the cores without a
+/// divider, [`SOFT_DIVIDE`]), which store four.
 #[inline(always)]
 fn fill_constant<T: Copy>(buf: &mut [T], v: T) {
-    if core::mem::size_of::<T>() == 2 {
-        let mut chunks = buf.chunks_exact_mut(8);
-        for c in &mut chunks {
-            c[0] = v;
-            c[1] = v;
-            c[2] = v;
-            c[3] = v;
-            c[4] = v;
-            c[5] = v;
-            c[6] = v;
-            c[7] = v;
-        }
-        chunks.into_remainder().fill(v);
-        return;
+    if core::mem::size_of::<T>() != 2 {
+        fill_doubling(buf, v);
+    } else if SOFT_DIVIDE {
+        fill_chunks!(buf, v, 0 1 2 3);
+    } else {
+        fill_chunks!(buf, v, 0 1 2 3 4 5 6 7);
     }
-    fill_doubling(buf, v);
 }
 
 /// Fills `buf` with `v` by doubling copies: after the first element, each step copies the
