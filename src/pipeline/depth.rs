@@ -317,7 +317,18 @@ pub(crate) fn write<const WRITE: bool, S>(slot: &mut S, zs: S) {
 /// the depths `ds`, whose lane starts at `z` and steps by `zx` per pixel, up to the first
 /// that fails; returns how many passed. The rasterizer then shades that run in one loop of
 /// its own ([`crate::pipeline::raster`], "Pixel kernels").
-#[inline(never)]
+///
+/// Inlined into the row loop (one call per span fewer, some 36,000 instructions of an S2
+/// Gouraud frame on the Cortex-M4, `firmware/run.sh`), except on ARMv6-M, where an out-of-line
+/// loop keeps the row loop's frame (on the Cortex-M0's deepest stack path) smaller.
+#[cfg_attr(
+    not(all(target_arch = "arm", not(target_has_atomic = "ptr"))),
+    inline(always)
+)]
+#[cfg_attr(
+    all(target_arch = "arm", not(target_has_atomic = "ptr")),
+    inline(never)
+)]
 pub(crate) fn depth_run<D, T, const WRITE: bool>(
     ds: &mut [D::Stored],
     mut z: D::Lane,
