@@ -235,6 +235,30 @@ pub(super) fn edge<E: EdgeInt>(a: (i32, i32), b: (i32, i32), ox: i32, oy: i32, s
 mod tests {
     use super::*;
 
+    /// The branch-free top-left test of [`edge`] is `dy < 0 || (dy == 0 && dx > 0)`.
+    #[test]
+    fn top_left_from_sign_bits() {
+        let near = [
+            -(1 << 24) + 1,
+            -(1 << 23),
+            -2,
+            -1,
+            0,
+            1,
+            2,
+            1 << 23,
+            (1 << 24) - 1,
+        ];
+        for dx in near {
+            for dy in near {
+                let [e, _, _] = edge::<i64>((0, 0), (dx, dy), 0, 0, 1);
+                let top_left = dy < 0 || (dy == 0 && dx > 0);
+                // At the edge's own start the value is 0, so the bias alone is left.
+                assert_eq!(e, if top_left { 0 } else { -1 }, "dx {dx} dy {dy}");
+            }
+        }
+    }
+
     /// The stepped search finds the bounds of the divisions from every starting guess.
     #[test]
     fn stepped_spans_match_the_divisions() {

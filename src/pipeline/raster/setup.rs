@@ -350,3 +350,65 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
     }
     Setup::Ready
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The regrouped `i32` numerators are the exact ones, for lanes over the whole `i32` range,
+    /// and for 32-bit depth lanes offset by `-2^31`.
+    #[test]
+    fn regrouped_numerators_are_exact() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let edge = [-(1 << 24) + 1, -1, 0, 1, (1 << 24) - 1];
+        let lane = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX];
+        for i in 0..100_000 {
+            let mut d = || {
+                if i % 4 == 0 {
+                    edge[next() as usize % edge.len()]
+                } else {
+                    (next() % (1 << 25)) as i32 - (1 << 24) + 1
+                }
+            };
+            let (dx1, dy1, dx2, dy2) = (d(), d(), d(), d());
+            let p = Planes {
+                dx1,
+                dy1,
+                dx2,
+                dy2,
+                ox: 0,
+                oy: 0,
+                recip: 1,
+                shift: 31,
+                step_shift: 1,
+                ddy: dy1 - dy2,
+                ddx: dx2 - dx1,
+            };
+            let mut a = || {
+                if i % 4 == 1 {
+                    lane[next() as usize % lane.len()]
+                } else {
+                    next() as i32
+                }
+            };
+            let (a0, a1, a2) = (a(), a(), a());
+            let want = p.numerators(a0 as i64, a1 as i64, a2 as i64);
+            assert_eq!(
+                p.numerators32(a0, a1, a2),
+                want,
+                "{a0} {a1} {a2} {dx1} {dy1} {dx2} {dy2}"
+            );
+            // The same lanes read as u32 depth lanes in [0, 2^32), offset by -2^31.
+            let u = |a: i32| a as u32 as i64;
+            let m = |a: i32| (a as u32 ^ 1 << 31) as i32;
+            let want = p.numerators(u(a0), u(a1), u(a2));
+            assert_eq!(p.numerators32(m(a0), m(a1), m(a2)), want);
+        }
+    }
+}
