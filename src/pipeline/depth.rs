@@ -317,7 +317,18 @@ pub(crate) fn write<const WRITE: bool, S>(slot: &mut S, zs: S) {
 /// the depths `ds`, whose lane starts at `z` and steps by `zx` per pixel, up to the first
 /// that fails; returns how many passed. The rasterizer then shades that run in one loop of
 /// its own ([`crate::pipeline::raster`], "Pixel kernels").
-#[inline(never)]
+///
+/// Inlined into the row loop (one call per span fewer, some 36,000 instructions of an S2
+/// Gouraud frame on the Cortex-M4, `firmware/run.sh`), except on ARMv6-M, where an out-of-line
+/// loop keeps the row loop's frame (on the Cortex-M0's deepest stack path) smaller.
+#[cfg_attr(
+    not(all(target_arch = "arm", not(target_has_atomic = "ptr"))),
+    inline(always)
+)]
+#[cfg_attr(
+    all(target_arch = "arm", not(target_has_atomic = "ptr")),
+    inline(never)
+)]
 pub(crate) fn depth_run<D, T, const WRITE: bool>(
     ds: &mut [D::Stored],
     mut z: D::Lane,
@@ -327,14 +338,30 @@ where
     D: DepthFormat,
     T: DepthCompare,
 {
+    // Two pixels per step: one loop counter and branch for both.
     let mut run = 0;
-    for d in ds.iter_mut() {
-        let Some(zs) = test::<D, T>(z, d) else {
+    let mut pairs = ds.chunks_exact_mut(2);
+    for pair in &mut pairs {
+        let [d0, d1] = pair else {
             break;
         };
-        write::<WRITE, _>(d, zs);
+        let Some(zs) = test::<D, T>(z, d0) else {
+            return run;
+        };
+        write::<WRITE, _>(d0, zs);
         z = D::add(z, zx);
-        run += 1;
+        let Some(zs) = test::<D, T>(z, d1) else {
+            return run + 1;
+        };
+        write::<WRITE, _>(d1, zs);
+        z = D::add(z, zx);
+        run += 2;
+    }
+    if let Some(d) = pairs.into_remainder().first_mut() {
+        if let Some(zs) = test::<D, T>(z, d) {
+            write::<WRITE, _>(d, zs);
+            run += 1;
+        }
     }
     run
 }

@@ -90,6 +90,9 @@ struct Planes {
     shift: u32,
     /// `s + 1`.
     step_shift: u32,
+    /// `dy1 - dy2` and `dx2 - dx1` (`|·| < 2^25`), for [`Planes::numerators32`].
+    ddy: i32,
+    ddx: i32,
 }
 
 impl Planes {
@@ -99,6 +102,20 @@ impl Planes {
         let (d1, d2) = (a1 - a0, a2 - a0);
         let nx = d1 * self.dy2 as i64 - d2 * self.dy1 as i64;
         let ny = d2 * self.dx1 as i64 - d1 * self.dx2 as i64;
+        (nx, ny)
+    }
+
+    /// [`Planes::numerators`] of `i32` lanes, regrouped by vertex so that every product is
+    /// one `i32 x i32 -> i64` multiply: `nx = a0·(dy1 - dy2) + a1·dy2 - a2·dy1`,
+    /// `ny = a0·(dx2 - dx1) + a2·dx1 - a1·dx2`. Each product is below `2^31·2^25 = 2^56` in
+    /// magnitude and each sum below `2^58`: the same exact integers, whatever the lanes. The
+    /// coefficients add up to 0, so lanes offset by a common constant give the same numerators
+    /// (32-bit depth lanes in `[0, 2^32)` come here offset by `-2^31`).
+    #[inline(always)]
+    fn numerators32(&self, a0: i32, a1: i32, a2: i32) -> (i64, i64) {
+        let m = |a: i32, b: i32| a as i64 * b as i64;
+        let nx = m(a0, self.ddy) + m(a1, self.dy2) - m(a2, self.dy1);
+        let ny = m(a0, self.ddx) + m(a2, self.dx1) - m(a1, self.dx2);
         (nx, ny)
     }
 
@@ -112,8 +129,7 @@ impl Planes {
     /// 128-bit product's bits are picked by constant shifts. The step shift `s + 1` (1 to 9)
     /// is applied with 32-bit shifts by [`round_shl_hi`].
     #[inline(always)]
-    fn plane32(&self, a0: i64, a1: i64, a2: i64, shift: u32) -> (u32, u32, u32) {
-        let (nx, ny) = self.numerators(a0, a1, a2);
+    fn plane32(&self, a0: i64, (nx, ny): (i64, i64), shift: u32) -> (u32, u32, u32) {
         let gx = mul_shr_wrapping(nx, self.recip, shift);
         let gy = mul_shr_wrapping(ny, self.recip, shift);
         let half = 1u64 << 31;
@@ -144,7 +160,18 @@ impl Planes {
         if core::mem::size_of::<D::Lane>() <= 4 {
             // The lane is at most 32 bits wide and `lane_from_i128` truncates modulo its
             // width, so the low 32 bits of the exact plane decide it.
-            let (z, zx, zy) = self.plane32(a0, a1, a2, shift);
+            // Those lanes are in `[0, 2^32)` (the depth module's table), so `a - 2^31` is an
+            // `i32`; the offsets cancel in the numerators, whose three coefficients add up to 0.
+            debug_assert!([a0, a1, a2].iter().all(|a| (0..1 << 32).contains(a)));
+            let m = |a: i64| (a as u32 ^ 1 << 31) as i32;
+            // Where a 64-bit product is a runtime call (ARMv6-M, the cores `SOFT_DIVIDE`
+            // names), the four products of `numerators` cost less than the six here.
+            let n = if SOFT_DIVIDE {
+                self.numerators(a0, a1, a2)
+            } else {
+                self.numerators32(m(a0), m(a1), m(a2))
+            };
+            let (z, zx, zy) = self.plane32(a0, n, shift);
             t.z = D::lane_from_i128(z as i128);
             t.zx = D::lane_from_i128(zx as i128);
             t.zy = D::lane_from_i128(zy as i128);
@@ -155,12 +182,14 @@ impl Planes {
             t.zy = D::lane_from_i128(zy);
         }
         for i in 0..N {
-            let (c0, sx, sy) = self.plane32(
-                a.varyings[i] as i64,
-                b.varyings[i] as i64,
-                c.varyings[i] as i64,
-                shift,
-            );
+            let (a0, a1, a2) = (a.varyings[i], b.varyings[i], c.varyings[i]);
+            // As for the depth lane above.
+            let n = if SOFT_DIVIDE {
+                self.numerators(a0 as i64, a1 as i64, a2 as i64)
+            } else {
+                self.numerators32(a0, a1, a2)
+            };
+            let (c0, sx, sy) = self.plane32(a0 as i64, n, shift);
             t.v[i] = c0 as i32;
             t.vx_[i] = sx as i32;
             t.vy_[i] = sy as i32;
@@ -201,6 +230,20 @@ fn round_shl_hi(g: u64, k: u32) -> u32 {
     ((h << k) | (l >> (32 - k))).wrapping_add((l << k) >> 31)
 }
 
+/// The signed area `(b.x - a.x)(c.y - a.y) - (c.x - a.x)(b.y - a.y)` of snapped vertices
+/// (module docs, "Culling"): the differences are below `2^24` in magnitude (`|X|, |Y| < 2^23`),
+/// so they are exact in `i32` and each product is one `i32 x i32 -> i64` multiply.
+#[inline(always)]
+fn signed_area<const N: usize>(
+    a: &ScreenVertex<N>,
+    b: &ScreenVertex<N>,
+    c: &ScreenVertex<N>,
+) -> i64 {
+    let (dx1, dy1) = (b.x.wrapping_sub(a.x), b.y.wrapping_sub(a.y));
+    let (dx2, dy2) = (c.x.wrapping_sub(a.x), c.y.wrapping_sub(a.y));
+    dx1 as i64 * dy2 as i64 - dx2 as i64 * dy1 as i64
+}
+
 /// What triangle bins need, exactly as [`setup`] decides it: whether the triangle is
 /// front-facing and its pixel rows `y0..y1`, or `None` when it has zero area after snapping or
 /// covers no pixel row of the screen (then setup reports it degenerate or empty; one that
@@ -210,8 +253,7 @@ pub(crate) fn coarse<const N: usize>(
     vp: &Viewport,
     [a, b, c]: [&ScreenVertex<N>; 3],
 ) -> Option<(bool, i32, i32)> {
-    let area = (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
-        - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64);
+    let area = signed_area(a, b, c);
     let s = vp.subpixel().get();
     let (half, step, sh) = (1i32 << s, 1i32 << (s + 1), s + 1);
     let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
@@ -241,8 +283,7 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         // Each product below 2^30 in magnitude, the difference below 2^31.
         ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y)) as i64
     } else {
-        (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
-            - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)
+        signed_area(a, b, c)
     };
     if area == 0 {
         return Setup::Degenerate;
@@ -293,6 +334,8 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         recip,
         shift,
         step_shift: sh,
+        ddy: (b.y - a.y) - (c.y - a.y),
+        ddx: (c.x - a.x) - (b.x - a.x),
     };
     (t.x0, t.y0, t.x1, t.y1) = (px0 as i16, py0 as i16, px1 as i16, py1 as i16);
     (t.vx, t.vy) = ([a.x, b.x, c.x], [a.y, b.y, c.y]);
@@ -306,4 +349,66 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
         planes.lanes::<N, D>(shift, [a, b, c], t);
     }
     Setup::Ready
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The regrouped `i32` numerators are the exact ones, for lanes over the whole `i32` range,
+    /// and for 32-bit depth lanes offset by `-2^31`.
+    #[test]
+    fn regrouped_numerators_are_exact() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let edge = [-(1 << 24) + 1, -1, 0, 1, (1 << 24) - 1];
+        let lane = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX];
+        for i in 0..100_000 {
+            let mut d = || {
+                if i % 4 == 0 {
+                    edge[next() as usize % edge.len()]
+                } else {
+                    (next() % (1 << 25)) as i32 - (1 << 24) + 1
+                }
+            };
+            let (dx1, dy1, dx2, dy2) = (d(), d(), d(), d());
+            let p = Planes {
+                dx1,
+                dy1,
+                dx2,
+                dy2,
+                ox: 0,
+                oy: 0,
+                recip: 1,
+                shift: 31,
+                step_shift: 1,
+                ddy: dy1 - dy2,
+                ddx: dx2 - dx1,
+            };
+            let mut a = || {
+                if i % 4 == 1 {
+                    lane[next() as usize % lane.len()]
+                } else {
+                    next() as i32
+                }
+            };
+            let (a0, a1, a2) = (a(), a(), a());
+            let want = p.numerators(a0 as i64, a1 as i64, a2 as i64);
+            assert_eq!(
+                p.numerators32(a0, a1, a2),
+                want,
+                "{a0} {a1} {a2} {dx1} {dy1} {dx2} {dy2}"
+            );
+            // The same lanes read as u32 depth lanes in [0, 2^32), offset by -2^31.
+            let u = |a: i32| a as u32 as i64;
+            let m = |a: i32| (a as u32 ^ 1 << 31) as i32;
+            let want = p.numerators(u(a0), u(a1), u(a2));
+            assert_eq!(p.numerators32(m(a0), m(a1), m(a2)), want);
+        }
+    }
 }
