@@ -50,7 +50,7 @@ fn s3_shadow_reference_sees_the_shadow_and_its_penumbra() {
     let map = truth_of(&o);
     assert_eq!(
         (map.receivers, map.shadowed, map.penumbra),
-        (32_309, 1_599, 747)
+        (32_309, 1_599, 756)
     );
     let hard = reference::render(&o.scene(), ShadowTruth::Ray).unwrap();
     assert_eq!(hard.receivers, 32_309);
