@@ -229,18 +229,6 @@ impl Viewport {
     pub fn outcode(&self, p: &ClipPosition) -> Outcode {
         // No component is i64::MIN (the ClipPosition invariant): the negations cannot overflow.
         let [x, y, z, w] = p.to_bits();
-        // The common case first: inside the view volume, `-w <= c <= w` is
-        // `(c + w) as u64 <= 2w` for `W_MIN <= w < 2^62` (a sum that wraps is huge as a u64,
-        // and such a `c` is outside anyway), and inside the view volume is inside the guard band.
-        let wu = w as u64;
-        let within = |c: i64| (c as u64).wrapping_add(wu) <= 2 * wu;
-        if wu.wrapping_sub(W_MIN as u64) < (1 << 62) - W_MIN as u64
-            && within(x)
-            && within(y)
-            && within(z)
-        {
-            return Outcode(0);
-        }
         let mut c = 0u16;
         c |= (x < -w) as u16 * Outcode::LEFT;
         c |= (x > w) as u16 * Outcode::RIGHT;
