@@ -256,29 +256,16 @@ pub fn planes_for(scr: Screen, tri: &[Clip; 3]) -> Option<u16> {
     Some((c[0] | c[1] | c[2]) & Outcode::MUST_CLIP)
 }
 
-/// [`plane_distances`] of a clipped vertex's wide homogeneous position.
+/// Distances (inside when `>= 0`) of a clipped vertex's homogeneous position from every clip
+/// plane, at the library's scale: raw Q32.32 for an input vertex, a positive multiple of it
+/// (`λ >= 1`) for a new one, so the eye plane is `w >= 2^16` raw either way.
 pub fn plane_distances_wide(scr: Screen, p: &[i128; 4]) -> [(u16, i128); 7] {
     let (kx, ky) = scr.guard();
     let (kx, ky) = (kx as i128, ky as i128);
     let [x, y, z, w] = *p;
     [
         (Outcode::NEAR, z + w),
-        (Outcode::W_MIN, w - 1),
-        (Outcode::FAR, w - z),
-        (Outcode::GUARD_LEFT, kx * w + x),
-        (Outcode::GUARD_RIGHT, kx * w - x),
-        (Outcode::GUARD_BOTTOM, ky * w + y),
-        (Outcode::GUARD_TOP, ky * w - y),
-    ]
-}
-
-/// Distance of a clip vertex from every clip plane (inside when `>= 0`), in raw units.
-pub fn plane_distances(scr: Screen, p: &Clip) -> [(u16, i64); 7] {
-    let (kx, ky) = scr.guard();
-    let (x, y, z, w) = (p[0], p[1], p[2], p[3]);
-    [
-        (Outcode::NEAR, z + w),
-        (Outcode::W_MIN, w - 1),
+        (Outcode::W_MIN, w - (1 << 16)),
         (Outcode::FAR, w - z),
         (Outcode::GUARD_LEFT, kx * w + x),
         (Outcode::GUARD_RIGHT, kx * w - x),
