@@ -32,9 +32,12 @@
 //! every point has `w >= 2^-16`, raw `2^16`, so it never sets the scale). The varyings of a new
 //! vertex are interpolated at the parameter of the true point along the true edge,
 //! `t = λ_b·d_a / (λ_a·(d_a - d_b) + λ_b·d_a)` (both terms exact in 256 bits, then shortened to
-//! 63 bits: relative error below `2^-62`; `λ` itself is rounded to a relative `2^-63` at worst,
-//! as a true component is below `2^63` and the stored one has 79 bits): within one raw unit of
-//! the exact varying.
+//! 63 bits: relative error below `2^-62`). `λ` itself is rounded to half a unit: when the true
+//! point's largest component has `b` bits, the stored one 79, `λ >= 2^(78 - b)` and its
+//! relative error is below `2^(b - 79)`. With varyings spanning at most `2^31` raw units, the
+//! new vertex's varyings are within one raw unit of the exact ones while `b <= 48` (clip
+//! coordinates below `2^16`), and within `2^(b - 48)` raw units beyond (at most `2^15` raw,
+//! half a unit of the varying, for clip coordinates near `2^31`).
 //!
 //! **Exactness argument.** Every new vertex is the exact clipped vertex rounded to a relative
 //! `2^-79` of its largest component (a vertex built on another new vertex, when two or more
