@@ -299,6 +299,35 @@ pub fn recip60(q: u32) -> (u64, u32) {
     (r1.max(1) as u64, 31 - lz)
 }
 
+/// `q = round(2^30 · w_min / w)`, in `[1, 2^30]`, for `1 <= w_min <= w <= 2^30`
+/// (arguments outside that range are clamped into it): exactly
+/// `(floor(2^31 · w_min / w) + 1) / 2`, without a 64-bit division (a library call on a
+/// Cortex-M).
+///
+/// The estimate `e = w_min · r · 2^(1 - k)` from [`recip60`] (`r · 2^-k ≈ 2^30 / w`, relative
+/// error below `2^-27`) is within `2^31 · 2^-27 + 1 = 17` of `floor(2^31 · w_min / w)`, whose
+/// value is at most `2^31`; the remainder `2^31 · w_min - e · w` (`|·| < 2^62`, in `i64`)
+/// then moves `e` to the exact quotient in at most 17 steps of `±1`. Products: `w_min · r`
+/// `< 2^31 · 2^31`, shifted left once `< 2^63`; `e · w < (2^31 + 17) · 2^30`.
+#[inline(always)]
+pub(crate) fn q_ratio(w_min: u32, w: u32) -> u32 {
+    let w = w.clamp(1, 1 << 30);
+    let w_min = w_min.clamp(1, w);
+    let (r, k) = recip60(w);
+    let mut e = ((w_min as u64 * r) << 1) >> k;
+    let mut rem = ((w_min as i64) << 31) - (e * w as u64) as i64;
+    while rem < 0 {
+        e -= 1;
+        rem += w as i64;
+    }
+    while rem >= w as i64 {
+        e += 1;
+        rem -= w as i64;
+    }
+    // e <= 2^31: the rounded half is at most 2^30.
+    ((e + 1) >> 1) as u32
+}
+
 /// The perspective-corrected value of one lane: `aq · 2^(30 - h) / q`, saturated to `±2^30`;
 /// `r` from [`recip60`] (below `2^31`: [`recip`]).
 #[inline(always)]
@@ -324,10 +353,30 @@ fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
     let (r, k) = recip(q.to_bits());
     let mut out = *v;
     let n = N - 1;
-    for l in out.iter_mut().take(n) {
-        *l = Scalar::from_bits(correct(l.to_bits(), r, k + h));
+    let k = k + h;
+    if k >= 33 {
+        // The common case (`q >= 2^(32 - h)`, i.e. `w` within `2^(h - 2)` of the triangle's
+        // smallest): 32-bit arithmetic on the product's high word ([`correct_high`]).
+        for l in out.iter_mut().take(n) {
+            *l = Scalar::from_bits(correct_high(l.to_bits(), r, k));
+        }
+    } else {
+        for l in out.iter_mut().take(n) {
+            *l = Scalar::from_bits(correct(l.to_bits(), r, k));
+        }
     }
     out
+}
+
+/// [`correct`] for `33 <= k <= 46`, from the high word of the product alone: with
+/// `aq·r = hi·2^32 + lo` (`0 <= lo < 2^32`) and `2^(k-1)` a multiple of `2^32`,
+/// `floor((aq·r + 2^(k-1)) / 2^k) = floor((hi + 2^(k-33)) / 2^(k-32))` exactly. `|hi| <= 2^30`
+/// (`|aq| <= 2^31`, `r < 2^31`) and `2^(k-33) <= 2^13`: the sum cannot overflow `i32`. One
+/// multiply-high on a Cortex-M4, where [`correct`] shifts and clamps 64-bit values.
+#[inline(always)]
+fn correct_high(aq: i32, r: i32, k: u32) -> i32 {
+    let hi = ((aq as i64 * r as i64) >> 32) as i32;
+    ((hi + (1 << (k - 33))) >> (k - 32)).clamp(-(1 << 30), 1 << 30)
 }
 
 impl<const N: usize, C, F, M, const HEADROOM: u32> FragmentShader<N, C>
@@ -361,11 +410,10 @@ where
             assert!(HEADROOM <= 16, "PerspectiveFs: HEADROOM <= 16");
             HEADROOM
         };
-        let w = lanes.map(|l| l[n].clamp(1, 1 << 30) as i64);
+        let w = lanes.map(|l| l[n].clamp(1, 1 << 30) as u32);
         let w_min = w[0].min(w[1]).min(w[2]);
         for (l, w) in lanes.iter_mut().zip(w) {
-            // q = round(2^30 · w_min / w) in [1, 2^30]: w_min <= w.
-            let q = (((w_min << 31) / w + 1) >> 1).max(1);
+            let q = q_ratio(w_min, w) as i64;
             for a in l.iter_mut().take(n) {
                 // a·q·2^h / 2^30, saturated: a lane beyond the headroom contract cannot wrap.
                 let aq = (*a as i64 * q + (1 << (29 - h))) >> (30 - h);
@@ -434,7 +482,12 @@ where
                     *s = if far == seg {
                         (diff >> M::SPAN_LOG2) as i32
                     } else {
-                        (diff / far as i64) as i32
+                        // |diff| <= 2^31 and 1 <= far < 2^8: a 32-bit division (one
+                        // instruction on a Cortex-M4) unless diff is exactly 2^31.
+                        match i32::try_from(diff) {
+                            Ok(d32) => d32 / far as i32,
+                            Err(_) => (diff / far as i64) as i32,
+                        }
                     };
                 }
             }
@@ -480,6 +533,83 @@ mod tests {
             let exact = (1u64 << 30) as f64 / q as f64;
             let got = r as f64 / (1u64 << k) as f64;
             assert!((got - exact).abs() / exact < 1e-8, "{q}");
+        }
+    }
+
+    #[test]
+    fn q_ratio_is_the_rounded_quotient() {
+        let direct = |a: u32, b: u32| ((((a as u64) << 31) / b as u64 + 1) >> 1) as u32;
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..200_000 {
+            // Log-uniform sizes, so that small and large w are both covered.
+            let b = ((next() as u32) >> (next() % 32) as u32).clamp(1, 1 << 30);
+            let a = ((next() as u32) % b).max(1);
+            assert_eq!(q_ratio(a, b), direct(a, b), "{a} / {b}");
+            assert_eq!(q_ratio(b, b), 1 << 30);
+        }
+        for (a, b) in [
+            (1, 1),
+            (1, 2),
+            (1, 3),
+            (1, 1 << 30),
+            (2, 1 << 30),
+            ((1 << 30) - 1, 1 << 30),
+            (1 << 29, (1 << 30) - 1),
+            (3, 7),
+        ] {
+            assert_eq!(q_ratio(a, b), direct(a, b), "{a} / {b}");
+        }
+        // Out of range: clamped.
+        assert_eq!(q_ratio(0, 0), 1 << 30);
+        assert_eq!(q_ratio(u32::MAX, u32::MAX), 1 << 30);
+        assert_eq!(q_ratio(5, u32::MAX), direct(5, 1 << 30));
+    }
+
+    #[test]
+    fn correct_high_is_correct_where_it_is_used() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let ends = [
+            i32::MIN,
+            i32::MIN + 1,
+            -(1 << 30),
+            -1,
+            0,
+            1,
+            1 << 30,
+            i32::MAX,
+        ];
+        for i in 0..400_000u32 {
+            let aq = if i % 8 == 0 {
+                ends[next() as usize % ends.len()]
+            } else {
+                (next() as i32) >> (next() % 31)
+            };
+            let q = ((next() as u32) >> (next() % 32)).clamp(1, (1 << 31) - 1);
+            let (r, k0) = recip(q as i32);
+            for h in [5, 8, 16] {
+                let k = k0 + h;
+                if k >= 33 {
+                    assert_eq!(correct_high(aq, r, k), correct(aq, r, k), "{aq} {q} {h}");
+                }
+            }
+        }
+        let (r, _) = recip(1 << 30);
+        for aq in ends {
+            for k in 33..=46 {
+                assert_eq!(correct_high(aq, r, k), correct(aq, r, k), "{aq} {k}");
+            }
         }
     }
 
