@@ -18,7 +18,9 @@
 
 use crate::pipeline::clip::clip_triangle;
 use crate::pipeline::depth::{CmpAlways, CmpLess, CmpLessEqual};
-use crate::pipeline::raster::{rasterize, setup, RasterCounts, Setup, TileView, Triangle};
+use crate::pipeline::raster::{
+    rasterize, rejected, setup, RasterCounts, Setup, TileView, Triangle,
+};
 use crate::pipeline::viewport::{Outcode, ScreenVertex};
 use crate::pipeline::{
     CullMode, DepthFormat, DepthState, DepthTest, FragmentShader, Stats, VertexSource, Viewport,
@@ -325,7 +327,13 @@ fn piece<const N: usize, D, F, C>(
         return;
     }
     if F::PREPARES {
-        // A compile-time branch: shaders without a per-triangle step never get here.
+        // A compile-time branch: shaders without a per-triangle step never get here. A piece
+        // that setup would cull or find degenerate does not pay for the step.
+        match rejected(cx.state.cull, v) {
+            Some(Setup::Degenerate) => return inc(&mut cx.stats.triangles_degenerate),
+            Some(_) => return inc(&mut cx.stats.triangles_culled),
+            None => {}
+        }
         let mut lanes = [a.varyings, b.varyings, c.varyings];
         cx.fs.prepare(&mut lanes);
         let [la, lb, lc] = lanes;

@@ -509,9 +509,15 @@ impl ShadowLookup<'_> {
 /// call on a Cortex-M). With `M = ceil(2^55 / 255)`: `2^55 mod 255 = 2^(55 mod 8) = 128`
 /// (`2^8 ≡ 1`), so `255·M - 2^55 = 127` and `n·M / 2^55 = n/255 + 127·n / (255·2^55)`; for
 /// `n = 255q + r` (`r <= 254`) that stays below `q + 1` while `127·n < 2^55`, that is
-/// `n < 2^48`. `n·M < 2^48 · 2^48` fits `u128`.
+/// `n < 2^48`. `n·M < 2^48 · 2^48` fits `u128`. Below `2^32` the same argument with
+/// `M32 = ceil(2^39 / 255) = 0x8080_8081` (`255·M32 - 2^39 = 127`, exact while
+/// `127·n < 2^39`) needs one 32x32-bit multiply instead of a 64x64-bit one.
 #[inline(always)]
 fn div255(n: u64) -> u64 {
+    if n >> 32 == 0 {
+        const M32: u64 = (1u64 << 39).div_ceil(255);
+        return (n * M32) >> 39;
+    }
     const M: u128 = (1u128 << 55).div_ceil(255);
     ((n as u128 * M) >> 55) as u64
 }
@@ -614,25 +620,29 @@ impl Surface<'_> {
             LightingKind::Flat | LightingKind::Gouraud if any::<P>(FLAT_GOURAUD) => {
                 // Lanes 0..3: white-base light (Q16.16 colour units, ambient included);
                 // 3..6: specular light.
-                let amb = 255 * self.ambient; // Q16.16 colour units
-                let mut o = [0i64; 3];
+                let amb = 255 * self.ambient as i64; // Q16.16 colour units, < 2^24
+                let mut o = [0u8; 3];
                 for (c, o) in o.iter_mut().enumerate() {
-                    let d = at(v, c) as i64;
-                    let s = at(v, 3 + c).max(0) as i64;
-                    let lit = match vis {
-                        255 => d,
-                        _ => amb as i64 + div255_signed(vis as i64 * (d - amb as i64)),
+                    let d = at(v, c);
+                    let s = at(v, 3 + c).max(0) as u32;
+                    // lit lies between amb and d: in [0, 2^31) after the max; spec <= s.
+                    let (lit, spec) = match vis {
+                        255 => (d.max(0) as u32, s),
+                        _ => (
+                            (amb + div255_signed(vis as i64 * (d as i64 - amb))).max(0) as u32,
+                            div255(vis as u64 * s as u64) as u32,
+                        ),
                     };
-                    // base·lit/255 + vis·s/255, Q16.16 colour units (base has 8 fraction
-                    // bits: < 2^16 · 2^24 = 2^40).
-                    let spec = match vis {
-                        255 => s,
-                        _ => div255(vis as u64 * s as u64) as i64,
-                    };
-                    // floor(n / (255·256)) = floor(floor(n / 256) / 255), n >= 0.
-                    *o = div255((b[c] as u64 * lit.max(0) as u64) >> 8) as i64 + spec;
+                    // base·lit/255 + vis·s/255, Q16.16 colour units: base (8 fraction bits,
+                    // < 2^16) · lit < 2^47, so the quotient is below 2^31 and the sum below
+                    // 2^32. floor(n / (255·256)) = floor(floor(n / 256) / 255), n >= 0.
+                    let q = div255((b[c] as u64 * lit as u64) >> 8) as u32;
+                    // Rounded and saturated like `ch` below; the additions saturate only
+                    // where the channel is 255 anyway.
+                    let sum = q.saturating_add(spec).saturating_add(1 << 15);
+                    *o = (sum >> 16).min(255) as u8;
                 }
-                o
+                return (Rgb888::new(o[0], o[1], o[2]), alpha);
             }
             LightingKind::Phong if has::<P>(Features::PHONG) => {
                 let n = normalize([at(v, 0), at(v, 1), at(v, 2)]);
@@ -2219,6 +2229,15 @@ mod tests {
             ((1u64 << 48) / 255) * 255 - 1,
         ]);
         for n in edges {
+            assert_eq!(div255(n), n / 255, "{n}");
+        }
+        // The 32-bit path, to its end.
+        let mut n = 0u64;
+        while n < 1 << 32 {
+            assert_eq!(div255(n), n / 255, "{n}");
+            n += 1 + n / 4099;
+        }
+        for n in [(1 << 32) - 256, (1 << 32) - 255, (1 << 32) - 2, 1 << 32] {
             assert_eq!(div255(n), n / 255, "{n}");
         }
         for _ in 0..200_000 {

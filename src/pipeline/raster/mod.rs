@@ -97,7 +97,7 @@ mod edge;
 mod setup;
 mod span;
 
-pub(crate) use setup::{coarse, setup, Setup, Triangle};
+pub(crate) use setup::{coarse, rejected, setup, Setup, Triangle};
 pub(crate) use span::{rasterize, RasterCounts, TileView};
 
 /// Which faces are discarded.

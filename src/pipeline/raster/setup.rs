@@ -244,6 +244,26 @@ fn signed_area<const N: usize>(
     dx1 as i64 * dy2 as i64 - dx2 as i64 * dy1 as i64
 }
 
+/// What [`setup`] decides from the signed area alone, before anything else: `Some` of
+/// [`Setup::Degenerate`] at zero area or [`Setup::Culled`] when `cull` removes the triangle,
+/// `None` when setup goes on. A caller can then skip per-triangle work that only a drawn
+/// triangle needs (a fragment shader's `prepare`).
+#[inline(always)]
+pub(crate) fn rejected<const N: usize>(
+    cull: CullMode,
+    [a, b, c]: [&ScreenVertex<N>; 3],
+) -> Option<Setup> {
+    // `setup`'s `i32` area of small triangles is this value: the same sign.
+    let area = signed_area(a, b, c);
+    let front = area < 0;
+    match cull {
+        _ if area == 0 => Some(Setup::Degenerate),
+        CullMode::Back if !front => Some(Setup::Culled),
+        CullMode::Front if front => Some(Setup::Culled),
+        _ => None,
+    }
+}
+
 /// What triangle bins need, exactly as [`setup`] decides it: whether the triangle is
 /// front-facing and its pixel rows `y0..y1`, or `None` when it has zero area after snapping or
 /// covers no pixel row of the screen (then setup reports it degenerate or empty; one that
