@@ -280,22 +280,28 @@ impl Mat4 {
     /// ```
     #[inline(always)]
     pub fn transform_point(&self, p: Vec3) -> Option<Vec4> {
+        Some(Vec4 {
+            x: self.transform_row(0, p)?,
+            y: self.transform_row(1, p)?,
+            z: self.transform_row(2, p)?,
+            w: self.transform_row(3, p)?,
+        })
+    }
+
+    /// Component `r` (0 to 3: `x`, `y`, `z`, `w`) of [`Mat4::transform_point`] alone, the same
+    /// bits; `None` when it does not fit (or `r > 3`).
+    #[inline(always)]
+    pub(crate) fn transform_row(&self, r: usize, p: Vec3) -> Option<Scalar> {
+        let r = self.rows.get(r)?;
         let (x, y, z) = (
             p.x.to_bits() as i64,
             p.y.to_bits() as i64,
             p.z.to_bits() as i64,
         );
-        let row = |r: &[i32; 4]| -> Option<Scalar> {
-            let acc = r[0] as i64 * x + r[1] as i64 * y + r[2] as i64 * z + ((r[3] as i64) << 16);
-            let v = round_shr(acc, 16);
-            i32::try_from(v).ok().map(Scalar::from_bits)
-        };
-        Some(Vec4 {
-            x: row(&self.rows[0])?,
-            y: row(&self.rows[1])?,
-            z: row(&self.rows[2])?,
-            w: row(&self.rows[3])?,
-        })
+        let acc = r[0] as i64 * x + r[1] as i64 * y + r[2] as i64 * z + ((r[3] as i64) << 16);
+        i32::try_from(round_shr(acc, 16))
+            .ok()
+            .map(Scalar::from_bits)
     }
 
     /// `M·(p, 1)` exactly, in Q32.32 ([`ClipPosition`]): the clip position the pipeline

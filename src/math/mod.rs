@@ -48,7 +48,7 @@ pub use trig::{sin_cos, sqrt_f32};
 pub use vector::{ClipPosition, Vec3, Vec4};
 pub(crate) use wide::{
     div_capped, mul_i64_u64, mul_shr_wrapping, recip63, recip63_restoring, recip94, round_shr,
-    SOFT_DIVIDE,
+    NARROW, SOFT_DIVIDE,
 };
 
 /// The geometry scalar: Q16.16 in an `i32`.

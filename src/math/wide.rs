@@ -50,6 +50,13 @@ pub(crate) const fn mul_shr_wrapping(n: i64, r: u64, shift: u32) -> u64 {
 /// they are the `/` operator.
 pub(crate) const SOFT_DIVIDE: bool = cfg!(all(target_arch = "arm", not(target_has_atomic = "ptr")));
 
+/// The target's registers are 32 bits wide (Cortex-M): there a 64-bit multiply, shift or
+/// division takes several instructions or a library call, and arithmetic that keeps to 32
+/// bits where the values allow pays for a branch. On a 64-bit target the 64-bit form is one
+/// instruction and the branch costs more than it saves. Code that chooses by this constant
+/// computes the same bits either way; its tests compare both forms on the host.
+pub(crate) const NARROW: bool = cfg!(target_pointer_width = "32");
+
 /// `min(floor(a / d), cap)` for `d >= 1` and `cap <= 4096`.
 #[inline(always)]
 pub(crate) fn div_capped(a: u32, d: u32, cap: u32) -> u32 {

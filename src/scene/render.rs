@@ -64,7 +64,7 @@ use super::{
     AttributePrecision, DepthMode, DrawPlan, FilterMode, LightingKind, Object, Opacity, Pass,
     PerspectiveChoice, Plan, Reflection, Scene, SceneError, SceneTexture, WrapMode,
 };
-use crate::math::{Mat4, Mat4F, Scalar, Vec3};
+use crate::math::{Mat4, Mat4F, Scalar, Vec3, NARROW};
 use crate::mesh::VertexAttributes;
 use crate::order::{DepthKey, SortEntry, SortedMesh};
 use crate::pipeline::CullMode;
@@ -509,17 +509,23 @@ impl ShadowLookup<'_> {
 /// call on a Cortex-M). With `M = ceil(2^55 / 255)`: `2^55 mod 255 = 2^(55 mod 8) = 128`
 /// (`2^8 ≡ 1`), so `255·M - 2^55 = 127` and `n·M / 2^55 = n/255 + 127·n / (255·2^55)`; for
 /// `n = 255q + r` (`r <= 254`) that stays below `q + 1` while `127·n < 2^55`, that is
-/// `n < 2^48`. `n·M < 2^48 · 2^48` fits `u128`. Below `2^32` the same argument with
-/// `M32 = ceil(2^39 / 255) = 0x8080_8081` (`255·M32 - 2^39 = 127`, exact while
-/// `127·n < 2^39`) needs one 32x32-bit multiply instead of a 64x64-bit one.
+/// `n < 2^48`. `n·M < 2^48 · 2^48` fits `u128`. On a 32-bit target, `n < 2^32` takes
+/// [`div255_u32`] (one 32x32-bit multiply instead of a 64x64-bit one).
 #[inline(always)]
 fn div255(n: u64) -> u64 {
-    if n >> 32 == 0 {
-        const M32: u64 = (1u64 << 39).div_ceil(255);
-        return (n * M32) >> 39;
+    if NARROW && n >> 32 == 0 {
+        return div255_u32(n as u32) as u64;
     }
     const M: u128 = (1u128 << 55).div_ceil(255);
     ((n as u128 * M) >> 55) as u64
+}
+
+/// `floor(n / 255)` for every `u32`: [`div255`]'s argument with `M = ceil(2^39 / 255) =
+/// 0x8080_8081` (`255·M - 2^39 = 127`, exact while `127·n < 2^39`).
+#[inline(always)]
+fn div255_u32(n: u32) -> u32 {
+    const M: u64 = (1u64 << 39).div_ceil(255);
+    ((n as u64 * M) >> 39) as u32
 }
 
 /// `n / 255` rounded toward zero (Rust's `/`), for `|n| < 2^48`.
@@ -1106,35 +1112,40 @@ impl TilePlanes {
         }
     }
 
-    /// Whether the triangle of clip positions `p` is wholly outside the tile.
+    /// Whether the triangle whose clip `(y, w)` (raw) are `yw` is wholly above or below the
+    /// tile.
     #[inline]
-    fn outside(&self, p: &[crate::math::Vec4; 3]) -> bool {
-        let f = |(a, b): (i64, i64), c: &crate::math::Vec4, y: bool| {
-            let v = if y { c.y } else { c.x };
-            a * v.to_bits() as i64 - b * c.w.to_bits() as i64
-        };
-        let all = |plane: (i64, i64), y: bool, neg: bool| {
-            p.iter().all(|c| {
-                let d = f(plane, c, y);
-                if neg {
-                    d < 0
-                } else {
-                    d > 0
-                }
-            })
-        };
-        all(self.left, false, true)
-            || all(self.right, false, false)
-            || all(self.top, true, false)
-            || all(self.bottom, true, true)
+    fn outside_rows(&self, yw: &[(i32, i32); 3]) -> bool {
+        all_beyond(self.top, yw, false) || all_beyond(self.bottom, yw, true)
     }
+
+    /// Whether the triangle whose clip `(x, w)` (raw) are `xw` is wholly left or right of the
+    /// tile.
+    #[inline]
+    fn outside_columns(&self, xw: &[(i32, i32); 3]) -> bool {
+        all_beyond(self.left, xw, true) || all_beyond(self.right, xw, false)
+    }
+}
+
+/// Whether `a·v - b·w` has the plane's sign (negative when `neg`) at all three `(v, w)`.
+#[inline(always)]
+fn all_beyond((a, b): (i64, i64), vw: &[(i32, i32); 3], neg: bool) -> bool {
+    vw.iter().all(|&(v, w)| {
+        let d = a * v as i64 - b * w as i64;
+        if neg {
+            d < 0
+        } else {
+            d > 0
+        }
+    })
 }
 
 /// A mesh's vertex source that skips ([`VertexSource::skips`]), before any vertex is shaded, the triangles whose clip positions
 /// (`mvp` times the model position: the same product every scene shader computes for the
 /// position) are all outside the tile ([`TilePlanes`]). A draw then shades the vertices of the
-/// triangles near each tile, not of every triangle in every tile: three position transforms
-/// per triangle and tile instead of three full vertex shaders.
+/// triangles near each tile, not of every triangle in every tile: the `y` and `w` rows of
+/// three position transforms per triangle and tile (and the `x` row when those keep it)
+/// instead of three full vertex shaders.
 ///
 /// With [`DrawRows`], a tile first narrows its visit to the triangles of the groups that
 /// reach its row of tiles ([`RowBins`]) and skips, from two bytes, the triangles of the groups
@@ -1175,12 +1186,25 @@ impl<const N: usize, Src: VertexSource<N>> VertexSource<N> for TileCulled<'_, '_
         let Some(idx) = self.mesh.triangle(t) else {
             return false;
         };
-        let pos = |i: u32| {
-            let p = self.mesh.positions().get(i as usize)?;
-            self.mvp.transform_point(*p)
+        let pos = |i: u32| self.mesh.positions().get(i as usize).copied();
+        let (Some(a), Some(b), Some(c)) = (pos(idx[0]), pos(idx[1]), pos(idx[2])) else {
+            return false;
         };
-        match (pos(idx[0]), pos(idx[1]), pos(idx[2])) {
-            (Some(a), Some(b), Some(c)) => self.planes.outside(&[a, b, c]),
+        // Rows first: most triangles a tile skips are above or below it, and then their clip
+        // x is never computed. A component that does not fit keeps the triangle.
+        let pair = |p: Vec3, r: usize| {
+            let w = self.mvp.transform_row(3, p)?;
+            Some((self.mvp.transform_row(r, p)?.to_bits(), w.to_bits()))
+        };
+        let (Some(ya), Some(yb), Some(yc)) = (pair(a, 1), pair(b, 1), pair(c, 1)) else {
+            return false;
+        };
+        if self.planes.outside_rows(&[ya, yb, yc]) {
+            return true;
+        }
+        let x = |p: Vec3, yw: (i32, i32)| Some((self.mvp.transform_row(0, p)?.to_bits(), yw.1));
+        match (x(a, ya), x(b, yb), x(c, yc)) {
+            (Some(xa), Some(xb), Some(xc)) => self.planes.outside_columns(&[xa, xb, xc]),
             _ => false,
         }
     }
@@ -2214,7 +2238,7 @@ fn shadow_bounds(scene: &Scene<'_>) -> ([f32; 3], [f32; 3]) {
 
 #[cfg(test)]
 mod tests {
-    use super::{div255, div255_signed};
+    use super::{div255, div255_signed, div255_u32};
 
     #[test]
     fn div255_is_exact_to_its_bound() {
@@ -2231,14 +2255,14 @@ mod tests {
         for n in edges {
             assert_eq!(div255(n), n / 255, "{n}");
         }
-        // The 32-bit path, to its end.
+        // The 32-bit form, to its end.
         let mut n = 0u64;
         while n < 1 << 32 {
-            assert_eq!(div255(n), n / 255, "{n}");
+            assert_eq!(div255_u32(n as u32), n as u32 / 255, "{n}");
             n += 1 + n / 4099;
         }
-        for n in [(1 << 32) - 256, (1 << 32) - 255, (1 << 32) - 2, 1 << 32] {
-            assert_eq!(div255(n), n / 255, "{n}");
+        for n in [u32::MAX - 255, u32::MAX - 254, u32::MAX - 1, u32::MAX] {
+            assert_eq!(div255_u32(n), n / 255, "{n}");
         }
         for _ in 0..200_000 {
             // xorshift64

@@ -87,7 +87,7 @@
 //! feeds (half a colour step for an 8-bit colour lane, `0.5`; half a texel of an `S`-texel
 //! texture for coordinates in periods, `1 / (2S)`).
 
-use crate::math::Scalar;
+use crate::math::{Scalar, NARROW};
 use crate::pipeline::{ClipVertex, FragmentShader};
 use core::marker::PhantomData;
 
@@ -302,7 +302,7 @@ pub fn recip60(q: u32) -> (u64, u32) {
 /// `q = round(2^30 · w_min / w)`, in `[1, 2^30]`, for `1 <= w_min <= w <= 2^30`
 /// (arguments outside that range are clamped into it): exactly
 /// `(floor(2^31 · w_min / w) + 1) / 2`, without a 64-bit division (a library call on a
-/// Cortex-M).
+/// Cortex-M; 32-bit targets use this, 64-bit ones divide).
 ///
 /// The estimate `e = w_min · r · 2^(1 - k)` from [`recip60`] (`r · 2^-k ≈ 2^30 / w`, relative
 /// error below `2^-27`) is within `2^31 · 2^-27 + 1 = 17` of `floor(2^31 · w_min / w)`, whose
@@ -354,7 +354,7 @@ fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
     let mut out = *v;
     let n = N - 1;
     let k = k + h;
-    if k >= 33 {
+    if NARROW && k >= 33 {
         // The common case (`q >= 2^(32 - h)`, i.e. `w` within `2^(h - 2)` of the triangle's
         // smallest): 32-bit arithmetic on the product's high word ([`correct_high`]).
         for l in out.iter_mut().take(n) {
@@ -413,7 +413,12 @@ where
         let w = lanes.map(|l| l[n].clamp(1, 1 << 30) as u32);
         let w_min = w[0].min(w[1]).min(w[2]);
         for (l, w) in lanes.iter_mut().zip(w) {
-            let q = q_ratio(w_min, w) as i64;
+            // q = round(2^30 · w_min / w) in [1, 2^30]: w_min <= w.
+            let q = if NARROW {
+                q_ratio(w_min, w) as i64
+            } else {
+                ((((w_min as i64) << 31) / w as i64 + 1) >> 1).max(1)
+            };
             for a in l.iter_mut().take(n) {
                 // a·q·2^h / 2^30, saturated: a lane beyond the headroom contract cannot wrap.
                 let aq = (*a as i64 * q + (1 << (29 - h))) >> (30 - h);
@@ -485,8 +490,8 @@ where
                         // |diff| <= 2^31 and 1 <= far < 2^8: a 32-bit division (one
                         // instruction on a Cortex-M4) unless diff is exactly 2^31.
                         match i32::try_from(diff) {
-                            Ok(d32) => d32 / far as i32,
-                            Err(_) => (diff / far as i64) as i32,
+                            Ok(d32) if NARROW => d32 / far as i32,
+                            _ => (diff / far as i64) as i32,
                         }
                     };
                 }
@@ -600,7 +605,7 @@ mod tests {
             let (r, k0) = recip(q as i32);
             for h in [5, 8, 16] {
                 let k = k0 + h;
-                if k >= 33 {
+                if NARROW && k >= 33 {
                     assert_eq!(correct_high(aq, r, k), correct(aq, r, k), "{aq} {q} {h}");
                 }
             }
