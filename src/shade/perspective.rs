@@ -87,7 +87,7 @@
 //! feeds (half a colour step for an 8-bit colour lane, `0.5`; half a texel of an `S`-texel
 //! texture for coordinates in periods, `1 / (2S)`).
 
-use crate::math::{Scalar, NARROW};
+use crate::math::{each_lane, Scalar, NARROW};
 use crate::pipeline::{ClipVertex, FragmentShader};
 use core::marker::PhantomData;
 
@@ -357,13 +357,15 @@ fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
     if NARROW && k >= 33 {
         // The common case (`q >= 2^(32 - h)`, i.e. `w` within `2^(h - 2)` of the triangle's
         // smallest): 32-bit arithmetic on the product's high word ([`correct_high`]).
-        for l in out.iter_mut().take(n) {
-            *l = Scalar::from_bits(correct_high(l.to_bits(), r, k));
-        }
+        each_lane::<N>(|i| match out.get_mut(i) {
+            Some(l) if i < n => *l = Scalar::from_bits(correct_high(l.to_bits(), r, k)),
+            _ => {}
+        });
     } else {
-        for l in out.iter_mut().take(n) {
-            *l = Scalar::from_bits(correct(l.to_bits(), r, k));
-        }
+        each_lane::<N>(|i| match out.get_mut(i) {
+            Some(l) if i < n => *l = Scalar::from_bits(correct(l.to_bits(), r, k)),
+            _ => {}
+        });
     }
     out
 }
@@ -456,9 +458,11 @@ where
                 if let Some(col) = self.inner.shade(&corrected(&v, HEADROOM)) {
                     *c = col;
                 }
-                for (l, d) in v.iter_mut().zip(steps.iter()) {
-                    *l = Scalar::from_bits(l.to_bits().wrapping_add(d.to_bits()));
-                }
+                each_lane::<N>(|i| {
+                    if let (Some(l), Some(d)) = (v.get_mut(i), steps.get(i)) {
+                        *l = Scalar::from_bits(l.to_bits().wrapping_add(d.to_bits()));
+                    }
+                });
             }
             return;
         }
