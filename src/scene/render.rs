@@ -64,7 +64,7 @@ use super::{
     AttributePrecision, DepthMode, DrawPlan, FilterMode, LightingKind, Object, Opacity, Pass,
     PerspectiveChoice, Plan, Reflection, Scene, SceneError, SceneTexture, WrapMode,
 };
-use crate::math::{Mat4, Mat4F, Scalar, Vec3, NARROW};
+use crate::math::{each_lane, Mat4, Mat4F, Scalar, Vec3, NARROW};
 use crate::mesh::VertexAttributes;
 use crate::order::{DepthKey, SortEntry, SortedMesh};
 use crate::pipeline::CullMode;
@@ -573,20 +573,29 @@ impl Surface<'_> {
                 let w = Scalar::from_bits(at(v, self.uv + 1));
                 let tx = sample_q8::<P>(&t, self.filter, wu, wv, u, w);
                 let m = [self.base.r(), self.base.g(), self.base.b()];
-                let base: [u32; 3] = core::array::from_fn(|c| {
-                    if m[c] == 255 {
-                        tx[c] as u32
+                let mut base = [0u32; 3];
+                each_lane::<3>(|c| {
+                    let (Some(o), Some(&t), Some(&m)) = (base.get_mut(c), tx.get(c), m.get(c))
+                    else {
+                        return;
+                    };
+                    *o = if m == 255 {
+                        t as u32
                     } else {
                         // <= 255·2^8 · 255 < 2^24; rounded, still 8 fraction bits.
-                        (tx[c] as u32 * m[c] as u32 + 127) / 255
-                    }
+                        (t as u32 * m as u32 + 127) / 255
+                    };
                 });
                 // round(a·alpha / (255·2^8)): < 2^24.
                 let alpha = (tx[3] as u32 * self.alpha as u32 + 255 * 128) / (255 * 256);
                 (base, alpha as u8)
             }
             _ => (
-                [self.base.r(), self.base.g(), self.base.b()].map(|c| (c as u32) << 8),
+                [
+                    (self.base.r() as u32) << 8,
+                    (self.base.g() as u32) << 8,
+                    (self.base.b() as u32) << 8,
+                ],
                 self.alpha,
             ),
         }
@@ -617,18 +626,20 @@ impl Surface<'_> {
             }
             _ => 255,
         };
-        let out = match self.kind {
+        match self.kind {
             LightingKind::Unlit if self.vertex_colors && has::<P>(Features::VERTEX_COLORS) => {
                 let ch = |k: usize| ((at(v, k) + (1 << 15)) >> 16).clamp(0, 255) as u8;
-                return (Rgb888::new(ch(0), ch(1), ch(2)), alpha);
+                (Rgb888::new(ch(0), ch(1), ch(2)), alpha)
             }
-            LightingKind::Unlit if has::<P>(Features::UNLIT) => return (base8(), alpha),
+            LightingKind::Unlit if has::<P>(Features::UNLIT) => (base8(), alpha),
             LightingKind::Flat | LightingKind::Gouraud if any::<P>(FLAT_GOURAUD) => {
                 // Lanes 0..3: white-base light (Q16.16 colour units, ambient included);
                 // 3..6: specular light.
                 let amb = 255 * self.ambient as i64; // Q16.16 colour units, < 2^24
                 let mut o = [0u8; 3];
-                for (c, o) in o.iter_mut().enumerate() {
+                // Channel by channel, written out (each_lane: no loop through memory).
+                each_lane::<3>(|c| {
+                    let Some(o) = o.get_mut(c) else { return };
                     let d = at(v, c);
                     let s = at(v, 3 + c).max(0) as u32;
                     // lit lies between amb and d: in [0, 2^31) after the max; spec <= s.
@@ -643,27 +654,34 @@ impl Surface<'_> {
                     // < 2^16) · lit < 2^47, so the quotient is below 2^31 and the sum below
                     // 2^32. floor(n / (255·256)) = floor(floor(n / 256) / 255), n >= 0.
                     let q = div255((b[c] as u64 * lit as u64) >> 8) as u32;
-                    // Rounded and saturated like `ch` below; the additions saturate only
-                    // where the channel is 255 anyway.
+                    // Rounded to a channel and saturated; the additions saturate only where
+                    // the channel is 255 anyway.
                     let sum = q.saturating_add(spec).saturating_add(1 << 15);
                     *o = (sum >> 16).min(255) as u8;
-                }
-                return (Rgb888::new(o[0], o[1], o[2]), alpha);
+                });
+                (Rgb888::new(o[0], o[1], o[2]), alpha)
             }
             LightingKind::Phong if has::<P>(Features::PHONG) => {
                 let n = normalize([at(v, 0), at(v, 1), at(v, 2)]);
                 let p = [at(v, 3), at(v, 4), at(v, 5)];
                 let full = self.lighting.evaluate_q8(b.map(|c| c as u16), 255, n, p);
-                let mut o = [0i64; 3];
-                for (c, o) in o.iter_mut().enumerate() {
-                    // Q16.16 colour units: base (Q8, < 2^16) · ambient (<= 2^16) >> 8.
-                    let amb = ((b[c] as u64 * self.ambient as u64) >> 8) as i64;
-                    *o = match vis {
-                        255 => full[c] as i64,
-                        _ => amb + div255_signed(vis as i64 * (full[c] as i64 - amb)),
+                let mut o = [0u8; 3];
+                each_lane::<3>(|c| {
+                    let (Some(o), Some(&f), Some(&bc)) = (o.get_mut(c), full.get(c), b.get(c))
+                    else {
+                        return;
                     };
-                }
-                o
+                    let q = match vis {
+                        255 => f as i64,
+                        _ => {
+                            // Q16.16 colour units: base (Q8, < 2^16) · ambient (<= 2^16) >> 8.
+                            let amb = ((bc as u64 * self.ambient as u64) >> 8) as i64;
+                            amb + div255_signed(vis as i64 * (f as i64 - amb))
+                        }
+                    };
+                    *o = ((q + (1 << 15)) >> 16).clamp(0, 255) as u8;
+                });
+                (Rgb888::new(o[0], o[1], o[2]), alpha)
             }
             LightingKind::Reflect if any::<P>(REFLECTIONS) => {
                 let r = reflect(
@@ -683,13 +701,11 @@ impl Surface<'_> {
                         Rgba8::opaque(c.r(), c.g(), c.b())
                     }
                 };
-                return (rgb(c), alpha);
+                (rgb(c), alpha)
             }
             // Not compiled: `render_with` refused the plan.
-            _ => return (base8(), alpha),
-        };
-        let ch = |q: i64| ((q + (1 << 15)) >> 16).clamp(0, 255) as u8;
-        (Rgb888::new(ch(out[0]), ch(out[1]), ch(out[2])), alpha)
+            _ => (base8(), alpha),
+        }
     }
 }
 
