@@ -43,7 +43,13 @@
 //! `[2^30, 2^31)`, and `r ≈ 2^60 / m` comes from one 32-bit division (16 correct bits) and one
 //! Newton step ([`recip60`]: relative error below `2^-27`, tested). Then
 //! `a = (a q)_p · r >> (31 - lz + h)` (rounded): `|(a q)_p| <= 2^30` and `r <= 2^30`, so the
-//! product is at most `2^60`; the result is saturated to `±2^30`.
+//! product is at most `2^60`; the result is saturated to `±2^30`. On a 32-bit target, when the
+//! shift `k = 31 - lz + h` is at least 33 (`q_p >= 2^(32 - h)`: the pixel's `w` within
+//! `2^(h - 2)` of the triangle's smallest), the same rounded value comes from the product's
+//! high word alone, in 32-bit arithmetic (`correct_high`); the per-triangle `q_i` come from
+//! the same reciprocal with an exact remainder correction instead of a 64-bit division
+//! (`q_ratio`). Both forms are tested against the 64-bit ones, so every target gets the same
+//! bits.
 //!
 //! **Error.** The lanes `a q` and `q` are interpolated with an error of a few raw units, up to
 //! `(i + j)/2 + 2` for a pixel `i + j` steps from the box origin ([`crate::pipeline::raster`]); dividing
