@@ -368,10 +368,20 @@ fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
             _ => {}
         });
     } else {
-        each_lane::<N>(|i| match out.get_mut(i) {
-            Some(l) if i < n => *l = Scalar::from_bits(correct(l.to_bits(), r, k)),
-            _ => {}
-        });
+        out = corrected_wide(v, r, k);
+    }
+    out
+}
+
+/// [`corrected`]'s 64-bit form, a loop rather than lane by lane: on a 32-bit target it serves
+/// only pixels whose `w` is far from the triangle's smallest, and written out it would add its
+/// code to every pixel loop (some 26 KB of flash in the S4 image); on a 64-bit target it is
+/// the only form.
+#[inline(always)]
+fn corrected_wide<const N: usize>(v: &[Scalar; N], r: i32, k: u32) -> [Scalar; N] {
+    let mut out = *v;
+    for l in out.iter_mut().take(N.saturating_sub(1)) {
+        *l = Scalar::from_bits(correct(l.to_bits(), r, k));
     }
     out
 }
