@@ -373,6 +373,31 @@ fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
     out
 }
 
+/// The exact mode's span: every pixel corrected. Out of line, so that the linear spans of
+/// [`PerspectiveFs::adaptive`] keep a small frame.
+#[inline(never)]
+fn exact_span<const N: usize, C, F, const HEADROOM: u32>(
+    inner: &F,
+    out: &mut [C],
+    varyings: [Scalar; N],
+    steps: [Scalar; N],
+) where
+    F: FragmentShader<N, C>,
+{
+    // The lanes stay `Scalar`s: no copies between representations per pixel.
+    let mut v = varyings;
+    for c in out.iter_mut() {
+        if let Some(col) = inner.shade(&corrected(&v, HEADROOM)) {
+            *c = col;
+        }
+        each_lane::<N>(|i| {
+            if let (Some(l), Some(d)) = (v.get_mut(i), steps.get(i)) {
+                *l = Scalar::from_bits(l.to_bits().wrapping_add(d.to_bits()));
+            }
+        });
+    }
+}
+
 /// [`corrected`]'s 64-bit form, a loop rather than lane by lane: on a 32-bit target it serves
 /// only pixels whose `w` is far from the triangle's smallest, and written out it would add its
 /// code to every pixel loop (some 26 KB of flash in the S4 image); on a 64-bit target it is
@@ -468,19 +493,7 @@ where
             return self.inner.shade_span(out, varyings, steps);
         }
         if M::SPAN_LOG2 == 0 {
-            // The lanes stay `Scalar`s: no copies between representations per pixel.
-            let mut v = varyings;
-            for c in out.iter_mut() {
-                if let Some(col) = self.inner.shade(&corrected(&v, HEADROOM)) {
-                    *c = col;
-                }
-                each_lane::<N>(|i| {
-                    if let (Some(l), Some(d)) = (v.get_mut(i), steps.get(i)) {
-                        *l = Scalar::from_bits(l.to_bits().wrapping_add(d.to_bits()));
-                    }
-                });
-            }
-            return;
+            return exact_span::<N, C, F, HEADROOM>(&self.inner, out, varyings, steps);
         }
         // Exact at the start of every segment of 2^L pixels and at the span's last pixel;
         // linear in between. Segment ends are inside the span, where q > 0.
