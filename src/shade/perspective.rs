@@ -367,15 +367,24 @@ fn corrected<const N: usize>(v: &[Scalar; N], h: u32) -> [Scalar; N] {
             Some(l) if i < n => *l = Scalar::from_bits(correct_high(l.to_bits(), r, k)),
             _ => {}
         });
-    } else {
+    } else if NARROW {
         out = corrected_wide(v, r, k);
+    } else {
+        // The only form on a 64-bit target, where each lane is a few instructions: written
+        // out like the 32-bit form above.
+        each_lane::<N>(|i| match out.get_mut(i) {
+            Some(l) if i < n => *l = Scalar::from_bits(correct(l.to_bits(), r, k)),
+            _ => {}
+        });
     }
     out
 }
 
-/// The exact mode's span: every pixel corrected. Out of line, so that the linear spans of
-/// [`PerspectiveFs::adaptive`] keep a small frame.
-#[inline(never)]
+/// The exact mode's span: every pixel corrected. Out of line on 32-bit targets, so that the
+/// linear spans of [`PerspectiveFs::adaptive`] keep a small frame (on a 64-bit target the
+/// call costs more than it saves).
+#[cfg_attr(target_pointer_width = "32", inline(never))]
+#[cfg_attr(not(target_pointer_width = "32"), inline(always))]
 fn exact_span<const N: usize, C, F, const HEADROOM: u32>(
     inner: &F,
     out: &mut [C],
@@ -400,8 +409,7 @@ fn exact_span<const N: usize, C, F, const HEADROOM: u32>(
 
 /// [`corrected`]'s 64-bit form, a loop rather than lane by lane: on a 32-bit target it serves
 /// only pixels whose `w` is far from the triangle's smallest, and written out it would add its
-/// code to every pixel loop (some 26 KB of flash in the S4 image); on a 64-bit target it is
-/// the only form.
+/// code to every pixel loop (some 26 KB of flash in the S4 image).
 #[inline(always)]
 fn corrected_wide<const N: usize>(v: &[Scalar; N], r: i32, k: u32) -> [Scalar; N] {
     let mut out = *v;
