@@ -54,35 +54,30 @@ pub(crate) use wide::{
 /// The geometry scalar: Q16.16 in an `i32`.
 pub type Scalar = I16F16;
 
+/// A xorshift64 generator for tests: `next()` returns the next state (seed it non-zero).
+#[cfg(test)]
+pub(crate) fn xorshift(mut x: u64) -> impl FnMut() -> u64 {
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    }
+}
+
 /// Calls `f(i)` for `i` in `0..N`, the first eight calls written out: with `N` a constant they
 /// index arrays by constants, so lanes stay in registers where the optimizer does not unroll
 /// loops (opt-level "s", as in the firmware). Lanes beyond eight go through a loop.
 #[inline(always)]
 pub(crate) fn each_lane<const N: usize>(mut f: impl FnMut(usize)) {
-    if N > 0 {
-        f(0);
+    macro_rules! call {
+        ($($i:literal)*) => {
+            $(if N > $i {
+                f($i);
+            })*
+        };
     }
-    if N > 1 {
-        f(1);
-    }
-    if N > 2 {
-        f(2);
-    }
-    if N > 3 {
-        f(3);
-    }
-    if N > 4 {
-        f(4);
-    }
-    if N > 5 {
-        f(5);
-    }
-    if N > 6 {
-        f(6);
-    }
-    if N > 7 {
-        f(7);
-    }
+    call!(0 1 2 3 4 5 6 7);
     for i in 8..N {
         f(i);
     }

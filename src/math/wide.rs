@@ -200,13 +200,7 @@ mod tests {
 
     #[test]
     fn reciprocals_are_exact() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x2545_f491_4f6c_dd1du64);
         let check = |d: u32| {
             let want = (1u64 << 63) / d as u64;
             assert_eq!(recip63(d), want, "{d}");
@@ -257,13 +251,7 @@ mod tests {
 
     #[test]
     fn wide_products_match_i128() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x9e37_79b9_7f4a_7c15u64);
         let edges = [
             0u64,
             1,

@@ -288,13 +288,7 @@ mod tests {
     /// gives pixel by pixel at the stepped lanes, saturation and wrapping steps included.
     #[test]
     fn rgb565_spans_are_the_pixels_of_their_stepped_lanes() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x2545_f491_4f6c_dd1du64);
         for _ in 0..2_000 {
             let start: [i32; 4] =
                 core::array::from_fn(|_| (next() % (300 << 16)) as i32 - (20 << 16));

@@ -585,13 +585,7 @@ mod tests {
     #[test]
     fn q_ratio_is_the_rounded_quotient() {
         let direct = |a: u32, b: u32| ((((a as u64) << 31) / b as u64 + 1) >> 1) as u32;
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x9e37_79b9_7f4a_7c15u64);
         for _ in 0..200_000 {
             // Log-uniform sizes, so that small and large w are both covered.
             let b = ((next() as u32) >> (next() % 32) as u32).clamp(1, 1 << 30);
@@ -619,13 +613,7 @@ mod tests {
 
     #[test]
     fn correct_high_is_correct_where_it_is_used() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x2545_f491_4f6c_dd1du64);
         let ends = [
             i32::MIN,
             i32::MIN + 1,

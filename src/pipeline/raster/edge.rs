@@ -262,13 +262,7 @@ mod tests {
     /// The stepped search finds the bounds of the divisions from every starting guess.
     #[test]
     fn stepped_spans_match_the_divisions() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x9e37_79b9_7f4a_7c15u64);
         for i in 0..200_000 {
             let n = 1 + (next() % if i % 2 == 0 { 24 } else { 4096 }) as i32;
             // Steps up to 2^23, and edge values that stay inside i32 over the row.

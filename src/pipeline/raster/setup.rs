@@ -379,13 +379,7 @@ mod tests {
     /// and for 32-bit depth lanes offset by `-2^31`.
     #[test]
     fn regrouped_numerators_are_exact() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::math::xorshift(0x2545_f491_4f6c_dd1du64);
         let edge = [-(1 << 24) + 1, -1, 0, 1, (1 << 24) - 1];
         let lane = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX];
         for i in 0..100_000 {
