@@ -634,7 +634,7 @@ mod tests {
             let (r, k0) = recip(q as i32);
             for h in [5, 8, 16] {
                 let k = k0 + h;
-                if NARROW && k >= 33 {
+                if k >= 33 {
                     assert_eq!(correct_high(aq, r, k), correct(aq, r, k), "{aq} {q} {h}");
                 }
             }
