@@ -254,7 +254,13 @@ pub(crate) fn rejected<const N: usize>(
     [a, b, c]: [&ScreenVertex<N>; 3],
 ) -> Option<Setup> {
     // `setup`'s `i32` area of small triangles is this value: the same sign.
-    let area = signed_area(a, b, c);
+    cull_by_area(cull, signed_area(a, b, c))
+}
+
+/// Setup's first decision, from the signed area (negative: front-facing): degenerate at zero,
+/// culled when `cull` removes that face, `None` when setup goes on.
+#[inline(always)]
+fn cull_by_area(cull: CullMode, area: i64) -> Option<Setup> {
     let front = area < 0;
     match cull {
         _ if area == 0 => Some(Setup::Degenerate),
@@ -305,15 +311,10 @@ pub(crate) fn setup<const N: usize, D: DepthFormat>(
     } else {
         signed_area(a, b, c)
     };
-    if area == 0 {
-        return Setup::Degenerate;
+    if let Some(r) = cull_by_area(cull, area) {
+        return r;
     }
     let front = area < 0;
-    match cull {
-        CullMode::Back if !front => return Setup::Culled,
-        CullMode::Front if front => return Setup::Culled,
-        _ => {}
-    }
     let area = if front {
         core::mem::swap(&mut b, &mut c);
         -area
