@@ -51,8 +51,16 @@
 //! `0 <= q <= 2^32`, with an error below 2 units of `2^-32`. The clamps to `|x'| <= K·2^31` (the guard band) and
 //! to `|z'| <= w'` change nothing under the guarantees and keep every product in range for
 //! any other input.
+//!
+//! *32-bit form.* On 32-bit targets a vertex inside the view volume (`|x|, |y|, |z| <= w`)
+//! is projected with 32-bit words (`Viewport::project_narrow`), to the same bits: there
+//! every normalized component is in `[-w', w']` (an `i32`), `x' + w'`, `w' - y'` and
+//! `z' + w'` are `u32`s in `[0, 2w']`, the numerators `u·W·2^s + w'` are below `2^53` and
+//! the quotients (in `[0, W·2^s]`) come from the same estimate `floor(t·r / 2^64)`, formed
+//! from the 32-bit halves of `t` and `r` by `32 x 32 -> 64`-bit products (middle sum below
+//! `2^54`), and the same one correction. Other vertices take the 64-bit form.
 
-use crate::math::{mul_i64_u64, recip63, ClipPosition};
+use crate::math::{mul_i64_u64, recip63, ClipPosition, NARROW};
 use crate::pipeline::ClipVertex;
 use core::fmt;
 
@@ -316,6 +324,34 @@ impl Viewport {
     #[inline(always)]
     pub fn project<const N: usize>(&self, v: &ClipVertex<N>) -> ScreenVertex<N> {
         let [x, y, z, w] = v.position.to_bits();
+        let narrow = if NARROW {
+            self.project_narrow(x, y, z, w)
+        } else {
+            None
+        };
+        let (sx, sy, depth) = match narrow {
+            Some(p) => p,
+            None => self.project_wide(x, y, z, w),
+        };
+        ScreenVertex {
+            x: 2 * sx,
+            y: 2 * sy,
+            depth,
+            varyings: {
+                // Lane by lane (`map` is a loop through memory at opt-level "s").
+                let mut out = [0; N];
+                for (o, l) in out.iter_mut().zip(v.varyings.iter()) {
+                    *o = l.to_bits();
+                }
+                out
+            },
+        }
+    }
+
+    /// [`Viewport::project`]'s snapped `X`, `Y` (sub-pixel units) and window depth of the
+    /// position `(x, y, z, w)` (raw Q32.32), in 64-bit arithmetic (module docs).
+    #[inline(always)]
+    fn project_wide(&self, x: i64, y: i64, z: i64, w: i64) -> (i32, i32, u32) {
         let w = w.max(W_MIN);
         // Normalize: w' = w·2^j in [2^30, 2^31) (module docs, "Projection arithmetic").
         // W_MIN <= w < 2^63: 1 <= lz <= 47.
@@ -354,20 +390,83 @@ impl Viewport {
         // product is below 2^65 and q = product >> 32 is below 2^33 before the clamp to 2^32.
         let (qh, ql) = mul_i64_u64(zc + w, r);
         let q = (((qh as u64) << 32) | (ql >> 32)).min(1 << 32);
-        ScreenVertex {
-            x: (2 * sx) as i32,
-            y: (2 * sy) as i32,
-            depth: q.min(u32::MAX as u64) as u32,
-            varyings: {
-                // Lane by lane (`map` is a loop through memory at opt-level "s").
-                let mut out = [0; N];
-                for (o, l) in out.iter_mut().zip(v.varyings.iter()) {
-                    *o = l.to_bits();
-                }
-                out
-            },
-        }
+        (sx as i32, sy as i32, q.min(u32::MAX as u64) as u32)
     }
+
+    /// [`Viewport::project_wide`] in 32-bit arithmetic for a position inside the view volume
+    /// (`|x|, |y|, |z| <= w`, the common case), `None` otherwise (and where normalization
+    /// rounds `w'` up to `2^31`): the same bits, for the targets whose 64-bit arithmetic takes
+    /// several instructions ([`NARROW`]).
+    ///
+    /// Inside the volume every normalized component is in `[-w', w']` (rounding half up is
+    /// monotonic, and `shr_round(-w) >= -shr_round(w)`), so each fits an `i32`, the clamps to
+    /// the guard band and of `z'` change nothing, and `x' + w'`, `w' - y'`, `z' + w'` are
+    /// `u32`s in `[0, 2w']`. Normalization takes the low words only: for `w >= 2^31`
+    /// (`lz < 33`, `j = 33 - lz`) `c·2^(lz - 1)` does not overflow (`|c| <= w < 2^(64 - lz)`),
+    /// its high word is `floor(c / 2^j)` and bit 31 of its low word the rounding bit `j - 1`;
+    /// for `w < 2^31` the left shift by `lz - 33 <= 14` stays below `2^31`. The quotients
+    /// are [`narrow_quotient`]'s, the depth the same `floor((z' + w')·r / 2^32)` with
+    /// `r = 2^32·rh + rl`, `rh <= 2`.
+    #[inline(always)]
+    fn project_narrow(&self, x: i64, y: i64, z: i64, w: i64) -> Option<(i32, i32, u32)> {
+        let w = w.max(W_MIN);
+        // c + w is in [0, 2w] exactly when -w <= c <= w; below, it wraps past 2^63 + w > 2w
+        // (c > i64::MIN), above it is past 2w without wrapping.
+        let d = (w as u64) << 1;
+        let inside = |c: i64| c.wrapping_add(w) as u64 <= d;
+        if !(inside(x) && inside(y) && inside(z)) {
+            return None;
+        }
+        let lz = w.leading_zeros();
+        let norm = |c: i64| -> i32 {
+            if lz < 33 {
+                let k = lz - 1;
+                let (hi, lo) = ((c >> 32) as i32, c as u32);
+                let h = (hi << k) | ((lo >> 1) >> (31 - k)) as i32;
+                h.wrapping_add(((lo << k) >> 31) as i32)
+            } else {
+                (c as i32) << (lz - 33)
+            }
+        };
+        let wn = norm(w);
+        // Rounding carried w' to 2^31 (wrapped to i32::MIN): the 64-bit form clamps it.
+        if wn < 0 {
+            return None;
+        }
+        let (xn, yn, zn) = (norm(x), norm(y), norm(z));
+        let w = wn as u32;
+        let r = recip63(w);
+        let s = self.subpixel.get();
+        let (wide, high) = ((self.width as u32) << s, (self.height as u32) << s);
+        let d = w << 1;
+        let sx = narrow_quotient((xn as u32).wrapping_add(w), wide, w, d, r);
+        let sy = narrow_quotient(w.wrapping_sub(yn as u32), high, w, d, r);
+        // 0 <= z' + w' <= 2w' < 2^32; the product's bits 32.. are below 2^33.
+        let (rh, rl) = ((r >> 32) as u32, r as u32);
+        let zw = (zn as u32).wrapping_add(w);
+        let q = zw as u64 * rh as u64 + ((zw as u64 * rl as u64) >> 32);
+        Some((sx as i32, sy as i32, q.min(u32::MAX as u64) as u32))
+    }
+}
+
+/// `floor((u·k + w) / d)` for `d = 2w` in `[2^31, 2^32)`, `k < 2^21` and `r = floor(2^64 / d)`
+/// (`2^32 < r <= 2^33`), with 32 x 32 -> 64-bit products only: the estimate
+/// `floor(t·r / 2^64)` of [`snap`] from the 32-bit halves of `t = u·k + w < 2^53` and of `r`,
+/// then its one correction (the estimate is at most one low: `r <= 2^64/d` and
+/// `t·(2^64/d - r) / 2^64 < t / 2^64 < 1`).
+#[inline(always)]
+fn narrow_quotient(u: u32, k: u32, w: u32, d: u32, r: u64) -> u32 {
+    let t = u as u64 * k as u64 + w as u64;
+    let (th, tl) = ((t >> 32) as u32, t as u32);
+    let (rh, rl) = ((r >> 32) as u32, r as u32);
+    // t·r = th·rh·2^64 + (th·rl + tl·rh)·2^32 + tl·rl; the middle sum is below 2^54.
+    let mid = th as u64 * rl as u64 + tl as u64 * rh as u64 + ((tl as u64 * rl as u64) >> 32);
+    let mut q = th * rh + (mid >> 32) as u32;
+    // t - q·d is in [0, 2d).
+    if t - q as u64 * d as u64 >= d as u64 {
+        q += 1;
+    }
+    q
 }
 
 /// `v / 2^j` rounded half up, for `1 <= j <= 33` (no intermediate sum, so no overflow).
@@ -553,6 +652,55 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The 32-bit projection gives the 64-bit one's bits wherever it applies (tested on
+    /// every host: the 32-bit targets use it), for `w` over its whole range.
+    #[test]
+    fn narrow_projection_matches_the_wide_one() {
+        let mut next = crate::math::xorshift(0x853c_49e6_748f_ea9bu64);
+        let mut narrow_cases = 0;
+        for i in 0..400_000u32 {
+            let size = [1u32, 7, 240, 320, 4096][i as usize % 5];
+            let height = [240u32, 1, 4096, 17][(i / 5) as usize % 4];
+            let s = (next() % 9) as u8;
+            let vp = Viewport::new(size, height, SubPixelBits::new(s).unwrap()).unwrap();
+            let w = match i % 9 {
+                0 => W_MIN,
+                1 => (1 << 31) - 1,
+                2 => 1 << 31,
+                3 => i64::MAX,
+                // Rounds up to w' = 2^31 (the 64-bit form clamps it).
+                4 => (1i64 << 40) - 1,
+                _ => ((next() >> 1) >> (next() % 47)) as i64,
+            }
+            .max(1);
+            let c = |v: u64| match v % 8 {
+                0 => w,
+                1 => -w,
+                2 => w.saturating_add(1),
+                3 => -w.saturating_add(1),
+                _ => (v >> 8) as i64 % w.saturating_add(2) * if v & 16 == 0 { 1 } else { -1 },
+            };
+            let (x, y, z) = (c(next()), c(next()), c(next()));
+            let wide = vp.project_wide(x, y, z, w);
+            let narrow = vp.project_narrow(x, y, z, w);
+            let wm = w.max(W_MIN);
+            let inside = [x, y, z].iter().all(|c| c.abs() <= wm);
+            assert!(narrow.is_none() || inside, "{x} {y} {z} {w}");
+            if let Some(n) = narrow {
+                assert_eq!(n, wide, "{x} {y} {z} {w} {size}x{height} s {s}");
+                narrow_cases += 1;
+            } else if inside {
+                // Only where w' rounds up to 2^31.
+                let lz = wm.leading_zeros();
+                assert!(
+                    lz < 33 && shr_round(wm, 33 - lz) == 1 << 31,
+                    "{x} {y} {z} {w}"
+                );
+            }
+        }
+        assert!(narrow_cases > 100_000, "{narrow_cases}");
     }
 
     #[test]
