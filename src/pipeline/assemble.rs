@@ -16,6 +16,7 @@
 //! ([`VertexSource::triangle_range`], [`VertexSource::skips`]): [`BinnedMesh`](crate::pipeline::BinnedMesh) does so from
 //! per-frame triangle bins, still in mesh order.
 
+use crate::pipeline::carry::{Carry, SetupCache};
 use crate::pipeline::clip::clip_triangle;
 use crate::pipeline::depth::{CmpAlways, CmpLess, CmpLessEqual};
 use crate::pipeline::raster::{
@@ -131,7 +132,25 @@ where
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
-    draw_with::<N, D, Src, F, C>(vp, tile, src, fs, *state, stats)
+    draw_with::<N, D, Src, F, C, ()>(vp, tile, src, fs, *state, stats, ())
+}
+
+/// [`draw`] with the set-up triangles carried between tiles by `cache` (the same bits).
+pub(crate) fn draw_cached<const N: usize, const K: usize, D, Src, F, C>(
+    vp: &Viewport,
+    tile: &mut TileView<'_, C, D::Stored>,
+    src: &Src,
+    fs: &F,
+    state: &RenderState,
+    stats: &mut Stats,
+    cache: &mut SetupCache<D, N, K>,
+) -> u32
+where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    draw_with::<N, D, Src, F, C, &mut SetupCache<D, N, K>>(vp, tile, src, fs, *state, stats, cache)
 }
 
 /// Does the snapped bounding box of `v` reach a pixel centre of the tile?
@@ -156,29 +175,36 @@ fn touches<const N: usize, C, S>(
 /// What one draw needs at every triangle; passed by reference so that the per-triangle
 /// functions below keep small stack frames (the Cortex-M0 build has under 1 KB of stack left
 /// beside its 15 KB band buffers).
-struct DrawCtx<'x, 't, F, C, S> {
+struct DrawCtx<'x, 't, F, C, S, K> {
     vp: &'x Viewport,
     tile: &'x mut TileView<'t, C, S>,
     fs: &'x F,
     state: RenderState,
     stats: &'x mut Stats,
     counts: RasterCounts,
+    /// The setup cache (`&mut SetupCache`), `()` for none.
+    carry: K,
 }
 
 #[inline(never)]
-fn draw_with<const N: usize, D, Src, F, C>(
+fn draw_with<const N: usize, D, Src, F, C, K>(
     vp: &Viewport,
     tile: &mut TileView<'_, C, D::Stored>,
     src: &Src,
     fs: &F,
     state: RenderState,
     stats: &mut Stats,
+    mut carry: K,
 ) -> u32
 where
     D: DepthFormat,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
+    K: Carry<D::Lane, N>,
 {
+    if K::ON {
+        carry.begin([tile.x0, tile.y0, tile.x1, tile.y1]);
+    }
     let mut cx = DrawCtx {
         vp,
         tile,
@@ -186,13 +212,14 @@ where
         state,
         stats,
         counts: RasterCounts::default(),
+        carry,
     };
     let (y0, y1) = (cx.tile.y0, cx.tile.y1);
     for t in src.triangle_range(y0, y1, state.cull) {
         if src.skips(t, y0, y1, state.cull) {
             continue;
         }
-        if !triangle::<N, D, Src, F, C>(&mut cx, src, t) {
+        if !triangle::<N, D, Src, F, C, K>(&mut cx, src, t) {
             break;
         }
     }
@@ -206,8 +233,8 @@ where
 /// the loop above then keeps almost nothing live across it, and this frame holds the three
 /// vertices and the set-up triangle.
 #[inline(never)]
-fn triangle<const N: usize, D, Src, F, C>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+fn triangle<const N: usize, D, Src, F, C, K>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
     src: &Src,
     t: usize,
 ) -> bool
@@ -215,6 +242,7 @@ where
     D: DepthFormat,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
+    K: Carry<D::Lane, N>,
 {
     let Some([i0, i1, i2]) = src.triangle(t) else {
         return false;
@@ -231,14 +259,14 @@ where
             return 0;
         }
         if or & Outcode::MUST_CLIP == 0 {
-            piece::<N, D, F, C>(cx, &a.screen, &b.screen, &c.screen);
+            piece::<N, D, F, C, K>(cx, Some(t as u32), &a.screen, &b.screen, &c.screen);
             return 0;
         }
         or & Outcode::MUST_CLIP
     });
     if clip != 0 {
         // After the vertices' storage is released: the clipper's frame is large.
-        clipped::<N, D, Src, F, C>(cx, src, i0, i1, i2, clip);
+        clipped::<N, D, Src, F, C, K>(cx, src, i0, i1, i2, clip);
     }
     true
 }
@@ -246,8 +274,8 @@ where
 /// Clips, projects and fan-triangulates one triangle; out of line, so that its polygon
 /// buffers take stack only while a triangle is actually being clipped.
 #[inline(never)]
-fn clipped<const N: usize, D, Src, F, C>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+fn clipped<const N: usize, D, Src, F, C, K>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
     src: &Src,
     i0: u32,
     i1: u32,
@@ -257,6 +285,7 @@ fn clipped<const N: usize, D, Src, F, C>(
     D: DepthFormat,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
+    K: Carry<D::Lane, N>,
 {
     inc(&mut cx.stats.triangles_clipped);
     let (Some(ca), Some(cb), Some(cc)) = (
@@ -291,40 +320,58 @@ fn clipped<const N: usize, D, Src, F, C>(
         ) else {
             continue;
         };
-        piece_call::<N, D, F, C>(cx, a, b, c);
+        piece_call::<N, D, F, C, K>(cx, a, b, c);
     }
 }
 
 /// [`piece`] out of line, for the clipper's pieces.
 #[inline(never)]
-fn piece_call<const N: usize, D, F, C>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+fn piece_call<const N: usize, D, F, C, K>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
     a: &ScreenVertex<N>,
     b: &ScreenVertex<N>,
     c: &ScreenVertex<N>,
 ) where
     D: DepthFormat,
     F: FragmentShader<N, C>,
+    K: Carry<D::Lane, N>,
 {
-    piece::<N, D, F, C>(cx, a, b, c)
+    piece::<N, D, F, C, K>(cx, None, a, b, c)
 }
 
-/// Bounds test against the tile, culling, setup and rasterization of one triangle piece.
+/// Bounds test against the tile, culling, setup and rasterization of one triangle piece;
+/// `t` is the triangle's index when the piece is the whole triangle (not clipped), whose
+/// setup the cache may carry.
 ///
 /// Inlined into [`draw_with`]: one stack frame fewer between a draw and the raster loop.
 #[inline(always)]
-fn piece<const N: usize, D, F, C>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+fn piece<const N: usize, D, F, C, K>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    t: Option<u32>,
     a: &ScreenVertex<N>,
     b: &ScreenVertex<N>,
     c: &ScreenVertex<N>,
 ) where
     D: DepthFormat,
     F: FragmentShader<N, C>,
+    K: Carry<D::Lane, N>,
 {
     let v = [a, b, c];
     if !touches(v, cx.tile, cx.vp.subpixel().get()) {
         return;
+    }
+    if K::ON {
+        if let Some(t) = t {
+            // A triangle an earlier tile set up: the same setup (module docs of
+            // `pipeline::carry`), and a shader's per-triangle step is in its lanes.
+            let mut tri = Triangle::new(D::lane_from_i128(0));
+            if cx.carry.take(t, &mut tri) {
+                inc(&mut cx.stats.triangles_rasterized);
+                raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+                cx.carry.keep(t, &tri);
+                return;
+            }
+        }
     }
     if F::PREPARES {
         // A compile-time branch: shaders without a per-triangle step never get here. A piece
@@ -342,19 +389,22 @@ fn piece<const N: usize, D, F, C>(
             ScreenVertex { varyings: lb, ..*b },
             ScreenVertex { varyings: lc, ..*c },
         );
-        return setup_raster::<N, D, F, C>(cx, [&a, &b, &c]);
+        return setup_raster::<N, D, F, C, K>(cx, t, [&a, &b, &c]);
     }
-    setup_raster::<N, D, F, C>(cx, v)
+    setup_raster::<N, D, F, C, K>(cx, t, v)
 }
 
-/// Culling, setup and rasterization of one piece that touches the tile.
+/// Culling, setup and rasterization of one piece that touches the tile (triangle `t`, whose
+/// setup the cache may keep).
 #[inline(always)]
-fn setup_raster<const N: usize, D, F, C>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored>,
+fn setup_raster<const N: usize, D, F, C, K>(
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    t: Option<u32>,
     v: [&ScreenVertex<N>; 3],
 ) where
     D: DepthFormat,
     F: FragmentShader<N, C>,
+    K: Carry<D::Lane, N>,
 {
     let mut tri = Triangle::new(D::lane_from_i128(0));
     match setup::<N, D>(cx.vp, cx.state.cull, v, &mut tri) {
@@ -363,7 +413,10 @@ fn setup_raster<const N: usize, D, F, C>(
         Setup::Empty => inc(&mut cx.stats.triangles_outside),
         Setup::Ready => {
             inc(&mut cx.stats.triangles_rasterized);
-            raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts)
+            raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+            if let (true, Some(t)) = (K::ON, t) {
+                cx.carry.keep(t, &tri);
+            }
         }
     }
 }

@@ -12,6 +12,7 @@
 //! | [`viewport`] | post-transform | clip vertex | outcode; snapped screen vertex when no clip is needed |
 //! | [`clip`] | clipping | triangle + planes violated | convex polygon inside near, far, `w > 0`, guard band |
 //! | [`raster`] | culling, setup, rasterization | three screen vertices | covered pixel centres (top-left rule), lanes at each |
+//! | [`carry`] | setup across tiles | set-up triangles of one tile | the same setups for the next tile ([`SetupCache`]) |
 //! | [`depth`] | depth test | fragment depth | pass/fail, write |
 //! | [`tile`] | tiles and the flush | finished tile | one `fill_contiguous` to the target |
 //! | [`assemble`] | primitive assembly | a draw call | the stages above, per triangle |
@@ -22,6 +23,7 @@
 
 pub mod assemble;
 pub mod bin;
+pub mod carry;
 pub mod clip;
 pub mod clip_space;
 pub mod depth;
@@ -35,6 +37,7 @@ pub mod viewport;
 
 pub use assemble::{DrawError, RenderState};
 pub use bin::{BinnedMesh, CompactBinnedMesh, TriangleBin};
+pub use carry::SetupCache;
 pub use clip_space::{ClipSpaceError, ClipSpaceMesh};
 pub use depth::{Depth16, Depth32, DepthFormat, DepthState, DepthTest, NoDepth};
 pub use double_band::{Blocking, DoubleBandRenderer, TileTransfer, TransferError};

@@ -15,10 +15,11 @@
 //! 16-bit depth is 15,360 bytes.
 
 use crate::math::SOFT_DIVIDE;
-use crate::pipeline::assemble::draw;
+use crate::pipeline::assemble::{draw, draw_cached};
 use crate::pipeline::raster::TileView;
 use crate::pipeline::DepthFormat;
 use crate::pipeline::FragmentShader;
+use crate::pipeline::SetupCache;
 use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
 use crate::pipeline::{RenderState, VertexSource};
@@ -398,6 +399,31 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
     {
         let passed =
             draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
+        self.written |= passed > 0;
+    }
+
+    /// [`Tile::draw_source`] with `cache` carrying set-up triangles from this tile to the
+    /// next: the same bits, with triangles that cross tiles set up once. Pass the same cache
+    /// on every tile of the frame, for this draw call only ([`SetupCache`]).
+    pub fn draw_source_cached<const N: usize, const K: usize, S, FS>(
+        &mut self,
+        src: &S,
+        fs: &FS,
+        state: &RenderState,
+        cache: &mut SetupCache<D, N, K>,
+    ) where
+        S: VertexSource<N>,
+        FS: FragmentShader<N, C>,
+    {
+        let passed = draw_cached::<N, K, D, S, FS, C>(
+            self.viewport,
+            &mut self.view,
+            src,
+            fs,
+            state,
+            self.stats,
+            cache,
+        );
         self.written |= passed > 0;
     }
 }

@@ -48,7 +48,8 @@ use fixel::mesh::{Indices, Mesh};
 use fixel::pipeline::{BinnedMesh, TriangleBin, VertexSource};
 use fixel::pipeline::{CachedOnTheFly, CompactBinnedMesh, VertexCache};
 use fixel::pipeline::{
-    CullMode, Depth16, PostVertex, RenderState, Renderer, ShadedMesh, SubPixelBits, Viewport,
+    CullMode, Depth16, PostVertex, RenderState, Renderer, SetupCache, ShadedMesh, SubPixelBits,
+    Viewport,
 };
 use fixel::prelude::*;
 use fixel::scenes::{
@@ -73,6 +74,9 @@ pub const HEIGHT: u32 = S2_HEIGHT;
 pub const BAND_PIXELS: usize = (S2_WIDTH as usize) * (S2_BAND_HEIGHT as usize);
 /// Slots of the vertex cache of [`Geometry::PerBand`] (20 bytes each with no varyings).
 pub const PER_BAND_CACHE: usize = 64;
+/// Set-up triangles carried from band to band ([`SetupCache`]) by [`Geometry::Cached`]: up
+/// to 2,400 bytes of stack (100 bytes per entry with four varyings).
+pub const SETUP_CACHE: usize = 24;
 /// The S2 frames measured on the Cortex-M targets (`docs/scenes.md`).
 pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
 
@@ -540,12 +544,14 @@ where
     };
     let geometry = clock.now() - t0 + before as u64;
     let g = clock.insns(geometry) as u32;
-    bands::<CHUNK, N, _, _>(cx, file, geometry as u32, &binned, fs, bufs, g)
+    let cache: Option<&mut SetupCache<Depth16, N, 0>> = None;
+    bands::<CHUNK, N, 0, _, _>(cx, file, geometry as u32, &binned, fs, bufs, g, cache)
 }
 
 /// [`Geometry::Cached`]: per frame, `ShadedMesh::shade` into a cache and `BinnedMesh::bin`
 /// into triangle bins, both on this function's stack frame (one per variant, so the flat and
-/// Gouraud caches are never live together), timed as the geometry stage; then the bands.
+/// Gouraud caches are never live together), timed as the geometry stage; then the bands,
+/// with a [`SetupCache`] of [`SETUP_CACHE`] entries (on this frame too).
 #[inline(never)]
 fn cached<const CHUNK: usize, const N: usize, VS, FS>(
     cx: &Context<'_>,
@@ -562,6 +568,7 @@ where
     };
     let mut cache = [PostVertex::<N>::EMPTY; SPHERE_VERTICES];
     let mut bins = [TriangleBin::EMPTY; SPHERE_TRIANGLES];
+    let mut setups = SetupCache::<Depth16, N, SETUP_CACHE>::new();
     let mut ok = true;
     for frame in FRAMES {
         let clock = cx.clock;
@@ -578,7 +585,18 @@ where
         let outcome = match (binned, open_frame_file(cx, variant, frame)) {
             (Some(binned), Some(file)) => {
                 let g = clock.insns(geometry) as u32;
-                bands::<CHUNK, N, _, _>(cx, file, geometry as u32, &binned, fs, bufs, g)
+                setups.clear();
+                let cache = Some(&mut setups);
+                bands::<CHUNK, N, SETUP_CACHE, _, _>(
+                    cx,
+                    file,
+                    geometry as u32,
+                    &binned,
+                    fs,
+                    bufs,
+                    g,
+                    cache,
+                )
             }
             _ => Outcome::default(),
         };
@@ -589,10 +607,11 @@ where
 
 /// Renders the 15 bands of one frame from `src` into a new sink on the frame's host file and
 /// times them: the library's `Renderer` over the two band buffers, one `draw_source` per band.
-/// `before` (ticks of the matrix and geometry work) is added to the total.
+/// `before` (ticks of the matrix and geometry work) is added to the total. With `cache`, the
+/// bands carry set-up triangles to the next (`draw_source_cached`, the same bits).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn bands<const CHUNK: usize, const N: usize, Src, FS>(
+fn bands<const CHUNK: usize, const N: usize, const K: usize, Src, FS>(
     cx: &Context<'_>,
     file: semihost::HostFile,
     before: u32,
@@ -600,6 +619,7 @@ fn bands<const CHUNK: usize, const N: usize, Src, FS>(
     fs: &FS,
     bufs: &mut Bands<'_>,
     geometry: u32,
+    mut cache: Option<&mut SetupCache<Depth16, N, K>>,
 ) -> Outcome
 where
     Src: VertexSource<N>,
@@ -616,7 +636,10 @@ where
     };
     let state = RenderState::default();
     let t0 = clock.now();
-    let done = r.render(&mut sink, |tile| tile.draw_source(src, fs, &state));
+    let done = r.render(&mut sink, |tile| match cache.as_deref_mut() {
+        Some(c) => tile.draw_source_cached(src, fs, &state, c),
+        None => tile.draw_source(src, fs, &state),
+    });
     let ticks = clock.now() - t0 + before as u64;
     let seen = sink.summary();
     Outcome {

@@ -61,6 +61,14 @@ impl<L: Copy, const N: usize> Triangle<L, N> {
     }
 }
 
+impl<L, const N: usize> Triangle<L, N> {
+    /// The pixel box reaches right of column `x1 - 1` or below row `y1 - 1`.
+    #[inline(always)]
+    pub(crate) fn reaches_past(&self, x1: i32, y1: i32) -> bool {
+        self.x1 as i32 > x1 || self.y1 as i32 > y1
+    }
+}
+
 /// Result of triangle setup.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Setup {

@@ -221,3 +221,83 @@ fn tile_flush_uses_fill_solid_only_for_empty_tiles() {
     assert_eq!(cov.iter().filter(|c| **c).count(), 36);
     assert_eq!(stats.fragments_passed, 36);
 }
+
+/// A setup cache ([`fixel::pipeline::SetupCache`]) changes neither the bytes nor any counter,
+/// for every tile shape and cache size, with a shader that has a per-triangle step
+/// (perspective correction) and without; a cache used for a second frame starts over.
+#[test]
+fn setup_cache_renders_the_same_bytes_and_counters() {
+    use fixel::pipeline::{BinnedMesh, SetupCache, TriangleBin};
+    use fixel::scenes::{s1_mvp, sphere_mesh, SPHERE_TRIANGLES, SPHERE_VERTICES};
+    use fixel::shade::perspective::{Exact, PerspectiveFs};
+    use fixel::shade::GouraudPerspectiveVs;
+    let (w, h) = (320, 240);
+    let vp = Viewport::new(w, h, SubPixelBits::DEFAULT).unwrap();
+    let mesh = sphere_mesh().unwrap();
+    let fs = PerspectiveFs::<_, Exact>::new(GouraudFs);
+    let state = RenderState::default();
+    fn check<const K: usize>(
+        vp: Viewport,
+        frames: [&BinnedMesh<'_, '_, ShadedMesh<'_, '_, '_, GouraudPerspectiveVs, 4>>; 2],
+        fs: &PerspectiveFs<GouraudFs, Exact>,
+        state: &RenderState,
+        (tw, th): (u32, u32),
+    ) -> u32 {
+        let n = (tw * th) as usize;
+        let (mut color, mut depth) = (vec![Rgb888::default(); n], vec![0u16; n]);
+        let mut r = Renderer::<Rgb888, Depth16>::new(vp, Size::new(tw, th), &mut color, &mut depth)
+            .unwrap();
+        let mut cache = SetupCache::<Depth16, 4, K>::new();
+        let mut hits = 0;
+        for (i, src) in frames.into_iter().enumerate() {
+            let mut want = StrictTarget::<Rgb888>::new(vp.width(), vp.height());
+            r.render(&mut want, |t| t.draw_source(src, fs, state))
+                .unwrap();
+            let want_stats = *r.stats();
+            let mut got = StrictTarget::<Rgb888>::new(vp.width(), vp.height());
+            r.render(&mut got, |t| {
+                t.draw_source_cached(src, fs, state, &mut cache)
+            })
+            .unwrap();
+            let what = format!("frame {i}, {tw}x{th}, {K} entries");
+            assert!(got.frame == want.frame, "{what}");
+            assert_eq!(got.flushes, want.flushes, "{what}");
+            assert_eq!(*r.stats(), want_stats, "{what}");
+            hits = cache.hits();
+        }
+        hits
+    }
+    let mut vertices = [
+        vec![PostVertex::<4>::EMPTY; SPHERE_VERTICES],
+        vec![PostVertex::<4>::EMPTY; SPHERE_VERTICES],
+    ];
+    let mut bins = [
+        vec![TriangleBin::EMPTY; SPHERE_TRIANGLES],
+        vec![TriangleBin::EMPTY; SPHERE_TRIANGLES],
+    ];
+    let [v0, v1] = &mut vertices;
+    let [b0, b1] = &mut bins;
+    let vs = |f| GouraudPerspectiveVs {
+        mvp: s1_mvp(f, w, h).unwrap(),
+    };
+    let (vs0, vs1) = (vs(0), vs(100));
+    let s0 = ShadedMesh::shade(&vp, &mesh, &vs0, v0).unwrap();
+    let s1 = ShadedMesh::shade(&vp, &mesh, &vs1, v1).unwrap();
+    let f0 = BinnedMesh::bin(&vp, &s0, b0).unwrap();
+    let f1 = BinnedMesh::bin(&vp, &s1, b1).unwrap();
+    for shape in [
+        (320, 240),
+        (240, 16),
+        (320, 16),
+        (7, 13),
+        (320, 1),
+        (64, 48),
+    ] {
+        let hits = check::<32>(vp, [&f0, &f1], &fs, &state, shape);
+        if shape.1 < 240 {
+            assert!(hits > 0, "{shape:?}");
+        }
+        check::<1>(vp, [&f0, &f1], &fs, &state, shape);
+        check::<0>(vp, [&f0, &f1], &fs, &state, shape);
+    }
+}
