@@ -77,7 +77,7 @@ impl<const N: usize> PostVertex<N> {
     pub fn new(vp: &Viewport, clip: &ClipVertex<N>) -> Self {
         let outcode = vp.outcode(&clip.position);
         let screen = if outcode.0 & Outcode::MUST_CLIP == 0 {
-            vp.project(clip)
+            vp.project_known(clip, outcode.0 == 0)
         } else {
             PostVertex::<N>::EMPTY.screen
         };

@@ -323,11 +323,22 @@ impl Viewport {
     /// to the guard band and the depth range, which changes nothing under the guarantees).
     #[inline(always)]
     pub fn project<const N: usize>(&self, v: &ClipVertex<N>) -> ScreenVertex<N> {
+        self.project_known(v, false)
+    }
+
+    /// [`Viewport::project`]; `in_volume` says that the vertex's outcode is 0 (inside the view
+    /// volume, `w >= W_MIN`), which the 32-bit form then need not test again.
+    #[inline(always)]
+    pub(crate) fn project_known<const N: usize>(
+        &self,
+        v: &ClipVertex<N>,
+        in_volume: bool,
+    ) -> ScreenVertex<N> {
         let [x, y, z, w] = v.position.to_bits();
-        let narrow = if NARROW {
-            self.project_narrow(x, y, z, w)
-        } else {
-            None
+        let narrow = match (NARROW, in_volume) {
+            (false, _) => None,
+            (true, true) => self.project_narrow_inside(x, y, z, w),
+            (true, false) => self.project_narrow(x, y, z, w),
         };
         let (sx, sy, depth) = match narrow {
             Some(p) => p,
@@ -417,6 +428,13 @@ impl Viewport {
         if !(inside(x) && inside(y) && inside(z)) {
             return None;
         }
+        self.project_narrow_inside(x, y, z, w)
+    }
+
+    /// [`Viewport::project_narrow`] of a position known to be inside the view volume
+    /// (`|x|, |y|, |z| <= w` and `w >= W_MIN`, an outcode of 0).
+    #[inline(always)]
+    fn project_narrow_inside(&self, x: i64, y: i64, z: i64, w: i64) -> Option<(i32, i32, u32)> {
         let lz = w.leading_zeros();
         let norm = |c: i64| -> i32 {
             if lz < 33 {
