@@ -360,8 +360,10 @@ impl Viewport {
     }
 
     /// [`Viewport::project`]'s snapped `X`, `Y` (sub-pixel units) and window depth of the
-    /// position `(x, y, z, w)` (raw Q32.32), in 64-bit arithmetic (module docs).
-    #[inline(always)]
+    /// position `(x, y, z, w)` (raw Q32.32), in 64-bit arithmetic (module docs). Out of line
+    /// where the 32-bit form runs first: there it is the rare path.
+    #[cfg_attr(not(target_pointer_width = "32"), inline(always))]
+    #[cfg_attr(target_pointer_width = "32", inline(never))]
     fn project_wide(&self, x: i64, y: i64, z: i64, w: i64) -> (i32, i32, u32) {
         let w = w.max(W_MIN);
         // Normalize: w' = w·2^j in [2^30, 2^31) (module docs, "Projection arithmetic").
