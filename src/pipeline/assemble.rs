@@ -175,7 +175,7 @@ fn touches<const N: usize, C, S>(
 /// What one draw needs at every triangle; passed by reference so that the per-triangle
 /// functions below keep small stack frames (the Cortex-M0 build has under 1 KB of stack left
 /// beside its 15 KB band buffers).
-struct DrawCtx<'x, 't, F, C, S, K> {
+struct DrawCtx<'x, 't, F, C, S, K, L, const N: usize> {
     vp: &'x Viewport,
     tile: &'x mut TileView<'t, C, S>,
     fs: &'x F,
@@ -184,6 +184,8 @@ struct DrawCtx<'x, 't, F, C, S, K> {
     counts: RasterCounts,
     /// The setup cache (`&mut SetupCache`), `()` for none.
     carry: K,
+    /// Storage for the triangle being set up and rasterized, initialized once per draw.
+    tri: Triangle<L, N>,
 }
 
 #[inline(never)]
@@ -213,6 +215,7 @@ where
         stats,
         counts: RasterCounts::default(),
         carry,
+        tri: Triangle::new(D::lane_from_i128(0)),
     };
     let (y0, y1) = (cx.tile.y0, cx.tile.y1);
     for t in src.triangle_range(y0, y1, state.cull) {
@@ -234,7 +237,7 @@ where
 /// vertices and the set-up triangle.
 #[inline(never)]
 fn triangle<const N: usize, D, Src, F, C, K>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     src: &Src,
     t: usize,
 ) -> bool
@@ -275,7 +278,7 @@ where
 /// buffers take stack only while a triangle is actually being clipped.
 #[inline(never)]
 fn clipped<const N: usize, D, Src, F, C, K>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     src: &Src,
     i0: u32,
     i1: u32,
@@ -327,7 +330,7 @@ fn clipped<const N: usize, D, Src, F, C, K>(
 /// [`piece`] out of line, for the clipper's pieces.
 #[inline(never)]
 fn piece_call<const N: usize, D, F, C, K>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     a: &ScreenVertex<N>,
     b: &ScreenVertex<N>,
     c: &ScreenVertex<N>,
@@ -346,7 +349,7 @@ fn piece_call<const N: usize, D, F, C, K>(
 /// Inlined into [`draw_with`]: one stack frame fewer between a draw and the raster loop.
 #[inline(always)]
 fn piece<const N: usize, D, F, C, K>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     t: Option<u32>,
     a: &ScreenVertex<N>,
     b: &ScreenVertex<N>,
@@ -364,11 +367,10 @@ fn piece<const N: usize, D, F, C, K>(
         if let Some(t) = t {
             // A triangle an earlier tile set up: the same setup (module docs of
             // `pipeline::carry`), and a shader's per-triangle step is in its lanes.
-            let mut tri = Triangle::new(D::lane_from_i128(0));
-            if cx.carry.take(t, &mut tri) {
+            if cx.carry.take(t, &mut cx.tri) {
                 inc(&mut cx.stats.triangles_rasterized);
-                raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
-                cx.carry.keep(t, &tri);
+                raster::<N, D, F, C>(&cx.tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+                cx.carry.keep(t, &cx.tri);
                 return;
             }
         }
@@ -398,7 +400,7 @@ fn piece<const N: usize, D, F, C, K>(
 /// setup the cache may keep).
 #[inline(always)]
 fn setup_raster<const N: usize, D, F, C, K>(
-    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K>,
+    cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     t: Option<u32>,
     v: [&ScreenVertex<N>; 3],
 ) where
@@ -406,16 +408,15 @@ fn setup_raster<const N: usize, D, F, C, K>(
     F: FragmentShader<N, C>,
     K: Carry<D::Lane, N>,
 {
-    let mut tri = Triangle::new(D::lane_from_i128(0));
-    match setup::<N, D>(cx.vp, cx.state.cull, v, &mut tri) {
+    match setup::<N, D>(cx.vp, cx.state.cull, v, &mut cx.tri) {
         Setup::Degenerate => inc(&mut cx.stats.triangles_degenerate),
         Setup::Culled => inc(&mut cx.stats.triangles_culled),
         Setup::Empty => inc(&mut cx.stats.triangles_outside),
         Setup::Ready => {
             inc(&mut cx.stats.triangles_rasterized);
-            raster::<N, D, F, C>(&tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+            raster::<N, D, F, C>(&cx.tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
             if let (true, Some(t)) = (K::ON, t) {
-                cx.carry.keep(t, &tri);
+                cx.carry.keep(t, &cx.tri);
             }
         }
     }
