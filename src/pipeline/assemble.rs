@@ -367,10 +367,12 @@ fn piece<const N: usize, D, F, C, K>(
         if let Some(t) = t {
             // A triangle an earlier tile set up: the same setup (module docs of
             // `pipeline::carry`), and a shader's per-triangle step is in its lanes.
-            if cx.carry.take(t, &mut cx.tri) {
-                inc(&mut cx.stats.triangles_rasterized);
-                raster::<N, D, F, C>(&cx.tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
-                cx.carry.keep(t, &cx.tri);
+            if let Some(slot) = cx.carry.take(t) {
+                if let Some(tri) = cx.carry.get(slot) {
+                    inc(&mut cx.stats.triangles_rasterized);
+                    raster::<N, D, F, C>(tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+                }
+                cx.carry.release(slot);
                 return;
             }
         }

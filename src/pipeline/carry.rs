@@ -24,7 +24,7 @@ use crate::pipeline::DepthFormat;
 /// A triangle that needs clipping is never kept. When the tiles of a frame start over from
 /// the top-left tile, everything is dropped.
 ///
-/// RAM: `K · (4 + size of a set-up triangle)` bytes plus 24; a set-up triangle is 48 bytes
+/// RAM: `K · (8 + size of a set-up triangle)` bytes plus 32; a set-up triangle is 48 bytes
 /// with [`crate::pipeline::Depth16`] and no varyings, and 12 bytes more per varying.
 ///
 /// ```
@@ -51,12 +51,19 @@ use crate::pipeline::DepthFormat;
 /// # }
 /// ```
 pub struct SetupCache<D: DepthFormat, const N: usize, const K: usize> {
+    /// Slots: the triangle index and the set-up triangle of each.
     tags: [u32; K],
     tris: [Triangle<D::Lane, N>; K],
-    /// The ring: `len` entries from `head`; the last `fresh` were kept by the current tile.
+    /// The ring of kept slots in visiting order: `len` from `head`; the last `fresh` were
+    /// kept by the current tile.
+    ring: [u16; K],
     head: usize,
     len: usize,
     fresh: usize,
+    /// The slots that hold nothing: the first `free_len` of `free`. A slot taken by
+    /// [`SetupCache::take`] is in neither until [`SetupCache::release`].
+    free: [u16; K],
+    free_len: usize,
     /// The current tile, `[x0, y0, x1, y1]`; `None` before the first.
     tile: Option<[i32; 4]>,
     hits: u32,
@@ -78,16 +85,23 @@ impl<D: DepthFormat, const N: usize, const K: usize> Default for SetupCache<D, N
 }
 
 impl<D: DepthFormat, const N: usize, const K: usize> SetupCache<D, N, K> {
+    /// Slot indices are `u16`s.
+    const FITS: () = assert!(K <= 1 << 16, "a SetupCache holds at most 65,536 entries");
+
     /// An empty cache. Out of line: the caller's frame then holds the cache once, not also
     /// the arrays it is built from.
     #[inline(never)]
     pub fn new() -> Self {
+        let () = Self::FITS;
         SetupCache {
             tags: [0; K],
             tris: [Triangle::new(D::lane_from_i128(0)); K],
+            ring: [0; K],
             head: 0,
             len: 0,
             fresh: 0,
+            free: core::array::from_fn(|i| i as u16),
+            free_len: K,
             tile: None,
             hits: 0,
         }
@@ -95,13 +109,50 @@ impl<D: DepthFormat, const N: usize, const K: usize> SetupCache<D, N, K> {
 
     /// Drops every entry (and the hit count), for a new frame or draw call.
     pub fn clear(&mut self) {
-        (self.head, self.len, self.fresh, self.tile, self.hits) = (0, 0, 0, None, 0);
+        self.drop_all();
+        (self.tile, self.hits) = (None, 0);
+    }
+
+    /// Every slot free, the ring empty.
+    fn drop_all(&mut self) {
+        for (i, f) in self.free.iter_mut().enumerate() {
+            *f = i as u16;
+        }
+        (self.head, self.len, self.fresh, self.free_len) = (0, 0, 0, K);
     }
 
     /// Triangles rasterized from a carried setup since [`SetupCache::new`] or the last
     /// [`SetupCache::clear`].
     pub fn hits(&self) -> u32 {
         self.hits
+    }
+
+    /// `slot` holds nothing now.
+    #[inline(always)]
+    fn free_slot(&mut self, slot: usize) {
+        if let Some(f) = self.free.get_mut(self.free_len) {
+            *f = slot as u16;
+            self.free_len += 1;
+        }
+    }
+
+    /// The slot at the ring's head, popped.
+    #[inline(always)]
+    fn pop(&mut self) -> usize {
+        let slot = self.ring.get(self.head).map_or(0, |&s| s as usize);
+        self.head = wrap::<K>(self.head + 1);
+        self.len -= 1;
+        slot
+    }
+
+    /// `slot` at the ring's tail, kept by the current tile (the ring has room).
+    #[inline(always)]
+    fn push(&mut self, slot: usize) {
+        if let Some(r) = self.ring.get_mut(wrap::<K>(self.head + self.len)) {
+            *r = slot as u16;
+            self.len += 1;
+            self.fresh += 1;
+        }
     }
 
     /// A draw call starts on the tile `[x0, y0, x1, y1]`: on a new tile, only the entries the
@@ -118,36 +169,57 @@ impl<D: DepthFormat, const N: usize, const K: usize> SetupCache<D, N, K> {
         }
         let after = rect[1] > prev[1] || (rect[1] == prev[1] && rect[0] > prev[0]);
         if after {
-            self.head = wrap::<K>(self.head + self.len - self.fresh);
-            self.len = self.fresh;
+            while self.len > self.fresh {
+                let slot = self.pop();
+                self.free_slot(slot);
+            }
+            self.fresh = 0;
         } else {
-            (self.head, self.len) = (0, 0);
+            self.drop_all();
         }
-        self.fresh = 0;
         self.tile = Some(rect);
     }
 
-    /// The carried setup of triangle `t` into `out`, if the previous tile kept it; drops the
-    /// candidates of lower index on the way (tiles visit triangles in index order).
+    /// The slot holding the carried setup of triangle `t`, if the previous tile kept it
+    /// (then it is the caller's until [`SetupCache::release`]); frees the candidates of lower
+    /// index on the way (tiles visit triangles in index order).
     #[inline(always)]
-    pub(crate) fn take(&mut self, t: u32, out: &mut Triangle<D::Lane, N>) -> bool {
+    pub(crate) fn take(&mut self, t: u32) -> Option<usize> {
         while self.len > self.fresh {
-            let (Some(&tag), Some(tri)) = (self.tags.get(self.head), self.tris.get(self.head))
-            else {
-                return false;
-            };
+            let slot = self.ring.get(self.head).map_or(0, |&s| s as usize);
+            let tag = self.tags.get(slot).copied().unwrap_or(u32::MAX);
             if tag > t {
-                return false;
+                return None;
             }
-            self.head = wrap::<K>(self.head + 1);
-            self.len -= 1;
+            self.pop();
             if tag == t {
-                *out = *tri;
                 self.hits = self.hits.saturating_add(1);
-                return true;
+                return Some(slot);
             }
+            self.free_slot(slot);
         }
-        false
+        None
+    }
+
+    /// The set-up triangle in `slot`.
+    #[inline(always)]
+    pub(crate) fn get(&self, slot: usize) -> Option<&Triangle<D::Lane, N>> {
+        self.tris.get(slot)
+    }
+
+    /// Gives back the slot [`SetupCache::take`] returned: kept for the next tile when the
+    /// triangle's box reaches past the current tile, else freed.
+    #[inline(always)]
+    pub(crate) fn release(&mut self, slot: usize) {
+        let past = match (self.tile, self.tris.get(slot)) {
+            (Some([_, _, x1, y1]), Some(tri)) => tri.reaches_past(x1, y1),
+            _ => false,
+        };
+        if past && self.len < K {
+            self.push(slot);
+        } else {
+            self.free_slot(slot);
+        }
     }
 
     /// Keeps the setup `tri` of triangle `t` for the next tile when its box reaches past the
@@ -157,15 +229,15 @@ impl<D: DepthFormat, const N: usize, const K: usize> SetupCache<D, N, K> {
         let Some([_, _, x1, y1]) = self.tile else {
             return;
         };
-        if self.len >= K || !tri.reaches_past(x1, y1) {
+        if self.len >= K || self.free_len == 0 || !tri.reaches_past(x1, y1) {
             return;
         }
-        let i = wrap::<K>(self.head + self.len);
-        if let (Some(tag), Some(slot)) = (self.tags.get_mut(i), self.tris.get_mut(i)) {
+        self.free_len -= 1;
+        let slot = self.free.get(self.free_len).map_or(0, |&s| s as usize);
+        if let (Some(tag), Some(entry)) = (self.tags.get_mut(slot), self.tris.get_mut(slot)) {
             *tag = t;
-            *slot = *tri;
-            self.len += 1;
-            self.fresh += 1;
+            *entry = *tri;
+            self.push(slot);
         }
     }
 }
@@ -187,7 +259,11 @@ pub(crate) trait Carry<L, const N: usize> {
     /// [`SetupCache::begin`].
     fn begin(&mut self, rect: [i32; 4]);
     /// [`SetupCache::take`].
-    fn take(&mut self, t: u32, out: &mut Triangle<L, N>) -> bool;
+    fn take(&mut self, t: u32) -> Option<usize>;
+    /// [`SetupCache::get`].
+    fn get(&self, slot: usize) -> Option<&Triangle<L, N>>;
+    /// [`SetupCache::release`].
+    fn release(&mut self, slot: usize);
     /// [`SetupCache::keep`].
     fn keep(&mut self, t: u32, tri: &Triangle<L, N>);
 }
@@ -197,9 +273,15 @@ impl<L, const N: usize> Carry<L, N> for () {
     #[inline(always)]
     fn begin(&mut self, _: [i32; 4]) {}
     #[inline(always)]
-    fn take(&mut self, _: u32, _: &mut Triangle<L, N>) -> bool {
-        false
+    fn take(&mut self, _: u32) -> Option<usize> {
+        None
     }
+    #[inline(always)]
+    fn get(&self, _: usize) -> Option<&Triangle<L, N>> {
+        None
+    }
+    #[inline(always)]
+    fn release(&mut self, _: usize) {}
     #[inline(always)]
     fn keep(&mut self, _: u32, _: &Triangle<L, N>) {}
 }
@@ -213,8 +295,16 @@ impl<D: DepthFormat, const N: usize, const K: usize> Carry<D::Lane, N>
         SetupCache::begin(self, rect)
     }
     #[inline(always)]
-    fn take(&mut self, t: u32, out: &mut Triangle<D::Lane, N>) -> bool {
-        SetupCache::take(self, t, out)
+    fn take(&mut self, t: u32) -> Option<usize> {
+        SetupCache::take(self, t)
+    }
+    #[inline(always)]
+    fn get(&self, slot: usize) -> Option<&Triangle<D::Lane, N>> {
+        SetupCache::get(self, slot)
+    }
+    #[inline(always)]
+    fn release(&mut self, slot: usize) {
+        SetupCache::release(self, slot)
     }
     #[inline(always)]
     fn keep(&mut self, t: u32, tri: &Triangle<D::Lane, N>) {

@@ -75,7 +75,7 @@ pub const BAND_PIXELS: usize = (S2_WIDTH as usize) * (S2_BAND_HEIGHT as usize);
 /// Slots of the vertex cache of [`Geometry::PerBand`] (20 bytes each with no varyings).
 pub const PER_BAND_CACHE: usize = 64;
 /// Set-up triangles carried from band to band ([`SetupCache`]) by [`Geometry::Cached`]: up
-/// to 2,400 bytes of stack (100 bytes per entry with four varyings).
+/// to 2,496 bytes of stack (104 bytes per entry with four varyings).
 pub const SETUP_CACHE: usize = 24;
 /// The S2 frames measured on the Cortex-M targets (`docs/scenes.md`).
 pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
