@@ -77,6 +77,10 @@ pub const PER_BAND_CACHE: usize = 64;
 /// Set-up triangles carried from band to band ([`SetupCache`]) by [`Geometry::Cached`]: up
 /// to 2,496 bytes of stack (104 bytes per entry with four varyings).
 pub const SETUP_CACHE: usize = 24;
+/// Set-up triangles carried from band to band by [`Geometry::PerBand`]: 480 bytes of stack
+/// flat, 768 with three varyings (on the Cortex-M0, 16 entries take 15,716 of its 16,384 bytes
+/// for 0.31M instructions fewer per flat frame than 8, `firmware/run.sh`).
+pub const PER_BAND_SETUP_CACHE: usize = 8;
 /// The S2 frames measured on the Cortex-M targets (`docs/scenes.md`).
 pub const FRAMES: [u32; 4] = [0, 50, 100, 150];
 
@@ -516,7 +520,8 @@ where
 
 /// One frame of [`per_band`]: the bins (timed as geometry, with the matrix), then the bands.
 /// The mesh is validated here, outside the timed part (a program does that once; here it
-/// keeps the mesh off the outer frame); the vertex cache and the bins are on this frame.
+/// keeps the mesh off the outer frame); the vertex cache, the bins and a [`SetupCache`] of
+/// [`PER_BAND_SETUP_CACHE`] entries are on this frame.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn per_band_frame<const CHUNK: usize, const N: usize, VS, FS>(
@@ -544,8 +549,18 @@ where
     };
     let geometry = clock.now() - t0 + before as u64;
     let g = clock.insns(geometry) as u32;
-    let cache: Option<&mut SetupCache<Depth16, N, 0>> = None;
-    bands::<CHUNK, N, 0, _, _>(cx, file, geometry as u32, &binned, fs, bufs, g, cache)
+    let mut setups = SetupCache::<Depth16, N, PER_BAND_SETUP_CACHE>::new();
+    let cache = Some(&mut setups);
+    bands::<CHUNK, N, PER_BAND_SETUP_CACHE, _, _>(
+        cx,
+        file,
+        geometry as u32,
+        &binned,
+        fs,
+        bufs,
+        g,
+        cache,
+    )
 }
 
 /// [`Geometry::Cached`]: per frame, `ShadedMesh::shade` into a cache and `BinnedMesh::bin`
