@@ -493,12 +493,33 @@ pub fn clip_triangle<const N: usize>(
 /// drawn twice. Ear clipping triangulates any simple polygon exactly, so the pieces cover the
 /// snapped polygon once and keep its boundary (shared with neighbouring triangles) unchanged.
 ///
+/// A polygon thinner than a sub-pixel unit can come out of snapping *self-intersecting*: two
+/// of its edges that are not neighbours cross. Such a polygon has no coverage that pieces of
+/// it reproduce once (its winding number is 2 or -1 next to the crossing, and ear clipping can
+/// return overlapping pieces), so it is replaced by the convex hull of its
+/// snapped vertices, triangulated as a fan: each pixel is covered at most once, and the hull
+/// lies between the exact clipped polygon shrunk and grown by half a sub-pixel unit in `x` and
+/// `y` (each snapped vertex is within that square of its exact vertex, and the exact polygon is
+/// convex), so no pixel deeper than that inside the exact polygon is lost and none further
+/// outside is drawn. A self-intersecting polygon whose signed area is zero has no orientation
+/// and no pieces, like a degenerate snapped triangle.
+///
 /// `xy` are the snapped vertices (`|x|, |y| < 2^23`: every cross product is below `2^48` and
 /// the doubled area of ten vertices below `2^52`, in `i64`). Returns index triples, each with
-/// the polygon's orientation. Vertices collinear with their two neighbours are dropped first
-/// (above); a polygon of fewer than three vertices after that has zero area and no pieces. A
-/// polygon that snapping made properly self-intersecting (two non-adjacent edges crossing)
-/// has no exact answer; when no ear is left the rest falls back to the fan.
+/// the polygon's orientation (the sign of its signed area). Vertices collinear with their two
+/// neighbours are dropped first (below); a polygon of fewer than three vertices after that has
+/// zero area and no pieces.
+///
+/// ```
+/// use fixel::pipeline::clip::triangulate;
+/// // Edges (0, 1) and (2, 3) cross, and the two lobes cancel: zero signed area, no pieces.
+/// let bow_tie = [(0, 0), (8, 8), (8, 0), (0, 8)];
+/// assert!(triangulate(&bow_tie).is_empty());
+/// // One vertex moved: the crossing stays, the signed area is -8, and the pieces are the
+/// // hull (0, 0), (8, 0), (8, 9), (0, 8) in the polygon's (clockwise) orientation.
+/// let twisted = [(0, 0), (8, 9), (8, 0), (0, 8)];
+/// assert_eq!(triangulate(&twisted).as_slice(), &[[3, 1, 2], [3, 2, 0]]);
+/// ```
 pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
     let mut out = Vec::new();
     let n = xy.len().min(MAX_POLYGON);
@@ -536,6 +557,15 @@ pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
     if idx.len() < 3 {
         return Triangulation(out);
     }
+    if !is_simple(&idx, &cross) {
+        if sign != 0 {
+            let hull = convex_hull(&idx, &cross, xy, sign);
+            for k in 1..hull.len().saturating_sub(1) {
+                let _ = out.push([hull[0], hull[k], hull[k + 1]]);
+            }
+        }
+        return Triangulation(out);
+    }
     while idx.len() > 3 {
         let m = idx.len();
         let mut ear = None;
@@ -566,6 +596,8 @@ pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
                 break;
             }
         }
+        // A simple polygon always has an ear (two-ears theorem); the fan below is only
+        // reached if none was found.
         let Some(k) = ear else { break };
         let m = idx.len();
         let _ = out.push([idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]]);
@@ -576,6 +608,67 @@ pub fn triangulate(xy: &[(i32, i32)]) -> Triangulation {
         let _ = out.push([idx[0], idx[k], idx[k + 1]]);
     }
     Triangulation(out)
+}
+
+/// Is the polygon `idx` (indices into `xy`) simple in the sense that matters here: no two of
+/// its edges that are not neighbours properly cross? (Edges that only touch, as when two
+/// vertices snap to one point, leave a polygon that ear clipping covers once.)
+fn is_simple(idx: &[u8], cross: &impl Fn(usize, usize, usize) -> i64) -> bool {
+    let m = idx.len();
+    let at = |k: usize| idx[k % m] as usize;
+    for i in 0..m {
+        for j in i + 2..m {
+            if i == 0 && j == m - 1 {
+                continue; // neighbours through the closing edge
+            }
+            let (a, b, c, d) = (at(i), at(i + 1), at(j), at(j + 1));
+            let apart = cross(a, b, c).signum() * cross(a, b, d).signum() >= 0
+                || cross(c, d, a).signum() * cross(c, d, b).signum() >= 0;
+            if !apart {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The convex hull of the vertices `idx` (Andrew's monotone chain; no three hull vertices
+/// collinear), in the orientation `sign` (the sign of `cross` along it).
+fn convex_hull(
+    idx: &[u8],
+    cross: &impl Fn(usize, usize, usize) -> i64,
+    xy: &[(i32, i32)],
+    sign: i64,
+) -> Vec<u8, { 2 * MAX_POLYGON }> {
+    let mut pts: Vec<u8, MAX_POLYGON> = idx.iter().copied().collect();
+    pts.sort_unstable_by_key(|&i| xy[i as usize]);
+    let mut hull: Vec<u8, { 2 * MAX_POLYGON }> = Vec::new();
+    // Lower chain left to right, then upper chain right to left, each turning with cross > 0.
+    // The hull holds at most one more index than there are points (the first, repeated at
+    // the end), so no push fails.
+    for pass in 0..2 {
+        let floor = if pass == 0 { 2 } else { hull.len() + 1 };
+        let order: &mut dyn Iterator<Item = &u8> = if pass == 0 {
+            &mut pts.iter()
+        } else {
+            &mut pts.iter().rev().skip(1)
+        };
+        for &p in order {
+            while hull.len() >= floor {
+                let l = hull.len();
+                if cross(hull[l - 2] as usize, hull[l - 1] as usize, p as usize) > 0 {
+                    break;
+                }
+                hull.pop();
+            }
+            let _ = hull.push(p);
+        }
+    }
+    hull.pop();
+    if sign < 0 {
+        hull.reverse();
+    }
+    hull
 }
 
 #[cfg(test)]
@@ -599,6 +692,23 @@ mod tests {
         assert_eq!(total, poly);
         // Every piece has the polygon's orientation (or none): no reversed piece.
         assert!(tris.iter().all(|t| area(t).signum() * poly.signum() >= 0));
+    }
+
+    #[test]
+    fn self_intersecting_polygon_is_covered_by_its_hull_once() {
+        // Edges (1, 2) and (3, 0) cross; the lobes' doubled areas are 100 and -120, and the
+        // hull is (0, 0), (10, 0), (12, 12), (0, 10), doubled area 240.
+        let p = [(0, 0), (10, 0), (0, 10), (12, 12)];
+        let tris = triangulate(&p);
+        let area = |t: &[u8; 3]| {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            (b.0 as i64 - a.0 as i64) * (c.1 as i64 - a.1 as i64)
+                - (b.1 as i64 - a.1 as i64) * (c.0 as i64 - a.0 as i64)
+        };
+        assert_eq!(tris.len(), 2);
+        // Clockwise like the polygon's signed area (-20), and together the hull.
+        assert!(tris.iter().all(|t| area(t) < 0));
+        assert_eq!(tris.iter().map(area).sum::<i64>(), -240);
     }
 
     #[test]

@@ -12,7 +12,10 @@
 //!   tie is recorded (an implementation may round the other way within `1/16` of a tie);
 //! - coverage of the snapped polygon is its winding number at every pixel centre, summed over
 //!   the fan from its first vertex with the top-left rule on each (normalized) piece, so the
-//!   rule is consistent for every orientation and shared diagonals cancel exactly.
+//!   rule is consistent for every orientation and shared diagonals cancel exactly;
+//! - a snapped polygon that is not simple (after dropping vertices collinear with their
+//!   neighbours, two edges that are not neighbours properly cross) is covered as its convex
+//!   hull, found by gift wrapping, and not at all when its signed area is zero.
 #![allow(dead_code)]
 
 use crate::common::{raster_ref, Clip, Screen};
@@ -430,12 +433,98 @@ pub fn winding(scr: Screen, poly: &[[i128; 2]]) -> Vec<i32> {
     wind
 }
 
+fn cross(o: [i128; 2], a: [i128; 2], b: [i128; 2]) -> i128 {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+/// `poly` without the vertices collinear with their two neighbours (repeatedly), and whether
+/// the rest is simple: no two edges that are not neighbours cross (touching is allowed).
+pub fn simple_polygon(poly: &[[i128; 2]]) -> (Vec<[i128; 2]>, bool) {
+    let mut p = poly.to_vec();
+    while p.len() >= 3 {
+        let m = p.len();
+        match (0..m).find(|&k| cross(p[(k + m - 1) % m], p[k], p[(k + 1) % m]) == 0) {
+            Some(k) => {
+                p.remove(k);
+            }
+            None => break,
+        }
+    }
+    if p.len() < 3 {
+        return (Vec::new(), true);
+    }
+    let m = p.len();
+    for i in 0..m {
+        for j in 0..m {
+            let neighbours = j == i || j == (i + 1) % m || i == (j + 1) % m;
+            if neighbours {
+                continue;
+            }
+            let (a, b, c, d) = (p[i], p[(i + 1) % m], p[j], p[(j + 1) % m]);
+            let crossing = cross(a, b, c).signum() * cross(a, b, d).signum() < 0
+                && cross(c, d, a).signum() * cross(c, d, b).signum() < 0;
+            if crossing {
+                return (p, false);
+            }
+        }
+    }
+    (p, true)
+}
+
+/// The convex hull of `pts` by gift wrapping, counter-clockwise (in the `cross > 0` sense),
+/// from the smallest point; fewer than three points when they are collinear.
+pub fn hull(pts: &[[i128; 2]]) -> Vec<[i128; 2]> {
+    let Some(&start) = pts.iter().min() else {
+        return Vec::new();
+    };
+    let mut out = vec![start];
+    let mut cur = start;
+    loop {
+        // The next hull vertex: every point on the left of (cur, next) or on the segment.
+        let mut next = cur;
+        for &q in pts {
+            if q == cur {
+                continue;
+            }
+            let c = cross(cur, next, q);
+            let further = (q[0] - cur[0]).pow(2) + (q[1] - cur[1]).pow(2)
+                > (next[0] - cur[0]).pow(2) + (next[1] - cur[1]).pow(2);
+            if next == cur || c < 0 || (c == 0 && further) {
+                next = q;
+            }
+        }
+        if next == start || next == cur || out.len() > pts.len() {
+            break;
+        }
+        out.push(next);
+        cur = next;
+    }
+    out
+}
+
+/// Coverage of a snapped polygon: its winding number at every pixel centre when it is simple,
+/// else its convex hull's (nothing when its signed area is zero). Also says whether the hull
+/// was taken.
+pub fn snapped_cover(scr: Screen, poly: &[[i128; 2]]) -> (Vec<i32>, bool) {
+    let (reduced, simple) = simple_polygon(poly);
+    if simple {
+        return (winding(scr, poly), false);
+    }
+    let area: i128 = (1..reduced.len() - 1)
+        .map(|k| cross(reduced[0], reduced[k], reduced[k + 1]))
+        .sum();
+    if area == 0 {
+        return (vec![0; scr.pixels()], true);
+    }
+    (winding(scr, &hull(&reduced)), true)
+}
+
 /// The exact reference coverage of one clip-space triangle (culling off): per pixel, the
-/// winding number of its exactly clipped, snapped polygon, and the smallest distance of a
-/// vertex from a rounding tie (sub-pixel units).
+/// coverage of its exactly clipped, snapped polygon ([`snapped_cover`]), and the smallest
+/// distance of a vertex from a rounding tie (sub-pixel units).
 pub fn exact_cover(scr: Screen, tri: [Clip; 3]) -> (Vec<i32>, f64) {
     let poly = exact_polygon(scr, tri);
     let tie = poly.iter().map(|v| v.tie).fold(0.5, f64::min);
     let xy: Vec<[i128; 2]> = poly.iter().map(|v| v.xy).collect();
-    (winding(scr, &xy), tie)
+    (snapped_cover(scr, &xy).0, tie)
 }

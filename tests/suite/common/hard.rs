@@ -317,51 +317,6 @@ pub fn pipeline_pieces<const N: usize>(
         .collect()
 }
 
-/// True unless snapping made `tri`'s clipped polygon self-intersecting: two non-adjacent
-/// edges of the snapped polygon properly cross. That polygon has no exact coverage (the one
-/// documented case in `fixel::pipeline::clip::triangulate` where pieces may overlap); it takes vertices
-/// within a sub-pixel unit of another edge, e.g. `s = 0` on tiny screens.
-pub fn snapped_polygon_is_simple(scr: Screen, tri: &[Clip; 3]) -> bool {
-    let Some(planes) = planes_for(scr, tri) else {
-        return true;
-    };
-    if planes == 0 {
-        return true;
-    }
-    let poly = clip_triangle(&scr.viewport(), tri.map(|p| cv::<0>(p, [])), planes);
-    let p: Vec<(i64, i64)> = poly
-        .iter()
-        .map(|v| {
-            let s = scr.viewport().project_clipped(v);
-            (s.x as i64, s.y as i64)
-        })
-        .collect();
-    let n = p.len();
-    let orient = |a: (i64, i64), b: (i64, i64), c: (i64, i64)| {
-        ((b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0)).signum()
-    };
-    for i in 0..n {
-        for j in i + 1..n {
-            if j == i + 1 || (i == 0 && j == n - 1) {
-                continue;
-            }
-            let (a, b, c, d) = (p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]);
-            let (o1, o2, o3, o4) = (
-                orient(a, b, c),
-                orient(a, b, d),
-                orient(c, d, a),
-                orient(c, d, b),
-            );
-            // A proper crossing (touching at a vertex, e.g. two vertices that snapped to the
-            // same point, is not a self-intersection).
-            if o1 * o2 < 0 && o3 * o4 < 0 {
-                return false;
-            }
-        }
-    }
-    true
-}
-
 /// The i128 reference coverage of the pieces (per-pixel hit counts).
 pub fn pieces_cover<const N: usize>(
     scr: Screen,

@@ -13,7 +13,7 @@ use fixel::pipeline::{CullMode, Depth16, DepthState, DepthTest, RenderState};
 
 /// Renders `tri` alone (culling off, depth Always) and checks it pixel for pixel against the
 /// exact reference: the drawn set is the reference's, no pixel is shaded twice, and the
-/// library's pieces hit every pixel exactly as often as the reference's winding number says.
+/// library's pieces hit every pixel exactly as often as the reference's coverage says.
 /// Returns the drawn pixels as `(x, y)`.
 pub fn assert_exact(scr: Screen, tri: [Clip; 3], what: &str) -> Vec<(u32, u32)> {
     let (wind, tie) = exact_cover(scr, tri);
@@ -23,7 +23,7 @@ pub fn assert_exact(scr: Screen, tri: [Clip; 3], what: &str) -> Vec<(u32, u32)> 
     );
     assert!(
         wind.iter().all(|&w| w == 0 || w == 1),
-        "{what}: the snapped exact polygon is not simple: {wind:?}"
+        "{what}: the reference covers a pixel more than once: {wind:?}"
     );
     let vs = tri.map(|v| (v, []));
     let f = render_probe::<0, Depth16>(
@@ -117,6 +117,29 @@ fn clipped_polygon_shades_each_pixel_once() {
     assert_exact(scr, tri, "8 bits, ordinary w");
 }
 
+/// A clipped polygon that snapping makes self-intersecting (two of its edges cross, at 4
+/// sub-pixel bits and ordinary `w`) is drawn as the convex hull of its snapped vertices, each
+/// pixel once: ear clipping of the crossing polygon would shade pixel (0, 4) twice.
+#[test]
+fn self_intersecting_snapped_polygon_shades_each_pixel_once() {
+    use crate::common::exact::{exact_polygon, simple_polygon};
+    let scr = Screen::new(2, 18, 4);
+    let tri = [
+        [-232783653436, -26453802930, 16551271943076, 16551271943077],
+        [2, 505, -60390, 67065],
+        [-1, 1, -2, 0],
+    ];
+    let xy: Vec<[i128; 2]> = exact_polygon(scr, tri).iter().map(|v| v.xy).collect();
+    assert!(
+        !simple_polygon(&xy).1,
+        "the snapped polygon crosses itself: {xy:?}"
+    );
+    assert_eq!(
+        assert_exact(scr, tri, "self-intersecting, 4 bits"),
+        vec![(0, 4)]
+    );
+}
+
 /// Depth16 stores values in `[1, 65534]` also at the near plane: the near-plane vertices'
 /// depth is exactly 0 and the interpolated lane stays within its margin.
 #[test]
@@ -189,29 +212,31 @@ struct Tally {
     triangles: u64,
     clipped: u64,
     near_tie: u64,
-    not_simple: u64,
-    /// Triangles with a pixel hit twice, at 0, 4 and 8 sub-pixel bits.
-    double_hit: [u64; 3],
+    /// Triangles whose snapped polygon is not simple (covered as its hull), at 0, 4 and 8
+    /// sub-pixel bits.
+    hull: [u64; 3],
+    /// Of those, the ones whose hull reaches pixels outside the snapped polygon (winding
+    /// number 0), and the most such pixels in one triangle.
+    hull_beyond: [u64; 3],
+    hull_beyond_px: usize,
     worst_snap: f64,
 }
 
 /// Checks one triangle: the library's pieces against the exact reference pixel for pixel
 /// (when no vertex is within 2^-8 sub-pixel units of a tie and the snapped polygon is simple),
-/// every snapped clipped vertex within `1/2 + 1/16` sub-pixel units of an exact vertex.
-/// Triangles with a pixel hit twice are counted, not compared: snapping the exact vertices
-/// can make a thin clipped polygon self-intersecting, and then its pieces overlap.
+/// every snapped clipped vertex within `1/2 + 1/16` sub-pixel units of an exact vertex, and
+/// no pixel hit twice, ever (a snapped polygon that is not simple is covered as its hull).
 /// Returns the library's hits.
 fn check_random(scr: Screen, tri: [Clip; 3], t: &mut Tally) -> Vec<u32> {
-    use crate::common::exact::{exact_polygon, winding};
+    use crate::common::exact::{exact_polygon, snapped_cover};
     t.triangles += 1;
     let vs = tri.map(|v| (v, []));
     let pieces = pipeline_pieces(scr, vs);
     let hits = pieces_cover(scr, &pieces, CullMode::None);
-    let twice = hits.iter().filter(|&&h| h > 1).count();
-    if twice > 0 {
-        t.double_hit[scr.s as usize / 4] += 1;
-        return hits;
-    }
+    assert!(
+        hits.iter().all(|&h| h <= 1),
+        "{tri:?} at {scr:?}: a pixel is hit twice"
+    );
     let Some(planes) = planes_for(scr, &tri) else {
         assert!(hits.iter().all(|&h| h == 0));
         return hits;
@@ -238,13 +263,22 @@ fn check_random(scr: Screen, tri: [Clip; 3], t: &mut Tally) -> Vec<u32> {
     }
     let tie = exact.iter().map(|v| v.tie).fold(0.5, f64::min);
     let xy: Vec<[i128; 2]> = exact.iter().map(|v| v.xy).collect();
-    let wind = winding(scr, &xy);
+    let (wind, by_hull) = snapped_cover(scr, &xy);
+    if by_hull {
+        t.hull[scr.s as usize / 4] += 1;
+        let own = crate::common::exact::winding(scr, &xy);
+        let beyond = own
+            .iter()
+            .zip(&wind)
+            .filter(|&(&o, &h)| o == 0 && h > 0)
+            .count();
+        if beyond > 0 {
+            t.hull_beyond[scr.s as usize / 4] += 1;
+            t.hull_beyond_px = t.hull_beyond_px.max(beyond);
+        }
+    }
     if tie <= 1.0 / 256.0 {
         t.near_tie += 1;
-        return hits;
-    }
-    if !wind.iter().all(|&w| w == 0 || w == 1) {
-        t.not_simple += 1;
         return hits;
     }
     for (k, (&h, &w)) in hits.iter().zip(&wind).enumerate() {
@@ -290,8 +324,11 @@ fn random_extreme_triangles_and_fans_are_exact() {
         }
     }
     eprintln!("{cases} cases ({fans} fans): {t:?}");
-    let double: u64 = t.double_hit.iter().sum();
-    assert!((t.not_simple + double) * 100 <= t.triangles, "{t:?}");
+    // Most triangles are compared: few are next to a rounding tie, and most are clipped.
+    assert!(
+        t.near_tie * 4 <= t.triangles && t.clipped * 2 >= t.triangles,
+        "{t:?}"
+    );
 }
 
 /// A random clip coordinate scale: `10^lo..10^hi` clip units, log-uniform, as raw Q16.16.
@@ -347,8 +384,8 @@ fn big_triangles_far_beyond_the_screen_draw_their_exact_visible_part() {
             [signed(rng, x), signed(rng, y), z, w]
         };
         let tri = [near, far(&mut rng), far(&mut rng)];
-        let (wind, tie) = crate::common::exact::exact_cover(scr, tri);
-        if tie <= 1.0 / 256.0 || !wind.iter().all(|&w| w == 0 || w == 1) {
+        let (_, tie) = crate::common::exact::exact_cover(scr, tri);
+        if tie <= 1.0 / 256.0 {
             skipped += 1;
             continue;
         }

@@ -126,11 +126,9 @@ proptest! {
                                      cull in cull_strategy(), tile in (1u32..=64, 1u32..=64)) {
         let tri = vs.map(|v| vertex(scr, &v, 0));
         let verts: Vec<(Clip, [i32; 0])> = tri.iter().map(|t| (t.0, [])).collect();
-        // The one documented overlap: snapping made the clipped polygon self-intersecting.
-        prop_assume!(snapped_polygon_is_simple(scr, &tri.map(|t| t.0)));
         let want = pieces_cover(scr, &pipeline_pieces(scr, tri.map(|t| (t.0, []))), CullMode::None);
-        // Otherwise a clipped polygon never folds or overlaps
-        // (regression_clipped_polygon_folds_when_an_intersection_has_a_tiny_w).
+        // A clipped polygon never folds or overlaps, even when snapping made it
+        // self-intersecting (regression_clipped_polygon_folds_when_an_intersection_has_a_tiny_w).
         prop_assert!(want.iter().all(|&h| h <= 1));
         let want = pieces_cover(scr, &pipeline_pieces(scr, tri.map(|t| (t.0, []))), cull);
         let f = render_probe::<0, Depth16>(scr, (scr.w, scr.h), &verts, &[[0, 1, 2]], &always(cull));
@@ -147,7 +145,6 @@ proptest! {
     #[test]
     fn interpolation_within_the_stated_error(scr in screen_strategy(), vs in [v_strategy(), v_strategy(), v_strategy()]) {
         let tri = vs.map(|mut v| { v.mode %= 5; vertex(scr, &v, 0) });
-        prop_assume!(snapped_polygon_is_simple(scr, &tri.map(|t| t.0)));
         let pieces = pipeline_pieces(scr, tri);
         prop_assert!(pieces_cover(scr, &pieces, CullMode::None).iter().all(|&h| h <= 1));
         let state = RenderState::DEFAULT.with_cull(CullMode::None);
