@@ -118,7 +118,8 @@ impl core::fmt::Display for DrawError {
 
 impl core::error::Error for DrawError {}
 
-/// Draws every triangle of `src` that touches `tile`.
+/// Draws every triangle of `src` that touches `tile`, with a rasterizer compiled for every
+/// depth state (chosen per triangle from `state`).
 pub(crate) fn draw<const N: usize, D, Src, F, C>(
     vp: &Viewport,
     tile: &mut TileView<'_, C, D::Stored>,
@@ -132,7 +133,26 @@ where
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
-    draw_with::<N, D, Src, F, C, ()>(vp, tile, src, fs, *state, stats, ())
+    draw_with::<N, D, AnyDepthState, Src, F, C, ()>(vp, tile, src, fs, *state, stats, ())
+}
+
+/// Draws every triangle of `src` that touches `tile`, with the raster loops of the depth
+/// states `Z` only; `state`'s depth is drawn as `Z` says ([`DepthStates`]).
+pub(crate) fn draw_in<const N: usize, D, Z, Src, F, C>(
+    vp: &Viewport,
+    tile: &mut TileView<'_, C, D::Stored>,
+    src: &Src,
+    fs: &F,
+    state: &RenderState,
+    stats: &mut Stats,
+) -> u32
+where
+    D: DepthFormat,
+    Z: DepthStates,
+    Src: VertexSource<N>,
+    F: FragmentShader<N, C>,
+{
+    draw_with::<N, D, Z, Src, F, C, ()>(vp, tile, src, fs, *state, stats, ())
 }
 
 /// [`draw`] with the set-up triangles carried between tiles by `cache` (the same bits).
@@ -150,7 +170,9 @@ where
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
 {
-    draw_with::<N, D, Src, F, C, &mut SetupCache<D, N, K>>(vp, tile, src, fs, *state, stats, cache)
+    draw_with::<N, D, AnyDepthState, Src, F, C, &mut SetupCache<D, N, K>>(
+        vp, tile, src, fs, *state, stats, cache,
+    )
 }
 
 /// Does the snapped bounding box of `v` reach a pixel centre of the tile?
@@ -189,7 +211,7 @@ struct DrawCtx<'x, 't, F, C, S, K, L, const N: usize> {
 }
 
 #[inline(never)]
-fn draw_with<const N: usize, D, Src, F, C, K>(
+fn draw_with<const N: usize, D, Z, Src, F, C, K>(
     vp: &Viewport,
     tile: &mut TileView<'_, C, D::Stored>,
     src: &Src,
@@ -202,6 +224,7 @@ where
     D: DepthFormat,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
+    Z: DepthStates,
     K: Carry<D::Lane, N>,
 {
     if K::ON {
@@ -222,7 +245,7 @@ where
         if src.skips(t, y0, y1, state.cull) {
             continue;
         }
-        if !triangle::<N, D, Src, F, C, K>(&mut cx, src, t) {
+        if !triangle::<N, D, Z, Src, F, C, K>(&mut cx, src, t) {
             break;
         }
     }
@@ -236,7 +259,7 @@ where
 /// the loop above then keeps almost nothing live across it, and this frame holds the three
 /// vertices and the set-up triangle.
 #[inline(never)]
-fn triangle<const N: usize, D, Src, F, C, K>(
+fn triangle<const N: usize, D, Z, Src, F, C, K>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     src: &Src,
     t: usize,
@@ -245,6 +268,7 @@ where
     D: DepthFormat,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
+    Z: DepthStates,
     K: Carry<D::Lane, N>,
 {
     let Some([i0, i1, i2]) = src.triangle(t) else {
@@ -262,14 +286,14 @@ where
             return 0;
         }
         if or & Outcode::MUST_CLIP == 0 {
-            piece::<N, D, F, C, K>(cx, Some(t as u32), &a.screen, &b.screen, &c.screen);
+            piece::<N, D, Z, F, C, K>(cx, Some(t as u32), &a.screen, &b.screen, &c.screen);
             return 0;
         }
         or & Outcode::MUST_CLIP
     });
     if clip != 0 {
         // After the vertices' storage is released: the clipper's frame is large.
-        clipped::<N, D, Src, F, C, K>(cx, src, i0, i1, i2, clip);
+        clipped::<N, D, Z, Src, F, C, K>(cx, src, i0, i1, i2, clip);
     }
     true
 }
@@ -277,7 +301,7 @@ where
 /// Clips, projects and fan-triangulates one triangle; out of line, so that its polygon
 /// buffers take stack only while a triangle is actually being clipped.
 #[inline(never)]
-fn clipped<const N: usize, D, Src, F, C, K>(
+fn clipped<const N: usize, D, Z, Src, F, C, K>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     src: &Src,
     i0: u32,
@@ -288,6 +312,7 @@ fn clipped<const N: usize, D, Src, F, C, K>(
     D: DepthFormat,
     Src: VertexSource<N>,
     F: FragmentShader<N, C>,
+    Z: DepthStates,
     K: Carry<D::Lane, N>,
 {
     inc(&mut cx.stats.triangles_clipped);
@@ -323,13 +348,13 @@ fn clipped<const N: usize, D, Src, F, C, K>(
         ) else {
             continue;
         };
-        piece_call::<N, D, F, C, K>(cx, a, b, c);
+        piece_call::<N, D, Z, F, C, K>(cx, a, b, c);
     }
 }
 
 /// [`piece`] out of line, for the clipper's pieces.
 #[inline(never)]
-fn piece_call<const N: usize, D, F, C, K>(
+fn piece_call<const N: usize, D, Z, F, C, K>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     a: &ScreenVertex<N>,
     b: &ScreenVertex<N>,
@@ -337,9 +362,10 @@ fn piece_call<const N: usize, D, F, C, K>(
 ) where
     D: DepthFormat,
     F: FragmentShader<N, C>,
+    Z: DepthStates,
     K: Carry<D::Lane, N>,
 {
-    piece::<N, D, F, C, K>(cx, None, a, b, c)
+    piece::<N, D, Z, F, C, K>(cx, None, a, b, c)
 }
 
 /// Bounds test against the tile, culling, setup and rasterization of one triangle piece;
@@ -348,7 +374,7 @@ fn piece_call<const N: usize, D, F, C, K>(
 ///
 /// Inlined into [`draw_with`]: one stack frame fewer between a draw and the raster loop.
 #[inline(always)]
-fn piece<const N: usize, D, F, C, K>(
+fn piece<const N: usize, D, Z, F, C, K>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     t: Option<u32>,
     a: &ScreenVertex<N>,
@@ -357,6 +383,7 @@ fn piece<const N: usize, D, F, C, K>(
 ) where
     D: DepthFormat,
     F: FragmentShader<N, C>,
+    Z: DepthStates,
     K: Carry<D::Lane, N>,
 {
     let v = [a, b, c];
@@ -370,7 +397,7 @@ fn piece<const N: usize, D, F, C, K>(
             if let Some(slot) = cx.carry.take(t) {
                 if let Some(tri) = cx.carry.get(slot) {
                     inc(&mut cx.stats.triangles_rasterized);
-                    raster::<N, D, F, C>(tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+                    Z::raster::<N, D, F, C>(tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
                 }
                 cx.carry.release(slot);
                 return;
@@ -393,21 +420,22 @@ fn piece<const N: usize, D, F, C, K>(
             ScreenVertex { varyings: lb, ..*b },
             ScreenVertex { varyings: lc, ..*c },
         );
-        return setup_raster::<N, D, F, C, K>(cx, t, [&a, &b, &c]);
+        return setup_raster::<N, D, Z, F, C, K>(cx, t, [&a, &b, &c]);
     }
-    setup_raster::<N, D, F, C, K>(cx, t, v)
+    setup_raster::<N, D, Z, F, C, K>(cx, t, v)
 }
 
 /// Culling, setup and rasterization of one piece that touches the tile (triangle `t`, whose
 /// setup the cache may keep).
 #[inline(always)]
-fn setup_raster<const N: usize, D, F, C, K>(
+fn setup_raster<const N: usize, D, Z, F, C, K>(
     cx: &mut DrawCtx<'_, '_, F, C, D::Stored, K, D::Lane, N>,
     t: Option<u32>,
     v: [&ScreenVertex<N>; 3],
 ) where
     D: DepthFormat,
     F: FragmentShader<N, C>,
+    Z: DepthStates,
     K: Carry<D::Lane, N>,
 {
     match setup::<N, D>(cx.vp, cx.state.cull, v, &mut cx.tri) {
@@ -416,7 +444,7 @@ fn setup_raster<const N: usize, D, F, C, K>(
         Setup::Empty => inc(&mut cx.stats.triangles_outside),
         Setup::Ready => {
             inc(&mut cx.stats.triangles_rasterized);
-            raster::<N, D, F, C>(&cx.tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
+            Z::raster::<N, D, F, C>(&cx.tri, cx.tile, cx.fs, cx.state.depth, &mut cx.counts);
             if let (true, Some(t)) = (K::ON, t) {
                 cx.carry.keep(t, &cx.tri);
             }
@@ -424,38 +452,114 @@ fn setup_raster<const N: usize, D, F, C, K>(
     }
 }
 
-/// Calls the rasterizer compiled for the edge-function width and the depth test: the
-/// per-pixel loop never branches on either (one match per triangle here instead).
-#[inline(always)]
-fn raster<const N: usize, D, F, C>(
-    t: &Triangle<D::Lane, N>,
-    tile: &mut TileView<'_, C, D::Stored>,
-    fs: &F,
-    depth: DepthState,
-    counts: &mut RasterCounts,
-) where
-    D: DepthFormat,
-    F: FragmentShader<N, C>,
-{
-    macro_rules! go {
-        ($cmp:ty, $write:literal) => {
-            if t.small {
-                rasterize::<i32, D, $cmp, $write, N, C, F>(t, tile, fs, counts)
-            } else {
-                rasterize::<i64, D, $cmp, $write, N, C, F>(t, tile, fs, counts)
+/// The depth states a draw's rasterizer is compiled for. Each raster loop is compiled per
+/// depth test and write (its per-pixel loop never branches on them), so a draw that can only
+/// use one state should compile only that one: twelve loops per fragment shader and lane
+/// count otherwise, most of them never run.
+pub(crate) trait DepthStates {
+    /// Calls the rasterizer compiled for `depth`, which is one of this set's states.
+    fn raster<const N: usize, D, F, C>(
+        t: &Triangle<D::Lane, N>,
+        tile: &mut TileView<'_, C, D::Stored>,
+        fs: &F,
+        depth: DepthState,
+        counts: &mut RasterCounts,
+    ) where
+        D: DepthFormat,
+        F: FragmentShader<N, C>;
+}
+
+/// Every depth state, chosen per triangle: the public draws, whose state is a run-time value.
+pub(crate) struct AnyDepthState;
+
+/// Only [`DepthTest::Less`] with writes `WRITE`: every draw with this set is drawn so,
+/// whatever its state says.
+pub(crate) struct LessDepth<const WRITE: bool>;
+
+/// [`DepthTest::Less`], with writes as the state says: every draw with this set is tested so,
+/// whatever test its state names.
+pub(crate) struct LessDepthAnyWrite;
+
+/// The rasterizer for one edge-function width per triangle (`t.small`).
+macro_rules! raster_width {
+    ($t:expr, $tile:expr, $fs:expr, $counts:expr, $cmp:ty, $write:expr) => {
+        if $t.small {
+            rasterize::<i32, D, $cmp, { $write }, N, C, F>($t, $tile, $fs, $counts)
+        } else {
+            rasterize::<i64, D, $cmp, { $write }, N, C, F>($t, $tile, $fs, $counts)
+        }
+    };
+}
+
+impl DepthStates for AnyDepthState {
+    #[inline(always)]
+    fn raster<const N: usize, D, F, C>(
+        t: &Triangle<D::Lane, N>,
+        tile: &mut TileView<'_, C, D::Stored>,
+        fs: &F,
+        depth: DepthState,
+        counts: &mut RasterCounts,
+    ) where
+        D: DepthFormat,
+        F: FragmentShader<N, C>,
+    {
+        if !D::TESTS {
+            return raster_width!(t, tile, fs, counts, CmpAlways, false);
+        }
+        match (depth.test, depth.write) {
+            (DepthTest::Less, true) => raster_width!(t, tile, fs, counts, CmpLess, true),
+            (DepthTest::Less, false) => raster_width!(t, tile, fs, counts, CmpLess, false),
+            (DepthTest::LessEqual, true) => {
+                raster_width!(t, tile, fs, counts, CmpLessEqual, true)
             }
-        };
+            (DepthTest::LessEqual, false) => {
+                raster_width!(t, tile, fs, counts, CmpLessEqual, false)
+            }
+            (DepthTest::Always, true) => raster_width!(t, tile, fs, counts, CmpAlways, true),
+            (DepthTest::Always, false) => raster_width!(t, tile, fs, counts, CmpAlways, false),
+        }
     }
-    if !D::TESTS {
-        return go!(CmpAlways, false);
+}
+
+impl DepthStates for LessDepthAnyWrite {
+    #[inline(always)]
+    fn raster<const N: usize, D, F, C>(
+        t: &Triangle<D::Lane, N>,
+        tile: &mut TileView<'_, C, D::Stored>,
+        fs: &F,
+        depth: DepthState,
+        counts: &mut RasterCounts,
+    ) where
+        D: DepthFormat,
+        F: FragmentShader<N, C>,
+    {
+        if !D::TESTS {
+            return raster_width!(t, tile, fs, counts, CmpAlways, false);
+        }
+        if depth.write {
+            raster_width!(t, tile, fs, counts, CmpLess, true)
+        } else {
+            raster_width!(t, tile, fs, counts, CmpLess, false)
+        }
     }
-    match (depth.test, depth.write) {
-        (DepthTest::Less, true) => go!(CmpLess, true),
-        (DepthTest::Less, false) => go!(CmpLess, false),
-        (DepthTest::LessEqual, true) => go!(CmpLessEqual, true),
-        (DepthTest::LessEqual, false) => go!(CmpLessEqual, false),
-        (DepthTest::Always, true) => go!(CmpAlways, true),
-        (DepthTest::Always, false) => go!(CmpAlways, false),
+}
+
+impl<const WRITE: bool> DepthStates for LessDepth<WRITE> {
+    #[inline(always)]
+    fn raster<const N: usize, D, F, C>(
+        t: &Triangle<D::Lane, N>,
+        tile: &mut TileView<'_, C, D::Stored>,
+        fs: &F,
+        _depth: DepthState,
+        counts: &mut RasterCounts,
+    ) where
+        D: DepthFormat,
+        F: FragmentShader<N, C>,
+    {
+        if !D::TESTS {
+            return raster_width!(t, tile, fs, counts, CmpAlways, false);
+        }
+        raster_width!(t, tile, fs, counts, CmpLess, WRITE)
     }
 }
 

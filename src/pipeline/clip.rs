@@ -334,7 +334,7 @@ impl Plane {
 }
 
 /// `a + (b - a)·num/den` rounded to nearest, for `0 <= num <= den`, `den > 0`.
-#[inline]
+#[inline(never)]
 fn lerp(a: i32, b: i32, num: I256, den: I256) -> i32 {
     // Both shortened to 63 bits by the same shift (relative error of the parameter below
     // 2^-62). Then |b - a| < 2^32 and 0 <= num <= den < 2^63: the products fit i128; the
@@ -379,37 +379,71 @@ fn intersect<const N: usize>(
     kx: i128,
     ky: i128,
 ) -> ClippedVertex<N> {
+    let cut = cut_edge(
+        [&a.position, &b.position],
+        [a.scale, b.scale],
+        [da, db],
+        plane,
+        [kx, ky],
+    );
+    let mut varyings = a.varyings;
+    for (v, (va, vb)) in varyings
+        .iter_mut()
+        .zip(a.varyings.iter().zip(b.varyings.iter()))
+    {
+        *v = Scalar::from_bits(lerp(va.to_bits(), vb.to_bits(), cut.t_num, cut.t_den));
+    }
+    ClippedVertex {
+        position: cut.position,
+        scale: cut.scale,
+        input: false,
+        varyings,
+    }
+}
+
+/// Where a plane cuts an edge: the new vertex's position and scale, and the varyings'
+/// parameter `t_num / t_den` along the true edge.
+struct Cut {
+    position: [i128; 4],
+    scale: i128,
+    t_num: I256,
+    t_den: I256,
+}
+
+/// The part of [`intersect`] that does not depend on the lane count: one copy in an image
+/// whatever lane counts it clips.
+#[inline(never)]
+fn cut_edge(
+    position: [&[i128; 4]; 2],
+    scale: [i128; 2],
+    [da, db]: [i128; 2],
+    plane: Plane,
+    [kx, ky]: [i128; 2],
+) -> Cut {
     let (num, den) = (da, da - db);
     // The exact homogeneous point, den times a + (b - a)·num/den (module docs: below 2^178),
     // and its scale, the same combination of the ends' scales.
     let mut exact = [I256 { hi: 0, lo: 0 }; 5];
     for (i, e) in exact.iter_mut().enumerate() {
         let (pa, pb) = if i < 4 {
-            (a.position[i], b.position[i])
+            (position[0][i], position[1][i])
         } else {
-            (a.scale, b.scale)
+            (scale[0], scale[1])
         };
         *e = I256::mul(pa, den).add(I256::mul(pb - pa, num));
     }
     // The varyings' parameter along the true edge: the point is
     // (λ_a·(den - num)·a_true + λ_b·num·b_true) / λ, with λ = λ_a·(den - num) + λ_b·num.
-    let t_num = I256::mul(num, b.scale);
+    let t_num = I256::mul(num, scale[1]);
     let t_den = exact[4];
     let n = normalize(exact);
     let mut p = [n[0], n[1], n[2], n[3]];
     plane.clamp(&mut p, kx, ky);
-    let mut varyings = a.varyings;
-    for (v, (va, vb)) in varyings
-        .iter_mut()
-        .zip(a.varyings.iter().zip(b.varyings.iter()))
-    {
-        *v = Scalar::from_bits(lerp(va.to_bits(), vb.to_bits(), t_num, t_den));
-    }
-    ClippedVertex {
+    Cut {
         position: p,
         scale: n[4].max(1),
-        input: false,
-        varyings,
+        t_num,
+        t_den,
     }
 }
 
@@ -640,8 +674,16 @@ fn convex_hull(
     xy: &[(i32, i32)],
     sign: i64,
 ) -> Vec<u8, { 2 * MAX_POLYGON }> {
-    let mut pts: Vec<u8, MAX_POLYGON> = idx.iter().copied().collect();
-    pts.sort_unstable_by_key(|&i| xy[i as usize]);
+    // Sorted by (x, y), by insertion: at most ten points, and no sort routine in the image.
+    let mut pts: Vec<u8, MAX_POLYGON> = Vec::new();
+    for &i in idx {
+        let key = xy[i as usize];
+        let at = pts
+            .iter()
+            .position(|&j| xy[j as usize] > key)
+            .unwrap_or(pts.len());
+        let _ = pts.insert(at, i);
+    }
     let mut hull: Vec<u8, { 2 * MAX_POLYGON }> = Vec::new();
     // Lower chain left to right, then upper chain right to left, each turning with cross > 0.
     // The hull holds at most one more index than there are points (the first, repeated at

@@ -15,7 +15,7 @@
 //! 16-bit depth is 15,360 bytes.
 
 use crate::math::SOFT_DIVIDE;
-use crate::pipeline::assemble::{draw, draw_cached};
+use crate::pipeline::assemble::{draw, draw_cached, draw_in, DepthStates};
 use crate::pipeline::raster::TileView;
 use crate::pipeline::DepthFormat;
 use crate::pipeline::FragmentShader;
@@ -424,6 +424,23 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
             self.stats,
             cache,
         );
+        self.written |= passed > 0;
+    }
+
+    /// [`Tile::draw_source`] with the raster loops of the depth states `Z` only (the scene
+    /// renderer's draws, which use one or two states).
+    pub(crate) fn draw_source_in<Z, const N: usize, S, FS>(
+        &mut self,
+        src: &S,
+        fs: &FS,
+        state: &RenderState,
+    ) where
+        Z: DepthStates,
+        S: VertexSource<N>,
+        FS: FragmentShader<N, C>,
+    {
+        let passed =
+            draw_in::<N, D, Z, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
         self.written |= passed > 0;
     }
 }

@@ -290,7 +290,26 @@ impl Viewport {
         if let Some(input) = v.input() {
             return self.project(&input);
         }
-        let [x, y, z, w] = v.position_bits();
+        let (x, y, depth) = self.project_clipped_position(v.position_bits());
+        ScreenVertex {
+            x,
+            y,
+            depth,
+            varyings: {
+                let mut out = [0; N];
+                for (o, l) in out.iter_mut().zip(v.varyings.iter()) {
+                    *o = l.to_bits();
+                }
+                out
+            },
+        }
+    }
+
+    /// The snapped `x`, `y` and the depth of a new vertex of the clipper (wide homogeneous
+    /// coordinates, [`Self::project_clipped`]); not generic over the lane count, so an image
+    /// holds one copy.
+    #[inline(never)]
+    fn project_clipped_position(&self, [x, y, z, w]: [i128; 4]) -> (i32, i32, u32) {
         let w = w.max(1);
         let s = self.subpixel.get();
         let (wide, high) = (
@@ -302,18 +321,7 @@ impl Viewport {
         let sy = ((w - y) * high + w).div_euclid(2 * w).clamp(-lim, lim);
         let zc = z.clamp(-w, w);
         let q = (((zc + w) << 32) / (2 * w)).min(u32::MAX as i128);
-        ScreenVertex {
-            x: (2 * sx) as i32,
-            y: (2 * sy) as i32,
-            depth: q as u32,
-            varyings: {
-                let mut out = [0; N];
-                for (o, l) in out.iter_mut().zip(v.varyings.iter()) {
-                    *o = l.to_bits();
-                }
-                out
-            },
-        }
+        ((2 * sx) as i32, (2 * sy) as i32, q as u32)
     }
 
     /// Projects a vertex whose outcode has none of [`Outcode::MUST_CLIP`] set.

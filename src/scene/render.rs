@@ -67,6 +67,7 @@ use super::{
 use crate::math::{each_lane, Mat4, Mat4F, Scalar, Vec3, NARROW};
 use crate::mesh::VertexAttributes;
 use crate::order::{DepthKey, SortEntry, SortedMesh};
+use crate::pipeline::assemble::{LessDepth, LessDepthAnyWrite};
 use crate::pipeline::CullMode;
 use crate::pipeline::Stats;
 use crate::pipeline::Viewport;
@@ -1070,13 +1071,33 @@ where
     match sort {
         Some(entries) if any::<P>(SORTED) => {
             let sorted = SortedMesh::sort(vp, src, state.cull, DepthKey::Centroid, entries)?;
-            tile.draw_source(&sorted, fs, state);
+            draw_depth_less::<P, N, C, D, _, FS>(tile, &sorted, fs, state);
             Ok(sorted.stats().sorted)
         }
         _ => {
-            tile.draw_source(src, fs, state);
+            draw_depth_less::<P, N, C, D, _, FS>(tile, src, fs, state);
             Ok(0)
         }
+    }
+}
+
+/// A scene draw's depth test is [`DepthTest::Less`], written unless the object is blended
+/// ([`prepare`]); the raster loops without writes are compiled only for profiles with
+/// blending.
+fn draw_depth_less<P: Profile, const N: usize, C, D, Src, FS>(
+    tile: &mut Tile<'_, C, D>,
+    src: &Src,
+    fs: &FS,
+    state: &RenderState,
+) where
+    D: DepthFormat,
+    Src: VertexSource<N>,
+    FS: FragmentShader<N, C>,
+{
+    if any::<P>(Features::BLEND) {
+        tile.draw_source_in::<LessDepthAnyWrite, N, _, _>(src, fs, state)
+    } else {
+        tile.draw_source_in::<LessDepth<true>, N, _, _>(src, fs, state)
     }
 }
 
@@ -1594,6 +1615,10 @@ impl<'s> Draws<'s, '_> {
     }
 }
 
+/// An object's place in the draw order: (blended, ordered by distance, distance, object,
+/// draw index).
+type ObjectKey = (bool, bool, f32, usize, u8);
+
 fn prepare_all<'s, 'c>(
     scene: &'c Scene<'s>,
     plan: &'c Plan<'s>,
@@ -1604,9 +1629,7 @@ fn prepare_all<'s, 'c>(
     skip: Option<usize>,
 ) -> Result<Draws<'s, 'c>, SceneError> {
     let painter = scene.settings.depth == DepthMode::Painter;
-    // (blended, ordered by distance, distance, object, draw index)
-    let mut keys: heapless::Vec<(bool, bool, f32, usize, u8), { super::MAX_OBJECTS }> =
-        heapless::Vec::new();
+    let mut keys: heapless::Vec<ObjectKey, { super::MAX_OBJECTS }> = heapless::Vec::new();
     // A plan has one draw per object, in scene order.
     for (i, (d, o)) in plan.draws().iter().zip(scene.objects).enumerate() {
         if Some(d.object) == skip {
@@ -1626,8 +1649,9 @@ fn prepare_all<'s, 'c>(
         let _ = keys.push((blend, by_distance, dist, d.object, i as u8));
     }
     // Opaque first (in scene order, or far to near in painter's mode), then blended far to
-    // near. A stable order: ties keep scene order.
-    keys.sort_unstable_by(|a, b| {
+    // near. A total order: ties keep scene order. Sorted by insertion (at most 16 draws): a
+    // few instructions of code instead of a sort routine in every image.
+    let before = |a: &ObjectKey, b: &ObjectKey| {
         a.0.cmp(&b.0)
             .then_with(|| {
                 if a.1 && b.1 {
@@ -1637,7 +1661,15 @@ fn prepare_all<'s, 'c>(
                 }
             })
             .then(a.3.cmp(&b.3))
-    });
+            .is_lt()
+    };
+    for i in 1..keys.len() {
+        let mut j = i;
+        while j > 0 && before(&keys[j], &keys[j - 1]) {
+            keys.swap(j, j - 1);
+            j -= 1;
+        }
+    }
     Ok(Draws {
         scene,
         plan,

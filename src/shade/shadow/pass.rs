@@ -58,13 +58,13 @@ use super::view::ShadowView;
 use super::{ShadowBias, ShadowError, CLEAR};
 use crate::math::{Mat4, Scalar};
 use crate::mesh::{Mesh, VertexAttributes};
-use crate::pipeline::assemble::draw;
+use crate::pipeline::assemble::{draw_in, LessDepth};
 use crate::pipeline::raster::TileView;
 use crate::pipeline::viewport::MAX_SCREEN_SIZE;
 use crate::pipeline::CullMode;
+use crate::pipeline::DepthState;
 use crate::pipeline::{ClipVertex, FragmentShader, VertexShader};
 use crate::pipeline::{Depth16, Stats};
-use crate::pipeline::{DepthState, DepthTest};
 use crate::pipeline::{OnTheFly, RenderState, VertexSource};
 use crate::pipeline::{SubPixelBits, Viewport};
 use core::ops::Range;
@@ -347,13 +347,10 @@ impl<'a> ShadowMap<'a> {
         };
         let state = RenderState {
             cull,
-            depth: DepthState {
-                test: DepthTest::Less,
-                write: true,
-            },
+            depth: DepthState::DEFAULT,
         };
         let mut stats = Stats::default();
-        draw::<N, Depth16, S, DepthOnly, ()>(
+        draw_in::<N, Depth16, LessDepth<true>, S, DepthOnly, ()>(
             &self.viewport,
             &mut view,
             src,
