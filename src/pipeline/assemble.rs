@@ -118,26 +118,9 @@ impl core::fmt::Display for DrawError {
 
 impl core::error::Error for DrawError {}
 
-/// Draws every triangle of `src` that touches `tile`, with a rasterizer compiled for every
-/// depth state (chosen per triangle from `state`).
-pub(crate) fn draw<const N: usize, D, Src, F, C>(
-    vp: &Viewport,
-    tile: &mut TileView<'_, C, D::Stored>,
-    src: &Src,
-    fs: &F,
-    state: &RenderState,
-    stats: &mut Stats,
-) -> u32
-where
-    D: DepthFormat,
-    Src: VertexSource<N>,
-    F: FragmentShader<N, C>,
-{
-    draw_with::<N, D, AnyDepthState, Src, F, C, ()>(vp, tile, src, fs, *state, stats, ())
-}
-
 /// Draws every triangle of `src` that touches `tile`, with the raster loops of the depth
-/// states `Z` only; `state`'s depth is drawn as `Z` says ([`DepthStates`]).
+/// states `Z` only; `state`'s depth is drawn as `Z` says ([`DepthStates`]; the public draws
+/// use [`AnyDepthState`]).
 pub(crate) fn draw_in<const N: usize, D, Z, Src, F, C>(
     vp: &Viewport,
     tile: &mut TileView<'_, C, D::Stored>,
@@ -491,77 +474,62 @@ macro_rules! raster_width {
     };
 }
 
-impl DepthStates for AnyDepthState {
-    #[inline(always)]
-    fn raster<const N: usize, D, F, C>(
-        t: &Triangle<D::Lane, N>,
-        tile: &mut TileView<'_, C, D::Stored>,
-        fs: &F,
-        depth: DepthState,
-        counts: &mut RasterCounts,
-    ) where
-        D: DepthFormat,
-        F: FragmentShader<N, C>,
-    {
-        if !D::TESTS {
-            return raster_width!(t, tile, fs, counts, CmpAlways, false);
-        }
-        match (depth.test, depth.write) {
-            (DepthTest::Less, true) => raster_width!(t, tile, fs, counts, CmpLess, true),
-            (DepthTest::Less, false) => raster_width!(t, tile, fs, counts, CmpLess, false),
-            (DepthTest::LessEqual, true) => {
-                raster_width!(t, tile, fs, counts, CmpLessEqual, true)
+/// Implements [`DepthStates`] for `$set` (generic over `const $write: bool` in the first
+/// form): no depth test when the format has none, else `$body`, with the triangle, tile,
+/// shader, requested state and counters named by the caller.
+macro_rules! depth_states {
+    (const $write:ident; $set:ty, $($rest:tt)*) => {
+        depth_states!(@impl [const $write: bool] $set, $($rest)*);
+    };
+    (@impl [$($generics:tt)*] $set:ty, |$t:ident, $tile:ident, $fs:ident, $depth:ident, $counts:ident| $body:expr) => {
+        impl<$($generics)*> DepthStates for $set {
+            #[inline(always)]
+            fn raster<const N: usize, D, F, C>(
+                $t: &Triangle<D::Lane, N>,
+                $tile: &mut TileView<'_, C, D::Stored>,
+                $fs: &F,
+                $depth: DepthState,
+                $counts: &mut RasterCounts,
+            ) where
+                D: DepthFormat,
+                F: FragmentShader<N, C>,
+            {
+                if !D::TESTS {
+                    return raster_width!($t, $tile, $fs, $counts, CmpAlways, false);
+                }
+                $body
             }
-            (DepthTest::LessEqual, false) => {
-                raster_width!(t, tile, fs, counts, CmpLessEqual, false)
-            }
-            (DepthTest::Always, true) => raster_width!(t, tile, fs, counts, CmpAlways, true),
-            (DepthTest::Always, false) => raster_width!(t, tile, fs, counts, CmpAlways, false),
         }
-    }
+    };
+    ($set:ty, $($rest:tt)*) => {
+        depth_states!(@impl [] $set, $($rest)*);
+    };
 }
 
-impl DepthStates for LessDepthAnyWrite {
-    #[inline(always)]
-    fn raster<const N: usize, D, F, C>(
-        t: &Triangle<D::Lane, N>,
-        tile: &mut TileView<'_, C, D::Stored>,
-        fs: &F,
-        depth: DepthState,
-        counts: &mut RasterCounts,
-    ) where
-        D: DepthFormat,
-        F: FragmentShader<N, C>,
-    {
-        if !D::TESTS {
-            return raster_width!(t, tile, fs, counts, CmpAlways, false);
-        }
-        if depth.write {
-            raster_width!(t, tile, fs, counts, CmpLess, true)
-        } else {
-            raster_width!(t, tile, fs, counts, CmpLess, false)
-        }
+depth_states!(
+    AnyDepthState,
+    |t, tile, fs, depth, counts| match (depth.test, depth.write) {
+        (DepthTest::Less, true) => raster_width!(t, tile, fs, counts, CmpLess, true),
+        (DepthTest::Less, false) => raster_width!(t, tile, fs, counts, CmpLess, false),
+        (DepthTest::LessEqual, true) => raster_width!(t, tile, fs, counts, CmpLessEqual, true),
+        (DepthTest::LessEqual, false) => raster_width!(t, tile, fs, counts, CmpLessEqual, false),
+        (DepthTest::Always, true) => raster_width!(t, tile, fs, counts, CmpAlways, true),
+        (DepthTest::Always, false) => raster_width!(t, tile, fs, counts, CmpAlways, false),
     }
-}
+);
 
-impl<const WRITE: bool> DepthStates for LessDepth<WRITE> {
-    #[inline(always)]
-    fn raster<const N: usize, D, F, C>(
-        t: &Triangle<D::Lane, N>,
-        tile: &mut TileView<'_, C, D::Stored>,
-        fs: &F,
-        _depth: DepthState,
-        counts: &mut RasterCounts,
-    ) where
-        D: DepthFormat,
-        F: FragmentShader<N, C>,
-    {
-        if !D::TESTS {
-            return raster_width!(t, tile, fs, counts, CmpAlways, false);
-        }
-        raster_width!(t, tile, fs, counts, CmpLess, WRITE)
+depth_states!(
+    LessDepthAnyWrite,
+    |t, tile, fs, depth, counts| if depth.write {
+        raster_width!(t, tile, fs, counts, CmpLess, true)
+    } else {
+        raster_width!(t, tile, fs, counts, CmpLess, false)
     }
-}
+);
+
+depth_states!(const WRITE; LessDepth<WRITE>, |t, tile, fs, _depth, counts| {
+    raster_width!(t, tile, fs, counts, CmpLess, WRITE)
+});
 
 #[inline(always)]
 fn inc(c: &mut u32) {

@@ -15,7 +15,7 @@
 //! 16-bit depth is 15,360 bytes.
 
 use crate::math::SOFT_DIVIDE;
-use crate::pipeline::assemble::{draw, draw_cached, draw_in, DepthStates};
+use crate::pipeline::assemble::{draw_cached, draw_in, AnyDepthState, DepthStates};
 use crate::pipeline::raster::TileView;
 use crate::pipeline::DepthFormat;
 use crate::pipeline::FragmentShader;
@@ -397,8 +397,14 @@ impl<C, D: DepthFormat> Tile<'_, C, D> {
         S: VertexSource<N>,
         FS: FragmentShader<N, C>,
     {
-        let passed =
-            draw::<N, D, S, FS, C>(self.viewport, &mut self.view, src, fs, state, self.stats);
+        let passed = draw_in::<N, D, AnyDepthState, S, FS, C>(
+            self.viewport,
+            &mut self.view,
+            src,
+            fs,
+            state,
+            self.stats,
+        );
         self.written |= passed > 0;
     }
 
